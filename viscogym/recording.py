@@ -1,0 +1,53 @@
+"""What the integrators record while they step (numba): polarity angle, centre of mass, health.
+
+Status codes: 0 running, 1 non-finite position, 2 bond strain above the limit.
+"""
+import math
+
+from numba import njit
+
+OK, NON_FINITE, BOND_STRAIN = 0, 1, 2
+STATUS_REASONS = {NON_FINITE: "non-finite bead position (NaN or inf)",
+                  BOND_STRAIN: "bond strain above the limit"}
+STRAIN_LIMIT = 0.25  # |l - b| / b beyond which the chain is considered torn
+
+
+@njit(cache=True, inline="always")
+def polarity_angle(pos, theta_prev):
+    """Angle of P = r_0 - r_{N-1} from +x, unwrapped to the branch nearest theta_prev (radians)."""
+    n = pos.shape[0]
+    a = math.atan2(pos[0, 1] - pos[n - 1, 1], pos[0, 0] - pos[n - 1, 0])
+    return a + 2.0 * math.pi * round((theta_prev - a) / (2.0 * math.pi))
+
+
+@njit(cache=True)
+def chain_status(pos, b):
+    """OK, NON_FINITE or BOND_STRAIN for one flagellum."""
+    for i in range(pos.shape[0] - 1):
+        dx = pos[i + 1, 0] - pos[i, 0]
+        dy = pos[i + 1, 1] - pos[i, 1]
+        ln = math.sqrt(dx * dx + dy * dy)
+        if not math.isfinite(ln):
+            return NON_FINITE
+        if abs(ln - b) > STRAIN_LIMIT * b:
+            return BOND_STRAIN
+    return OK
+
+
+@njit(cache=True)
+def record(pos, b, theta, out_theta, out_com, bi, si):
+    """Store the sample si of swimmer bi; returns (status, unwrapped theta)."""
+    st = chain_status(pos, b)
+    if st != OK:
+        return st, theta[bi]
+    th = polarity_angle(pos, theta[bi])
+    n = pos.shape[0]
+    xc = 0.0
+    yc = 0.0
+    for i in range(n):
+        xc += pos[i, 0]
+        yc += pos[i, 1]
+    out_theta[bi, si] = th
+    out_com[bi, si, 0] = xc / n
+    out_com[bi, si, 1] = yc / n
+    return OK, th

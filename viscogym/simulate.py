@@ -1,0 +1,145 @@
+"""Run a scene: a batch of flagella stepped beat by beat by one of the integrators.
+
+Positions in L, time in tau. A swimmer that tears (bond strain) or produces non-finite numbers
+raises :class:`SimulationDiverged` naming the beat and the reason; nothing returns NaN.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .params import Physics
+from .recording import OK, STATUS_REASONS, STRAIN_LIMIT
+from .scene import Scene, SceneError
+from .verlet import verlet_advance
+
+
+class SimulationDiverged(RuntimeError):
+    """The integration failed; ``beat`` and ``reason`` say when and why, ``swimmers`` which ones."""
+
+    def __init__(self, beat: float, reason: str, swimmers):
+        self.beat, self.reason, self.swimmers = beat, reason, list(swimmers)
+        super().__init__(f"simulation diverged in beat {beat:.0f} (swimmers {self.swimmers}): {reason}")
+
+
+def straight_rod(n: int, b: float, theta: float, x: float, y: float) -> np.ndarray:
+    """A straight chain with polarity angle theta (bead 0 ahead) and centre of mass (x, y)."""
+    offs = ((n - 1) / 2.0 - np.arange(n)) * b
+    return np.stack([x + offs * math.cos(theta), y + offs * math.sin(theta)], axis=-1)
+
+
+@dataclass
+class Samples:
+    """Samples_per_beat records per beat: times (S,), unwrapped polarity angle (B, S), com (B, S, 2)."""
+    t: np.ndarray
+    theta: np.ndarray
+    com: np.ndarray
+    samples_per_beat: int
+
+
+@dataclass
+class Swimmers:
+    """The state of a batch of B flagella of one scene, and the integrator that steps it."""
+    scene: Scene
+    batch: int = 1
+    phys: Physics = field(init=False)
+    steps_per_beat: int = field(init=False)
+
+    def __post_init__(self):
+        self.phys = Physics.from_scene(self.scene)
+        self.integrator = self.scene.integrator.kind
+        self.steps_per_beat = self._choose_steps_per_beat(self.scene.integrator.steps_per_beat)
+        self.fpar = self.phys.field_array()
+        ini = self.scene.initial
+        self.reset(np.full(self.batch, ini.theta), np.tile([ini.x, ini.y], (self.batch, 1)))
+
+    # -- set-up -------------------------------------------------------------------------------
+    def _choose_steps_per_beat(self, requested: int | None) -> int:
+        if self.integrator == "verlet":
+            bound = self.phys.verlet_dt_bound()
+            minimum = math.ceil(1.0 / bound)
+            if requested is None:
+                return 2 * minimum
+            if requested < minimum:
+                raise SceneError(
+                    f"integrator.steps_per_beat = {requested}: the verlet step dt = {1 / requested:.3g} tau "
+                    f"exceeds the stability bound sqrt(m / (4k + 16 kappa/b^3)) = {bound:.3g} tau of this "
+                    f"flagellum (k = {self.phys.k:.4g}, m = {self.phys.mass:.3g}); allowed: >= {minimum}")
+            return requested
+        raise SceneError(f"integrator.kind = {self.integrator!r}: not available (allowed: 'verlet')")
+
+    def reset(self, theta, xy, which=None):
+        """Straight rods at angles theta (B,) and centres xy (B, 2), at t = 0; ``which`` a mask or indices."""
+        p = self.phys
+        rods = np.stack([straight_rod(p.n, p.b, th, x, y) for th, (x, y) in zip(np.atleast_1d(theta), np.atleast_2d(xy))])
+        if which is None:
+            self.pos = rods
+            self.vel = np.zeros_like(rods)
+            self.t = np.zeros(self.batch)
+            self.c0 = np.full(self.batch, p.c0)
+            self.theta = np.asarray(theta, dtype=float).copy()
+            self.status = np.zeros(self.batch, dtype=np.int64)
+        else:
+            self.pos[which] = rods
+            self.vel[which] = 0.0
+            self.t[which] = 0.0
+            self.theta[which] = np.asarray(theta, dtype=float)
+            self.status[which] = OK
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.steps_per_beat
+
+    # -- stepping -----------------------------------------------------------------------------
+    def _kernel(self, n_samples, steps_per_sample, out_theta, out_com):
+        p = self.phys
+        if self.integrator == "verlet":
+            verlet_advance(p.field_kind, self.pos, self.vel, self.t, self.c0, self.fpar, p.ac, p.omega,
+                           p.q, p.b, p.k, p.kappa, p.xi_perp, p.xi_par, p.mass, self.dt, n_samples,
+                           steps_per_sample, self.theta, out_theta, out_com, self.status)
+
+    def warm_up(self) -> float:
+        """Compile the kernel for this scene (on a throw-away copy); returns the seconds it took."""
+        t0 = time.perf_counter()
+        saved = (self.pos.copy(), self.vel.copy(), self.t.copy(), self.theta.copy(), self.status.copy())
+        self._kernel(1, 1, np.empty((self.batch, 1)), np.empty((self.batch, 1, 2)))
+        self.pos, self.vel, self.t, self.theta, self.status = saved
+        return time.perf_counter() - t0
+
+    def advance(self, beats: int, samples_per_beat: int = 32, raise_on_divergence: bool = True) -> Samples:
+        """Step ``beats`` beats; record samples_per_beat samples per beat (steps rounded up to a multiple)."""
+        sps = max(1, math.ceil(self.steps_per_beat / samples_per_beat))
+        self.steps_per_beat = sps * samples_per_beat
+        ns = beats * samples_per_beat
+        out_theta = np.full((self.batch, ns), np.nan)
+        out_com = np.full((self.batch, ns, 2), np.nan)
+        t_start = self.t.copy()
+        self._kernel(ns, sps, out_theta, out_com)
+        bad = np.flatnonzero(self.status != OK)
+        if bad.size and raise_on_divergence:
+            beat = float(np.max(self.t[bad]))
+            code = int(self.status[bad[0]])
+            reason = STATUS_REASONS[code]
+            if code != 1:
+                reason += f" ({STRAIN_LIMIT:.0%} of b)"
+            raise SimulationDiverged(math.floor(beat), reason, bad)
+        times = t_start[0] + (np.arange(ns) + 1) / samples_per_beat
+        return Samples(times, out_theta, out_com, samples_per_beat)
+
+    def shapes(self, samples: int = 32) -> np.ndarray:
+        """Bead positions at ``samples`` equally spaced times over the next beat, (samples, B, N, 2)."""
+        out = []
+        for _ in range(samples):
+            out.append(self.pos.copy())
+            self._advance_fraction(1.0 / samples)
+        return np.stack(out)
+
+    def _advance_fraction(self, fraction: float):
+        steps = max(1, round(self.steps_per_beat * fraction))
+        self._kernel(1, steps, np.empty((self.batch, 1)), np.empty((self.batch, 1, 2)))
+        if np.any(self.status != OK):
+            raise SimulationDiverged(math.floor(float(self.t.max())), "while recording shapes",
+                                     np.flatnonzero(self.status != OK))

@@ -1,0 +1,85 @@
+"""The paper's integrator: inertial beads, velocity-Verlet for the conservative forces and an
+exact anisotropic friction step (Strang splitting O(dt/2) B A B O(dt/2)), stable for any m/xi.
+
+The friction step rotates each bead velocity to its (t, n) frame and multiplies by
+exp(-eta xi dt / m): the conservative part stays symplectic, the dissipative part exact.
+Units: L, tau; masses in xi_perp L tau.
+"""
+import math
+
+import numpy as np
+from numba import literally, njit, prange
+
+from .fields import fill_viscosity
+from .forces import conservative_forces
+from .drag import unit_tangent
+from .recording import OK, record
+
+
+@njit(cache=True, inline="always")
+def _decay(a):
+    """exp(-a) for a >= 0; a short series where a is small (the usual case)."""
+    if a < 0.02:
+        return 1.0 - a * (1.0 - a * (0.5 - a * (1.0 / 6 - a * (1.0 / 24 - a * (1.0 / 120)))))
+    return math.exp(-a)
+
+
+@njit(cache=True, inline="always")
+def _friction_step(pos, vel, eta, xi_perp, xi_par, h_over_m):
+    for i in range(pos.shape[0]):
+        tx, ty = unit_tangent(pos, i)
+        vt = vel[i, 0] * tx + vel[i, 1] * ty
+        vn = -vel[i, 0] * ty + vel[i, 1] * tx
+        vt *= _decay(eta[i] * xi_par * h_over_m)
+        vn *= _decay(eta[i] * xi_perp * h_over_m)
+        vel[i, 0] = vt * tx - vn * ty
+        vel[i, 1] = vt * ty + vn * tx
+
+
+@njit(cache=True, parallel=True)
+def verlet_advance(kind, pos, vel, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par, mass,
+                   dt, n_samples, steps_per_sample, theta, out_theta, out_com, status):
+    """Advance every running swimmer by n_samples * steps_per_sample steps of dt, in place.
+
+    pos, vel (B, N, 2); t, c0, theta (B,); out_theta (B, n_samples); out_com (B, n_samples, 2);
+    status (B,) int: a swimmer whose status is not OK is left where it stopped.
+    """
+    literally(kind)
+    nb, n = pos.shape[0], pos.shape[1]
+    kb3 = kappa / b**3
+    hm = dt / mass
+    for bi in prange(nb):
+        if status[bi] != OK:
+            continue
+        p = pos[bi]
+        v = vel[bi]
+        f = np.empty((n, 2))
+        rot = np.empty((max(n - 2, 1), 2))
+        eta = np.empty(n)
+        tb = t[bi]
+        conservative_forces(p, tb, c0[bi], ac, omega, q, b, k, kb3, rot, f)
+        fill_viscosity(kind, fpar, p, eta)
+        _friction_step(p, v, eta, xi_perp, xi_par, 0.5 * hm)
+        step = 0
+        for si in range(n_samples):
+            for _ in range(steps_per_sample):
+                step += 1
+                for i in range(n):
+                    v[i, 0] += 0.5 * hm * f[i, 0]
+                    v[i, 1] += 0.5 * hm * f[i, 1]
+                    p[i, 0] += dt * v[i, 0]
+                    p[i, 1] += dt * v[i, 1]
+                conservative_forces(p, tb + step * dt, c0[bi], ac, omega, q, b, k, kb3, rot, f)
+                for i in range(n):
+                    v[i, 0] += 0.5 * hm * f[i, 0]
+                    v[i, 1] += 0.5 * hm * f[i, 1]
+                if kind != 0:
+                    fill_viscosity(kind, fpar, p, eta)
+                last = si == n_samples - 1 and step == n_samples * steps_per_sample
+                _friction_step(p, v, eta, xi_perp, xi_par, (0.5 if last else 1.0) * hm)
+            st, th = record(p, b, theta, out_theta, out_com, bi, si)
+            if st != OK:
+                status[bi] = st
+                break
+            theta[bi] = th
+        t[bi] = tb + step * dt
