@@ -1,14 +1,17 @@
 """What the integrators record while they step (numba): polarity angle, centre of mass, health.
 
-Status codes: 0 running, 1 non-finite position, 2 bond strain above the limit.
+Status codes: 0 running, 1 non-finite position, 2 bond strain above the limit,
+3 Newton failure of the implicit step.
 """
 import math
 
 from numba import njit
 
-OK, NON_FINITE, BOND_STRAIN = 0, 1, 2
+OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED = 0, 1, 2, 3
 STATUS_REASONS = {NON_FINITE: "non-finite bead position (NaN or inf)",
-                  BOND_STRAIN: "bond strain above the limit"}
+                  BOND_STRAIN: "bond strain above the limit",
+                  NEWTON_FAILED: "the implicit step's Newton iteration did not converge "
+                                 "(raise integrator.steps_per_beat)"}
 STRAIN_LIMIT = 0.25  # |l - b| / b beyond which the chain is considered torn
 
 

@@ -14,7 +14,10 @@ import numpy as np
 from .params import Physics
 from .recording import OK, STATUS_REASONS, STRAIN_LIMIT
 from .scene import Scene, SceneError
+from .implicit import implicit_advance
 from .verlet import verlet_advance
+
+IMPLICIT_DEFAULT_STEPS = 200
 
 
 class SimulationDiverged(RuntimeError):
@@ -69,7 +72,7 @@ class Swimmers:
                     f"exceeds the stability bound sqrt(m / (4k + 16 kappa/b^3)) = {bound:.3g} tau of this "
                     f"flagellum (k = {self.phys.k:.4g}, m = {self.phys.mass:.3g}); allowed: >= {minimum}")
             return requested
-        raise SceneError(f"integrator.kind = {self.integrator!r}: not available (allowed: 'verlet')")
+        return IMPLICIT_DEFAULT_STEPS if requested is None else requested
 
     def reset(self, theta, xy, which=None):
         """Straight rods at angles theta (B,) and centres xy (B, 2), at t = 0; ``which`` a mask or indices."""
@@ -82,6 +85,7 @@ class Swimmers:
             self.c0 = np.full(self.batch, p.c0)
             self.theta = np.asarray(theta, dtype=float).copy()
             self.status = np.zeros(self.batch, dtype=np.int64)
+            self.newton_iters = np.zeros(self.batch, dtype=np.int64)
         else:
             self.pos[which] = rods
             self.vel[which] = 0.0
@@ -100,6 +104,11 @@ class Swimmers:
             verlet_advance(p.field_kind, self.pos, self.vel, self.t, self.c0, self.fpar, p.ac, p.omega,
                            p.q, p.b, p.k, p.kappa, p.xi_perp, p.xi_par, p.mass, self.dt, n_samples,
                            steps_per_sample, self.theta, out_theta, out_com, self.status)
+        else:
+            implicit_advance(p.field_kind, self.pos, self.vel, self.t, self.c0, self.fpar, p.ac, p.omega,
+                             p.q, p.b, p.k, p.kappa, p.xi_perp, p.xi_par, self.dt, n_samples,
+                             steps_per_sample, self.theta, out_theta, out_com, self.status,
+                             self.newton_iters)
 
     def warm_up(self) -> float:
         """Compile the kernel for this scene (on a throw-away copy); returns the seconds it took."""
@@ -123,7 +132,7 @@ class Swimmers:
             beat = float(np.max(self.t[bad]))
             code = int(self.status[bad[0]])
             reason = STATUS_REASONS[code]
-            if code != 1:
+            if code == 2:
                 reason += f" ({STRAIN_LIMIT:.0%} of b)"
             raise SimulationDiverged(math.floor(beat), reason, bad)
         times = t_start[0] + (np.arange(ns) + 1) / samples_per_beat

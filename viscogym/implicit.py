@@ -1,0 +1,203 @@
+"""Implicit overdamped integrator: Xi(r) dr/dt = F(r, t), BDF2 in time, Newton-iterated.
+
+Each step solves  (3 / (2 dt)) Xi* (r - (4 r_n - r_{n-1}) / 3) = F(r, t_{n+1})  for r = r_{n+1},
+with the RFT friction Xi* evaluated at the extrapolated configuration 2 r_n - r_{n-1} (second
+order). Newton's Jacobian (3 / (2 dt)) Xi* + Hess U is banded: each bead couples to two
+neighbours on each side, so in the interleaved (x0, y0, x1, y1, ...) layout the half bandwidth
+is 5 and a step costs O(N). The bending energy is quadratic in r (its Hessian depends on t only);
+the bond Hessian is exact. BDF2 is L-stable, so the stiff bond modes are damped, not excited.
+
+State: ``pos`` r_n and ``vel`` (r_n - r_{n-1}) / dt, so a restart with vel = 0 starts from rest.
+Units: L, tau, xi_perp L.
+"""
+import math
+
+import numpy as np
+from numba import literally, njit, prange
+
+from .drag import unit_tangent
+from .fields import fill_viscosity
+from .forces import conservative_forces
+from .recording import NEWTON_FAILED, OK, record
+
+HALF_BAND = 5
+NEWTON_MAX_ITER = 12
+
+
+@njit(cache=True, inline="always")
+def _add_block(band, a, bb, m11, m12, m21, m22):
+    """band[2a:2a+2, 2bb:2bb+2] += [[m11, m12], [m21, m22]] in (row, col - row + HALF_BAND) storage."""
+    ra = 2 * a
+    cb = 2 * bb
+    band[ra, cb - ra + HALF_BAND] += m11
+    band[ra, cb + 1 - ra + HALF_BAND] += m12
+    band[ra + 1, cb - ra - 1 + HALF_BAND] += m21
+    band[ra + 1, cb - ra + HALF_BAND] += m22
+
+
+@njit(cache=True, inline="always")
+def _add_sym(band, a, bb, m11, m12, m21, m22):
+    """Add block (a, bb) and its transpose at (bb, a)."""
+    _add_block(band, a, bb, m11, m12, m21, m22)
+    _add_block(band, bb, a, m11, m21, m12, m22)
+
+
+@njit(cache=True)
+def assemble_jacobian(pos, rot, k, b, kb3, xi, c, band):
+    """band = c Xi + Hess(U_bond + U_bend); xi (N, 3) holds each bead's friction (xx, xy, yy)."""
+    n = pos.shape[0]
+    band[:, :] = 0.0
+    for i in range(n):
+        _add_block(band, i, i, c * xi[i, 0], c * xi[i, 1], c * xi[i, 1], c * xi[i, 2])
+    for i in range(n - 1):  # bonds: K = k [u u^T + (1 - b/l)(I - u u^T)]
+        dx = pos[i + 1, 0] - pos[i, 0]
+        dy = pos[i + 1, 1] - pos[i, 1]
+        ln = math.sqrt(dx * dx + dy * dy)
+        ux = dx / ln
+        uy = dy / ln
+        s = 1.0 - b / ln
+        kxx = k * (ux * ux + s * (1.0 - ux * ux))
+        kxy = k * (ux * uy * (1.0 - s))
+        kyy = k * (uy * uy + s * (1.0 - uy * uy))
+        _add_block(band, i, i, kxx, kxy, kxy, kyy)
+        _add_block(band, i + 1, i + 1, kxx, kxy, kxy, kyy)
+        _add_sym(band, i, i + 1, -kxx, -kxy, -kxy, -kyy)
+    for j in range(n - 2):  # bending: kb3 A_j^T A_j with A_j = [Q, -(I + Q), I]
+        cs = rot[j, 0]
+        sn = rot[j, 1]
+        _add_block(band, j, j, kb3, 0.0, 0.0, kb3)
+        _add_block(band, j + 2, j + 2, kb3, 0.0, 0.0, kb3)
+        d = kb3 * (2.0 + 2.0 * cs)
+        _add_block(band, j + 1, j + 1, d, 0.0, 0.0, d)
+        # (j, j+1): -(Q^T + I); Q = [[c, -s], [s, c]], Q^T = [[c, s], [-s, c]]
+        _add_sym(band, j, j + 1, -kb3 * (cs + 1.0), -kb3 * sn, kb3 * sn, -kb3 * (cs + 1.0))
+        # (j, j+2): Q^T
+        _add_sym(band, j, j + 2, kb3 * cs, kb3 * sn, -kb3 * sn, kb3 * cs)
+        # (j+1, j+2): -(I + Q^T)
+        _add_sym(band, j + 1, j + 2, -kb3 * (1.0 + cs), -kb3 * sn, kb3 * sn, -kb3 * (1.0 + cs))
+
+
+@njit(cache=True)
+def band_solve(band, rhs):
+    """Solve band x = rhs in place (Gaussian elimination without pivoting; band is destroyed).
+
+    The matrix is symmetric and dominated by c Xi + the bond stiffness along the bonds; no
+    pivoting is needed for the step sizes the scheme accepts (a zero pivot returns False).
+    """
+    m = rhs.shape[0]
+    p = HALF_BAND
+    for kk in range(m):
+        piv = band[kk, p]
+        if piv == 0.0 or not math.isfinite(piv):
+            return False
+        inv = 1.0 / piv
+        for r in range(kk + 1, min(kk + p + 1, m)):
+            fac = band[r, kk - r + p] * inv
+            if fac != 0.0:
+                for cc in range(kk + 1, min(kk + p + 1, m)):
+                    band[r, cc - r + p] -= fac * band[kk, cc - kk + p]
+                rhs[r] -= fac * rhs[kk]
+    for kk in range(m - 1, -1, -1):
+        acc = rhs[kk]
+        for cc in range(kk + 1, min(kk + p + 1, m)):
+            acc -= band[kk, cc - kk + p] * rhs[cc]
+        rhs[kk] = acc / band[kk, p]
+    return True
+
+
+@njit(cache=True)
+def friction_blocks(pos, eta, xi_perp, xi_par, xi):
+    """xi[i] = (xx, xy, yy) of eta_i (xi_perp I + (xi_par - xi_perp) t t^T)."""
+    for i in range(pos.shape[0]):
+        tx, ty = unit_tangent(pos, i)
+        d = xi_par - xi_perp
+        xi[i, 0] = eta[i] * (xi_perp + d * tx * tx)
+        xi[i, 1] = eta[i] * (d * tx * ty)
+        xi[i, 2] = eta[i] * (xi_perp + d * ty * ty)
+
+
+@njit(cache=True)
+def bdf2_step(kind, fpar, p, v, t_new, c0, ac, omega, q, b, k, kb3, xi_perp, xi_par, dt, tol,
+              work_pos, hist, band, rhs, f, rot, eta, xi):
+    """One BDF2 step of swimmer state (p = r_n, v = (r_n - r_{n-1})/dt) to t_new, in place.
+
+    Returns the Newton iterations used, or -1 if Newton failed (p and v are then unchanged).
+    """
+    n = p.shape[0]
+    c = 1.5 / dt
+    for i in range(n):  # extrapolated configuration and history term
+        for d in range(2):
+            work_pos[i, d] = p[i, d] + dt * v[i, d]
+            hist[i, d] = p[i, d] + dt * v[i, d] / 3.0   # (4 r_n - r_{n-1}) / 3
+    fill_viscosity(kind, fpar, work_pos, eta)
+    friction_blocks(work_pos, eta, xi_perp, xi_par, xi)
+    for it in range(NEWTON_MAX_ITER):
+        conservative_forces(work_pos, t_new, c0, ac, omega, q, b, k, kb3, rot, f)
+        for i in range(n):
+            ex = work_pos[i, 0] - hist[i, 0]
+            ey = work_pos[i, 1] - hist[i, 1]
+            rhs[2 * i] = f[i, 0] - c * (xi[i, 0] * ex + xi[i, 1] * ey)
+            rhs[2 * i + 1] = f[i, 1] - c * (xi[i, 1] * ex + xi[i, 2] * ey)
+        assemble_jacobian(work_pos, rot, k, b, kb3, xi, c, band)
+        if not band_solve(band, rhs):
+            return -1
+        dmax = 0.0
+        for i in range(n):
+            work_pos[i, 0] += rhs[2 * i]
+            work_pos[i, 1] += rhs[2 * i + 1]
+            dmax = max(dmax, abs(rhs[2 * i]), abs(rhs[2 * i + 1]))
+        if not math.isfinite(dmax):
+            return -1
+        if dmax < tol:
+            for i in range(n):
+                for d in range(2):
+                    v[i, d] = (work_pos[i, d] - p[i, d]) / dt
+                    p[i, d] = work_pos[i, d]
+            return it + 1
+    return -1
+
+
+@njit(cache=True, parallel=True)
+def implicit_advance(kind, pos, vel, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par,
+                     dt, n_samples, steps_per_sample, theta, out_theta, out_com, status, newton_iters):
+    """Advance every running swimmer by n_samples * steps_per_sample BDF2 steps of dt, in place.
+
+    Arrays as in verlet.verlet_advance; newton_iters (B,) accumulates the Newton iterations.
+    """
+    literally(kind)
+    nb, n = pos.shape[0], pos.shape[1]
+    kb3 = kappa / b**3
+    tol = 1e-9 * b
+    for bi in prange(nb):
+        if status[bi] != OK:
+            continue
+        p = pos[bi]
+        v = vel[bi]
+        work_pos = np.empty((n, 2))
+        hist = np.empty((n, 2))
+        band = np.empty((2 * n, 2 * HALF_BAND + 1))
+        rhs = np.empty(2 * n)
+        f = np.empty((n, 2))
+        rot = np.empty((max(n - 2, 1), 2))
+        eta = np.empty(n)
+        xi = np.empty((n, 3))
+        tb = t[bi]
+        step = 0
+        for si in range(n_samples):
+            for _ in range(steps_per_sample):
+                step += 1
+                its = bdf2_step(kind, fpar, p, v, tb + step * dt, c0[bi], ac, omega, q, b, k, kb3,
+                                xi_perp, xi_par, dt, tol, work_pos, hist, band, rhs, f, rot, eta, xi)
+                if its < 0:
+                    status[bi] = NEWTON_FAILED
+                    break
+                newton_iters[bi] += its
+            if status[bi] != OK:
+                step -= 1
+                break
+            st, th = record(p, b, theta, out_theta, out_com, bi, si)
+            if st != OK:
+                status[bi] = st
+                break
+            theta[bi] = th
+        t[bi] = tb + step * dt
