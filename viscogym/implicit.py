@@ -47,6 +47,8 @@ def assemble_jacobian(pos, rot, k, b, kb3, xi, c, band):
     """band = c Xi + Hess(U_bond + U_bend); xi (N, 3) holds each bead's friction (xx, xy, yy)."""
     n = pos.shape[0]
     band[:, :] = 0.0
+    for r in range(2 * n, band.shape[0]):
+        band[r, HALF_BAND] = 1.0
     for i in range(n):
         _add_block(band, i, i, c * xi[i, 0], c * xi[i, 1], c * xi[i, 1], c * xi[i, 2])
     for i in range(n - 1):  # bonds: K = k [u u^T + (1 - b/l)(I - u u^T)]
@@ -78,29 +80,38 @@ def assemble_jacobian(pos, rot, k, b, kb3, xi, c, band):
 
 
 @njit(cache=True)
-def band_solve(band, rhs):
-    """Solve band x = rhs in place (Gaussian elimination without pivoting; band is destroyed).
+def band_storage(n):
+    """Band matrix and right-hand side for n beads, padded with HALF_BAND identity rows so that
+    every elimination loop has the fixed trip count HALF_BAND (the compiler unrolls it)."""
+    m = 2 * n
+    band = np.zeros((m + HALF_BAND, 2 * HALF_BAND + 1))
+    rhs = np.zeros(m + HALF_BAND)
+    return band, rhs
 
-    The matrix is symmetric and dominated by c Xi + the bond stiffness along the bonds; no
-    pivoting is needed for the step sizes the scheme accepts (a zero pivot returns False).
+
+@njit(cache=True)
+def band_solve(band, rhs, m):
+    """Solve the leading m x m block of band x = rhs in place (no pivoting; band is destroyed).
+
+    Rows m .. m + HALF_BAND - 1 are identity padding (see band_storage). The matrix is symmetric
+    and dominated by c Xi plus the bond stiffness along the bonds; a zero or non-finite pivot
+    returns False.
     """
-    m = rhs.shape[0]
     p = HALF_BAND
     for kk in range(m):
         piv = band[kk, p]
         if piv == 0.0 or not math.isfinite(piv):
             return False
         inv = 1.0 / piv
-        for r in range(kk + 1, min(kk + p + 1, m)):
-            fac = band[r, kk - r + p] * inv
-            if fac != 0.0:
-                for cc in range(kk + 1, min(kk + p + 1, m)):
-                    band[r, cc - r + p] -= fac * band[kk, cc - kk + p]
-                rhs[r] -= fac * rhs[kk]
+        for r in range(1, p + 1):
+            fac = band[kk + r, p - r] * inv
+            for cc in range(1, p + 1):
+                band[kk + r, p - r + cc] -= fac * band[kk, p + cc]
+            rhs[kk + r] -= fac * rhs[kk]
     for kk in range(m - 1, -1, -1):
         acc = rhs[kk]
-        for cc in range(kk + 1, min(kk + p + 1, m)):
-            acc -= band[kk, cc - kk + p] * rhs[cc]
+        for cc in range(1, p + 1):
+            acc -= band[kk, p + cc] * rhs[kk + cc]
         rhs[kk] = acc / band[kk, p]
     return True
 
@@ -139,7 +150,7 @@ def bdf2_step(kind, fpar, p, v, t_new, c0, ac, omega, q, b, k, kb3, xi_perp, xi_
             rhs[2 * i] = f[i, 0] - c * (xi[i, 0] * ex + xi[i, 1] * ey)
             rhs[2 * i + 1] = f[i, 1] - c * (xi[i, 1] * ex + xi[i, 2] * ey)
         assemble_jacobian(work_pos, rot, k, b, kb3, xi, c, band)
-        if not band_solve(band, rhs):
+        if not band_solve(band, rhs, 2 * n):
             return -1
         dmax = 0.0
         for i in range(n):
@@ -157,47 +168,53 @@ def bdf2_step(kind, fpar, p, v, t_new, c0, ac, omega, q, b, k, kb3, xi_perp, xi_
     return -1
 
 
+@njit(cache=True)
+def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par, dt,
+                     n_samples, steps_per_sample, theta, out_theta, out_com, status, newton_iters):
+    """One swimmer's share of implicit_advance (serial: keeps parallel lowering out of the hot loop)."""
+    literally(kind)
+    n = p.shape[0]
+    kb3 = kappa / b**3
+    tol = 1e-9 * b
+    work_pos = np.empty((n, 2))
+    hist = np.empty((n, 2))
+    band, rhs = band_storage(n)
+    f = np.empty((n, 2))
+    rot = np.empty((max(n - 2, 1), 2))
+    eta = np.empty(n)
+    xi = np.empty((n, 3))
+    tb = t[bi]
+    step = 0
+    for si in range(n_samples):
+        for _ in range(steps_per_sample):
+            its = bdf2_step(kind, fpar, p, v, tb + (step + 1) * dt, c0[bi], ac, omega, q, b, k, kb3,
+                            xi_perp, xi_par, dt, tol, work_pos, hist, band, rhs, f, rot, eta, xi)
+            if its < 0:
+                status[bi] = NEWTON_FAILED
+                break
+            step += 1
+            newton_iters[bi] += its
+        if status[bi] != OK:
+            break
+        st, th = record(p, b, theta, out_theta, out_com, bi, si)
+        if st != OK:
+            status[bi] = st
+            break
+        theta[bi] = th
+    t[bi] = tb + step * dt
+
+
 @njit(cache=True, parallel=True)
 def implicit_advance(kind, pos, vel, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par,
                      dt, n_samples, steps_per_sample, theta, out_theta, out_com, status, newton_iters):
     """Advance every running swimmer by n_samples * steps_per_sample BDF2 steps of dt, in place.
 
     Arrays as in verlet.verlet_advance; newton_iters (B,) accumulates the Newton iterations.
+    Parallel over the batch.
     """
     literally(kind)
-    nb, n = pos.shape[0], pos.shape[1]
-    kb3 = kappa / b**3
-    tol = 1e-9 * b
-    for bi in prange(nb):
-        if status[bi] != OK:
-            continue
-        p = pos[bi]
-        v = vel[bi]
-        work_pos = np.empty((n, 2))
-        hist = np.empty((n, 2))
-        band = np.empty((2 * n, 2 * HALF_BAND + 1))
-        rhs = np.empty(2 * n)
-        f = np.empty((n, 2))
-        rot = np.empty((max(n - 2, 1), 2))
-        eta = np.empty(n)
-        xi = np.empty((n, 3))
-        tb = t[bi]
-        step = 0
-        for si in range(n_samples):
-            for _ in range(steps_per_sample):
-                step += 1
-                its = bdf2_step(kind, fpar, p, v, tb + step * dt, c0[bi], ac, omega, q, b, k, kb3,
-                                xi_perp, xi_par, dt, tol, work_pos, hist, band, rhs, f, rot, eta, xi)
-                if its < 0:
-                    status[bi] = NEWTON_FAILED
-                    break
-                newton_iters[bi] += its
-            if status[bi] != OK:
-                step -= 1
-                break
-            st, th = record(p, b, theta, out_theta, out_com, bi, si)
-            if st != OK:
-                status[bi] = st
-                break
-            theta[bi] = th
-        t[bi] = tb + step * dt
+    for bi in prange(pos.shape[0]):
+        if status[bi] == OK:
+            _advance_swimmer(kind, pos[bi], vel[bi], bi, t, c0, fpar[bi], ac, omega, q, b, k, kappa,
+                             xi_perp, xi_par, dt, n_samples, steps_per_sample, theta, out_theta,
+                             out_com, status, newton_iters)

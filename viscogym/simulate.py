@@ -55,7 +55,7 @@ class Swimmers:
         self.phys = Physics.from_scene(self.scene)
         self.integrator = self.scene.integrator.kind
         self.steps_per_beat = self._choose_steps_per_beat(self.scene.integrator.steps_per_beat)
-        self.fpar = self.phys.field_array()
+        self.fpar = np.tile(self.phys.field_array(), (self.batch, 1))  # (B, 4), per swimmer
         ini = self.scene.initial
         self.reset(np.full(self.batch, ini.theta), np.tile([ini.x, ini.y], (self.batch, 1)))
 

@@ -36,50 +36,58 @@ def _friction_step(pos, vel, eta, xi_perp, xi_par, h_over_m):
         vel[i, 1] = vt * ty + vn * tx
 
 
+@njit(cache=True)
+def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par, mass,
+                     dt, n_samples, steps_per_sample, theta, out_theta, out_com, status):
+    """One swimmer's share of verlet_advance (serial: keeps parallel lowering out of the hot loop)."""
+    literally(kind)
+    n = p.shape[0]
+    kb3 = kappa / b**3
+    hm = dt / mass
+    f = np.empty((n, 2))
+    rot = np.empty((max(n - 2, 1), 2))
+    eta = np.empty(n)
+    tb = t[bi]
+    conservative_forces(p, tb, c0[bi], ac, omega, q, b, k, kb3, rot, f)
+    fill_viscosity(kind, fpar, p, eta)
+    _friction_step(p, v, eta, xi_perp, xi_par, 0.5 * hm)
+    step = 0
+    total = n_samples * steps_per_sample
+    for si in range(n_samples):
+        for _ in range(steps_per_sample):
+            step += 1
+            for i in range(n):
+                v[i, 0] += 0.5 * hm * f[i, 0]
+                v[i, 1] += 0.5 * hm * f[i, 1]
+                p[i, 0] += dt * v[i, 0]
+                p[i, 1] += dt * v[i, 1]
+            conservative_forces(p, tb + step * dt, c0[bi], ac, omega, q, b, k, kb3, rot, f)
+            for i in range(n):
+                v[i, 0] += 0.5 * hm * f[i, 0]
+                v[i, 1] += 0.5 * hm * f[i, 1]
+            if kind != 0:
+                fill_viscosity(kind, fpar, p, eta)
+            _friction_step(p, v, eta, xi_perp, xi_par, (0.5 if step == total else 1.0) * hm)
+        st, th = record(p, b, theta, out_theta, out_com, bi, si)
+        if st != OK:
+            status[bi] = st
+            break
+        theta[bi] = th
+    t[bi] = tb + step * dt
+
+
 @njit(cache=True, parallel=True)
 def verlet_advance(kind, pos, vel, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par, mass,
                    dt, n_samples, steps_per_sample, theta, out_theta, out_com, status):
     """Advance every running swimmer by n_samples * steps_per_sample steps of dt, in place.
 
     pos, vel (B, N, 2); t, c0, theta (B,); out_theta (B, n_samples); out_com (B, n_samples, 2);
-    status (B,) int: a swimmer whose status is not OK is left where it stopped.
+    fpar (B, 4) per-swimmer field parameters (fields.py);
+    status (B,) int: a swimmer whose status is not OK is left where it stopped. Parallel over B.
     """
     literally(kind)
-    nb, n = pos.shape[0], pos.shape[1]
-    kb3 = kappa / b**3
-    hm = dt / mass
-    for bi in prange(nb):
-        if status[bi] != OK:
-            continue
-        p = pos[bi]
-        v = vel[bi]
-        f = np.empty((n, 2))
-        rot = np.empty((max(n - 2, 1), 2))
-        eta = np.empty(n)
-        tb = t[bi]
-        conservative_forces(p, tb, c0[bi], ac, omega, q, b, k, kb3, rot, f)
-        fill_viscosity(kind, fpar, p, eta)
-        _friction_step(p, v, eta, xi_perp, xi_par, 0.5 * hm)
-        step = 0
-        for si in range(n_samples):
-            for _ in range(steps_per_sample):
-                step += 1
-                for i in range(n):
-                    v[i, 0] += 0.5 * hm * f[i, 0]
-                    v[i, 1] += 0.5 * hm * f[i, 1]
-                    p[i, 0] += dt * v[i, 0]
-                    p[i, 1] += dt * v[i, 1]
-                conservative_forces(p, tb + step * dt, c0[bi], ac, omega, q, b, k, kb3, rot, f)
-                for i in range(n):
-                    v[i, 0] += 0.5 * hm * f[i, 0]
-                    v[i, 1] += 0.5 * hm * f[i, 1]
-                if kind != 0:
-                    fill_viscosity(kind, fpar, p, eta)
-                last = si == n_samples - 1 and step == n_samples * steps_per_sample
-                _friction_step(p, v, eta, xi_perp, xi_par, (0.5 if last else 1.0) * hm)
-            st, th = record(p, b, theta, out_theta, out_com, bi, si)
-            if st != OK:
-                status[bi] = st
-                break
-            theta[bi] = th
-        t[bi] = tb + step * dt
+    for bi in prange(pos.shape[0]):
+        if status[bi] == OK:
+            _advance_swimmer(kind, pos[bi], vel[bi], bi, t, c0, fpar[bi], ac, omega, q, b, k, kappa,
+                             xi_perp, xi_par, mass, dt, n_samples, steps_per_sample, theta,
+                             out_theta, out_com, status)
