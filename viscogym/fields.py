@@ -4,8 +4,9 @@ kind 0 uniform: 1.
 kind 1 comoving (the paper): 1 + alpha (r - r_cm) . d, r_cm the instantaneous centre of mass.
 kind 2 linear: max(floor, 1 + alpha r . d).
 kind 3 exponential: exp(alpha r . d).
-``fpar`` = [alpha, dx, dy, floor]; positions in L. ``kind`` is a compile-time literal in the
-integrators, so the uniform field costs nothing.
+``fpar`` = [alpha, dx, dy, floor]; positions in L. The integrators skip the viscosity update
+entirely for the uniform field (a branch per step, measured by ``viscogym bench``). Specialising
+the kernels on ``kind`` with ``numba.literally`` was tried and made them 3x slower.
 """
 import numpy as np
 from numba import njit

@@ -13,7 +13,7 @@ Units: L, tau, xi_perp L.
 import math
 
 import numpy as np
-from numba import literally, njit, prange
+from numba import njit, prange
 
 from .drag import unit_tangent
 from .fields import fill_viscosity
@@ -21,7 +21,10 @@ from .forces import conservative_forces
 from .recording import NEWTON_FAILED, OK, record
 
 HALF_BAND = 5
-NEWTON_MAX_ITER = 12
+NEWTON_MAX_ITER = 20
+NEWTON_TOL = 1e-5          # Newton stops when no bead moves more than this (in b)
+CHORD_BELOW = 1e-3        # increments (in b) below which the Jacobian is not refactored
+CHORD_CONTRACTION = 0.25  # ... unless the last iteration shrank the increment less than this
 
 
 @njit(cache=True, inline="always")
@@ -90,13 +93,11 @@ def band_storage(n):
 
 
 @njit(cache=True)
-def band_solve(band, rhs, m):
-    """Solve the leading m x m block of band x = rhs in place (no pivoting; band is destroyed).
-
-    Rows m .. m + HALF_BAND - 1 are identity padding (see band_storage). The matrix is symmetric
-    and dominated by c Xi plus the bond stiffness along the bonds; a zero or non-finite pivot
-    returns False.
-    """
+def band_factor(band, m):
+    """LU-factor the leading m x m block in place (no pivoting; multipliers stored below the
+    diagonal). Rows m .. m + HALF_BAND - 1 are identity padding (see band_storage). The matrix is
+    symmetric and dominated by c Xi plus the bond stiffness along the bonds; a zero or non-finite
+    pivot returns False."""
     p = HALF_BAND
     for kk in range(m):
         piv = band[kk, p]
@@ -105,15 +106,25 @@ def band_solve(band, rhs, m):
         inv = 1.0 / piv
         for r in range(1, p + 1):
             fac = band[kk + r, p - r] * inv
+            band[kk + r, p - r] = fac
             for cc in range(1, p + 1):
                 band[kk + r, p - r + cc] -= fac * band[kk, p + cc]
-            rhs[kk + r] -= fac * rhs[kk]
+    return True
+
+
+@njit(cache=True)
+def band_lu_solve(band, rhs, m):
+    """Solve with the factors of band_factor, rhs overwritten by the solution."""
+    p = HALF_BAND
+    for kk in range(m):
+        x = rhs[kk]
+        for r in range(1, p + 1):
+            rhs[kk + r] -= band[kk + r, p - r] * x
     for kk in range(m - 1, -1, -1):
         acc = rhs[kk]
         for cc in range(1, p + 1):
             acc -= band[kk, p + cc] * rhs[kk + cc]
         rhs[kk] = acc / band[kk, p]
-    return True
 
 
 @njit(cache=True)
@@ -129,7 +140,7 @@ def friction_blocks(pos, eta, xi_perp, xi_par, xi):
 
 @njit(cache=True)
 def bdf2_step(kind, fpar, p, v, t_new, c0, ac, omega, q, b, k, kb3, xi_perp, xi_par, dt, tol,
-              work_pos, hist, band, rhs, f, rot, eta, xi):
+              work_pos, hist, band, rhs, f, rot, eta, xi, vprev):
     """One BDF2 step of swimmer state (p = r_n, v = (r_n - r_{n-1})/dt) to t_new, in place.
 
     Returns the Newton iterations used, or -1 if Newton failed (p and v are then unchanged).
@@ -142,6 +153,11 @@ def bdf2_step(kind, fpar, p, v, t_new, c0, ac, omega, q, b, k, kb3, xi_perp, xi_
             hist[i, d] = p[i, d] + dt * v[i, d] / 3.0   # (4 r_n - r_{n-1}) / 3
     fill_viscosity(kind, fpar, work_pos, eta)
     friction_blocks(work_pos, eta, xi_perp, xi_par, xi)
+    for i in range(n):  # quadratic predictor 3 r_n - 3 r_{n-1} + r_{n-2} for Newton's first guess
+        for d in range(2):
+            work_pos[i, d] += dt * (v[i, d] - vprev[i, d])
+    dmax = math.inf
+    dprev = math.inf
     for it in range(NEWTON_MAX_ITER):
         conservative_forces(work_pos, t_new, c0, ac, omega, q, b, k, kb3, rot, f)
         for i in range(n):
@@ -149,9 +165,16 @@ def bdf2_step(kind, fpar, p, v, t_new, c0, ac, omega, q, b, k, kb3, xi_perp, xi_
             ey = work_pos[i, 1] - hist[i, 1]
             rhs[2 * i] = f[i, 0] - c * (xi[i, 0] * ex + xi[i, 1] * ey)
             rhs[2 * i + 1] = f[i, 1] - c * (xi[i, 1] * ex + xi[i, 2] * ey)
-        assemble_jacobian(work_pos, rot, k, b, kb3, xi, c, band)
-        if not band_solve(band, rhs, 2 * n):
-            return -1
+        # Refactor while the increments are large or shrink slowly; otherwise a chord iteration
+        # reuses the last factors (the Jacobian barely changes once the correction is small).
+        if dmax > CHORD_BELOW * b or dmax > CHORD_CONTRACTION * dprev:
+            assemble_jacobian(work_pos, rot, k, b, kb3, xi, c, band)
+            if not band_factor(band, 2 * n):
+                return -1
+        band_lu_solve(band, rhs, 2 * n)
+        for r in range(2 * n, rhs.shape[0]):
+            rhs[r] = 0.0
+        dprev = dmax
         dmax = 0.0
         for i in range(n):
             work_pos[i, 0] += rhs[2 * i]
@@ -162,6 +185,7 @@ def bdf2_step(kind, fpar, p, v, t_new, c0, ac, omega, q, b, k, kb3, xi_perp, xi_
         if dmax < tol:
             for i in range(n):
                 for d in range(2):
+                    vprev[i, d] = v[i, d]
                     v[i, d] = (work_pos[i, d] - p[i, d]) / dt
                     p[i, d] = work_pos[i, d]
             return it + 1
@@ -172,10 +196,9 @@ def bdf2_step(kind, fpar, p, v, t_new, c0, ac, omega, q, b, k, kb3, xi_perp, xi_
 def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par, dt,
                      n_samples, steps_per_sample, theta, out_theta, out_com, status, newton_iters):
     """One swimmer's share of implicit_advance (serial: keeps parallel lowering out of the hot loop)."""
-    literally(kind)
     n = p.shape[0]
     kb3 = kappa / b**3
-    tol = 1e-9 * b
+    tol = NEWTON_TOL * b
     work_pos = np.empty((n, 2))
     hist = np.empty((n, 2))
     band, rhs = band_storage(n)
@@ -183,12 +206,13 @@ def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_
     rot = np.empty((max(n - 2, 1), 2))
     eta = np.empty(n)
     xi = np.empty((n, 3))
+    vprev = v.copy()
     tb = t[bi]
     step = 0
     for si in range(n_samples):
         for _ in range(steps_per_sample):
             its = bdf2_step(kind, fpar, p, v, tb + (step + 1) * dt, c0[bi], ac, omega, q, b, k, kb3,
-                            xi_perp, xi_par, dt, tol, work_pos, hist, band, rhs, f, rot, eta, xi)
+                            xi_perp, xi_par, dt, tol, work_pos, hist, band, rhs, f, rot, eta, xi, vprev)
             if its < 0:
                 status[bi] = NEWTON_FAILED
                 break
@@ -212,7 +236,6 @@ def implicit_advance(kind, pos, vel, t, c0, fpar, ac, omega, q, b, k, kappa, xi_
     Arrays as in verlet.verlet_advance; newton_iters (B,) accumulates the Newton iterations.
     Parallel over the batch.
     """
-    literally(kind)
     for bi in prange(pos.shape[0]):
         if status[bi] == OK:
             _advance_swimmer(kind, pos[bi], vel[bi], bi, t, c0, fpar[bi], ac, omega, q, b, k, kappa,

@@ -8,7 +8,7 @@ Units: L, tau; masses in xi_perp L tau.
 import math
 
 import numpy as np
-from numba import literally, njit, prange
+from numba import njit, prange
 
 from .fields import fill_viscosity
 from .forces import conservative_forces
@@ -40,7 +40,6 @@ def _friction_step(pos, vel, eta, xi_perp, xi_par, h_over_m):
 def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par, mass,
                      dt, n_samples, steps_per_sample, theta, out_theta, out_com, status):
     """One swimmer's share of verlet_advance (serial: keeps parallel lowering out of the hot loop)."""
-    literally(kind)
     n = p.shape[0]
     kb3 = kappa / b**3
     hm = dt / mass
@@ -85,7 +84,6 @@ def verlet_advance(kind, pos, vel, t, c0, fpar, ac, omega, q, b, k, kappa, xi_pe
     fpar (B, 4) per-swimmer field parameters (fields.py);
     status (B,) int: a swimmer whose status is not OK is left where it stopped. Parallel over B.
     """
-    literally(kind)
     for bi in prange(pos.shape[0]):
         if status[bi] == OK:
             _advance_swimmer(kind, pos[bi], vel[bi], bi, t, c0, fpar[bi], ac, omega, q, b, k, kappa,
