@@ -6,6 +6,7 @@ order). Newton's Jacobian (3 / (2 dt)) Xi* + Hess U is banded: each bead couples
 neighbours on each side, so in the interleaved (x0, y0, x1, y1, ...) layout the half bandwidth
 is 5 and a step costs O(N). The bending energy is quadratic in r (its Hessian depends on t only);
 the bond Hessian is exact. BDF2 is L-stable, so the stiff bond modes are damped, not excited.
+A step whose Newton iteration fails is retaken as backward-Euler substeps and counted.
 
 State: ``pos`` r_n and ``vel`` (r_n - r_{n-1}) / dt, so a restart with vel = 0 starts from rest.
 Units: L, tau, xi_perp L.
@@ -25,6 +26,7 @@ NEWTON_MAX_ITER = 20
 NEWTON_TOL = 1e-5          # Newton stops when no bead moves more than this (in b)
 CHORD_BELOW = 1e-3        # increments (in b) below which the Jacobian is not refactored
 CHORD_CONTRACTION = 0.25  # ... unless the last iteration shrank the increment less than this
+MAX_SUBSTEPS = 64         # most backward-Euler substeps a failed step is retaken with
 
 
 @njit(cache=True, inline="always")
@@ -139,62 +141,99 @@ def friction_blocks(pos, eta, xi_perp, xi_par, xi):
 
 
 @njit(cache=True)
-def bdf2_step(kind, fpar, p, v, t_new, c0, ac, omega, q, b, k, kb3, xi_perp, xi_par, dt, tol,
-              work_pos, hist, band, rhs, f, rot, eta, xi, vprev):
-    """One BDF2 step of swimmer state (p = r_n, v = (r_n - r_{n-1})/dt) to t_new, in place.
+def newton_solve(kind, fpar, r, hist, xi, c, t_new, c0, ac, omega, q, b, k, kb3, tol, band, rhs, f, rot):
+    """Solve c Xi (r - hist) = F(r, t_new) for r (in place, from the guess r); xi is held fixed.
 
-    Returns the Newton iterations used, or -1 if Newton failed (p and v are then unchanged).
+    Full Newton while the increment is large, chord iterations (reusing the factors) once it is
+    below CHORD_BELOW b and shrinking fast. Returns the iterations used, or -1 on failure.
     """
-    n = p.shape[0]
-    c = 1.5 / dt
-    for i in range(n):  # extrapolated configuration and history term
-        for d in range(2):
-            work_pos[i, d] = p[i, d] + dt * v[i, d]
-            hist[i, d] = p[i, d] + dt * v[i, d] / 3.0   # (4 r_n - r_{n-1}) / 3
-    fill_viscosity(kind, fpar, work_pos, eta)
-    friction_blocks(work_pos, eta, xi_perp, xi_par, xi)
-    for i in range(n):  # quadratic predictor 3 r_n - 3 r_{n-1} + r_{n-2} for Newton's first guess
-        for d in range(2):
-            work_pos[i, d] += dt * (v[i, d] - vprev[i, d])
+    n = r.shape[0]
     dmax = math.inf
     dprev = math.inf
     for it in range(NEWTON_MAX_ITER):
-        conservative_forces(work_pos, t_new, c0, ac, omega, q, b, k, kb3, rot, f)
+        conservative_forces(r, t_new, c0, ac, omega, q, b, k, kb3, rot, f)
         for i in range(n):
-            ex = work_pos[i, 0] - hist[i, 0]
-            ey = work_pos[i, 1] - hist[i, 1]
+            ex = r[i, 0] - hist[i, 0]
+            ey = r[i, 1] - hist[i, 1]
             rhs[2 * i] = f[i, 0] - c * (xi[i, 0] * ex + xi[i, 1] * ey)
             rhs[2 * i + 1] = f[i, 1] - c * (xi[i, 1] * ex + xi[i, 2] * ey)
-        # Refactor while the increments are large or shrink slowly; otherwise a chord iteration
-        # reuses the last factors (the Jacobian barely changes once the correction is small).
         if dmax > CHORD_BELOW * b or dmax > CHORD_CONTRACTION * dprev:
-            assemble_jacobian(work_pos, rot, k, b, kb3, xi, c, band)
+            assemble_jacobian(r, rot, k, b, kb3, xi, c, band)
             if not band_factor(band, 2 * n):
                 return -1
         band_lu_solve(band, rhs, 2 * n)
-        for r in range(2 * n, rhs.shape[0]):
-            rhs[r] = 0.0
+        for m in range(2 * n, rhs.shape[0]):
+            rhs[m] = 0.0
         dprev = dmax
         dmax = 0.0
         for i in range(n):
-            work_pos[i, 0] += rhs[2 * i]
-            work_pos[i, 1] += rhs[2 * i + 1]
+            r[i, 0] += rhs[2 * i]
+            r[i, 1] += rhs[2 * i + 1]
             dmax = max(dmax, abs(rhs[2 * i]), abs(rhs[2 * i + 1]))
         if not math.isfinite(dmax):
             return -1
         if dmax < tol:
-            for i in range(n):
-                for d in range(2):
-                    vprev[i, d] = v[i, d]
-                    v[i, d] = (work_pos[i, d] - p[i, d]) / dt
-                    p[i, d] = work_pos[i, d]
             return it + 1
     return -1
 
 
 @njit(cache=True)
+def bdf2_step(kind, fpar, p, v, vprev, t_new, c0, ac, omega, q, b, k, kb3, xi_perp, xi_par, dt, tol,
+              work_pos, hist, band, rhs, f, rot, eta, xi):
+    """One BDF2 step of swimmer state (p = r_n, v = (r_n - r_{n-1})/dt) to t_new, in place.
+
+    vprev = (r_{n-1} - r_{n-2})/dt gives Newton a quadratic first guess. If Newton fails, the
+    step is retaken as 2, 4, ... 64 backward-Euler substeps. Returns (iterations, substeps), or
+    iterations = -1 if even the substeps failed (p and v are then unchanged).
+    """
+    n = p.shape[0]
+    for i in range(n):  # friction at the extrapolated configuration; history term
+        for d in range(2):
+            work_pos[i, d] = p[i, d] + dt * v[i, d]
+            hist[i, d] = p[i, d] + dt * v[i, d] / 3.0   # (4 r_n - r_{n-1}) / 3
+    fill_viscosity(kind, fpar, work_pos, eta)
+    friction_blocks(work_pos, eta, xi_perp, xi_par, xi)
+    for i in range(n):  # quadratic predictor 3 r_n - 3 r_{n-1} + r_{n-2}
+        for d in range(2):
+            work_pos[i, d] += dt * (v[i, d] - vprev[i, d])
+    its = newton_solve(kind, fpar, work_pos, hist, xi, 1.5 / dt, t_new, c0, ac, omega, q, b, k, kb3,
+                       tol, band, rhs, f, rot)
+    subs = 0
+    m = 2
+    while its < 0 and m <= MAX_SUBSTEPS:   # fall back on backward-Euler substeps from r_n
+        its = 0
+        subs = m
+        for i in range(n):
+            for d in range(2):
+                work_pos[i, d] = p[i, d]
+        h = dt / m
+        for j in range(m):
+            for i in range(n):
+                for d in range(2):
+                    hist[i, d] = work_pos[i, d]
+            fill_viscosity(kind, fpar, work_pos, eta)
+            friction_blocks(work_pos, eta, xi_perp, xi_par, xi)
+            sub = newton_solve(kind, fpar, work_pos, hist, xi, 1.0 / h, t_new - dt + (j + 1) * h, c0,
+                               ac, omega, q, b, k, kb3, tol, band, rhs, f, rot)
+            if sub < 0:
+                its = -1
+                break
+            its += sub
+        m *= 2
+    if its < 0:
+        return -1, subs
+    for i in range(n):
+        for d in range(2):
+            vprev[i, d] = v[i, d]
+            v[i, d] = (work_pos[i, d] - p[i, d]) / dt
+            p[i, d] = work_pos[i, d]
+    return its, subs
+
+
+@njit(cache=True)
 def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par, dt,
-                     n_samples, steps_per_sample, theta, out_theta, out_com, status, newton_iters):
+                     n_samples, steps_per_sample, theta, out_theta, out_com, status, newton_iters,
+                     substeps):
     """One swimmer's share of implicit_advance (serial: keeps parallel lowering out of the hot loop)."""
     n = p.shape[0]
     kb3 = kappa / b**3
@@ -211,8 +250,10 @@ def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_
     step = 0
     for si in range(n_samples):
         for _ in range(steps_per_sample):
-            its = bdf2_step(kind, fpar, p, v, tb + (step + 1) * dt, c0[bi], ac, omega, q, b, k, kb3,
-                            xi_perp, xi_par, dt, tol, work_pos, hist, band, rhs, f, rot, eta, xi, vprev)
+            its, subs = bdf2_step(kind, fpar, p, v, vprev, tb + (step + 1) * dt, c0[bi], ac, omega, q,
+                                  b, k, kb3, xi_perp, xi_par, dt, tol, work_pos, hist, band, rhs, f,
+                                  rot, eta, xi)
+            substeps[bi] += subs
             if its < 0:
                 status[bi] = NEWTON_FAILED
                 break
@@ -230,14 +271,16 @@ def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_
 
 @njit(cache=True, parallel=True)
 def implicit_advance(kind, pos, vel, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par,
-                     dt, n_samples, steps_per_sample, theta, out_theta, out_com, status, newton_iters):
+                     dt, n_samples, steps_per_sample, theta, out_theta, out_com, status, newton_iters,
+                     substeps):
     """Advance every running swimmer by n_samples * steps_per_sample BDF2 steps of dt, in place.
 
-    Arrays as in verlet.verlet_advance; newton_iters (B,) accumulates the Newton iterations.
+    Arrays as in verlet.verlet_advance; newton_iters (B,) accumulates the Newton iterations,
+    substeps (B,) the backward-Euler substeps taken where a BDF2 step's Newton iteration failed.
     Parallel over the batch.
     """
     for bi in prange(pos.shape[0]):
         if status[bi] == OK:
             _advance_swimmer(kind, pos[bi], vel[bi], bi, t, c0, fpar[bi], ac, omega, q, b, k, kappa,
                              xi_perp, xi_par, dt, n_samples, steps_per_sample, theta, out_theta,
-                             out_com, status, newton_iters)
+                             out_com, status, newton_iters, substeps)

@@ -53,7 +53,8 @@ class ViscosityField(_Section):
 class Integrator(_Section):
     kind: Literal["verlet", "implicit"] = "implicit"
     steps_per_beat: int | None = Field(None, ge=1, le=10_000_000,
-                                       description="time steps per beat (None: the integrator's default)")
+                                       description="time steps per beat (None: the integrator's default); "
+                                                   "rounded up to a multiple of run.samples_per_beat")
 
 
 class Initial(_Section):

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,7 +18,11 @@ from .scene import Scene, SceneError
 from .implicit import implicit_advance
 from .verlet import verlet_advance
 
-IMPLICIT_DEFAULT_STEPS = 200
+IMPLICIT_DEFAULT_STEPS = 128  # Omega1 within 1 % of converged at N = 20..80 (viscogym bench)
+
+
+class SubdividedStepWarning(RuntimeWarning):
+    """The implicit integrator retook some steps as substeps (it says how many)."""
 
 
 class SimulationDiverged(RuntimeError):
@@ -54,7 +59,9 @@ class Swimmers:
     def __post_init__(self):
         self.phys = Physics.from_scene(self.scene)
         self.integrator = self.scene.integrator.kind
-        self.steps_per_beat = self._choose_steps_per_beat(self.scene.integrator.steps_per_beat)
+        spb = self.scene.run.samples_per_beat
+        # every recorded sample falls on a step: steps per beat are a multiple of the samples
+        self.steps_per_beat = spb * math.ceil(self._choose_steps_per_beat(self.scene.integrator.steps_per_beat) / spb)
         self.fpar = np.tile(self.phys.field_array(), (self.batch, 1))  # (B, 4), per swimmer
         ini = self.scene.initial
         self.reset(np.full(self.batch, ini.theta), np.tile([ini.x, ini.y], (self.batch, 1)))
@@ -86,6 +93,7 @@ class Swimmers:
             self.theta = np.asarray(theta, dtype=float).copy()
             self.status = np.zeros(self.batch, dtype=np.int64)
             self.newton_iters = np.zeros(self.batch, dtype=np.int64)
+            self.substeps = np.zeros(self.batch, dtype=np.int64)  # backward-Euler fallbacks (implicit)
         else:
             self.pos[which] = rods
             self.vel[which] = 0.0
@@ -108,7 +116,7 @@ class Swimmers:
             implicit_advance(p.field_kind, self.pos, self.vel, self.t, self.c0, self.fpar, p.ac, p.omega,
                              p.q, p.b, p.k, p.kappa, p.xi_perp, p.xi_par, self.dt, n_samples,
                              steps_per_sample, self.theta, out_theta, out_com, self.status,
-                             self.newton_iters)
+                             self.newton_iters, self.substeps)
 
     def warm_up(self) -> float:
         """Compile the kernel for this scene (on a throw-away copy); returns the seconds it took."""
@@ -118,15 +126,26 @@ class Swimmers:
         self.pos, self.vel, self.t, self.theta, self.status = saved
         return time.perf_counter() - t0
 
-    def advance(self, beats: int, samples_per_beat: int = 32, raise_on_divergence: bool = True) -> Samples:
-        """Step ``beats`` beats; record samples_per_beat samples per beat (steps rounded up to a multiple)."""
-        sps = max(1, math.ceil(self.steps_per_beat / samples_per_beat))
-        self.steps_per_beat = sps * samples_per_beat
+    def advance(self, beats: int, samples_per_beat: int | None = None,
+                raise_on_divergence: bool = True) -> Samples:
+        """Step ``beats`` beats, recording samples_per_beat samples per beat (default run.samples_per_beat;
+        it must divide steps_per_beat)."""
+        samples_per_beat = samples_per_beat or self.scene.run.samples_per_beat
+        sps, rem = divmod(self.steps_per_beat, samples_per_beat)
+        if rem or sps == 0:
+            raise ValueError(f"samples_per_beat = {samples_per_beat} must divide steps_per_beat = "
+                             f"{self.steps_per_beat}")
         ns = beats * samples_per_beat
         out_theta = np.full((self.batch, ns), np.nan)
         out_com = np.full((self.batch, ns, 2), np.nan)
         t_start = self.t.copy()
+        subs_before = int(self.substeps.sum())
         self._kernel(ns, sps, out_theta, out_com)
+        subs = int(self.substeps.sum()) - subs_before
+        if subs:
+            warnings.warn(f"implicit integrator: {subs} backward-Euler substeps taken where a step of "
+                          f"dt = {self.dt:.3g} tau did not converge; raise integrator.steps_per_beat "
+                          f"for accuracy", SubdividedStepWarning, stacklevel=2)
         bad = np.flatnonzero(self.status != OK)
         if bad.size and raise_on_divergence:
             beat = float(np.max(self.t[bad]))

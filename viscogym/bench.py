@@ -1,0 +1,211 @@
+"""``viscogym bench``: the integrators' speed-accuracy trade, measured in one run.
+
+Prints, for N in {20, 30, 50} and a sweep of steps per beat: Omega1 tau, its error against the
+converged value at that N, the speed error, beats per second on one core (compile time excluded
+and reported separately), and the observed order of convergence in dt. Then the discretisation
+error against N with the extrapolated N -> infinity value, the batch throughput on 1 and 2
+threads, and the headline ratio implicit (<= 1 % Omega1 error) / verlet (converged) in beats/s.
+
+Reference ("converged") value at each N: the implicit integrator at REFERENCE_STEPS steps per
+beat; its change from half that many steps is printed beside it. Both integrators are compared
+with the same overdamped reference; the verlet's remaining difference is its finite bead mass.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+
+import numba
+import numpy as np
+
+from .measure import measure_angles
+from .params import Physics
+from .scene import load_scene
+from .simulate import Swimmers
+from .tables import format_table
+
+SCENE = "paper-symmetric"
+BEATS, TRANSIENT = 10, 2
+REFERENCE_STEPS = 1536
+IMPLICIT_STEPS = (32, 64, 96, 128, 192, 256, 384)  # multiples of run.samples_per_beat
+VERLET_FACTORS = (1, 2)           # multiples of the verlet stability minimum
+SWEEP_N = (20, 30, 50)
+CONVERGENCE_N = (20, 30, 50, 80)
+BATCHES = (1, 16, 64)
+ACCURACY = 0.01                   # the headline's Omega1 error budget
+
+
+def _scene(n: int, kind: str, steps: int | None, **extra):
+    over = {"flagellum.beads": n, "integrator.kind": kind, "integrator.steps_per_beat": steps,
+            "run.beats": BEATS, "run.transient": TRANSIENT, **extra}
+    return load_scene(SCENE, over)
+
+
+TIMING_SECONDS = 0.3              # each throughput figure is timed over at least this long
+
+
+def beats_per_second(scene, batch: int = 1) -> float:
+    """Beats per second (all swimmers together) of a warmed-up batch, timed over >= TIMING_SECONDS."""
+    sw = Swimmers(scene, batch=batch)
+    sw.warm_up()
+    beats, wall = 0, 0.0
+    chunk = 1
+    while wall < TIMING_SECONDS:
+        t0 = time.perf_counter()
+        sw.advance(chunk)
+        wall += time.perf_counter() - t0
+        beats += chunk
+        chunk = min(2 * chunk, 64)
+    return beats * batch / wall
+
+
+def _run(n: int, kind: str, steps: int | None, timed: bool = True) -> dict:
+    scene = _scene(n, kind, steps)
+    row = measure_angles(scene, [scene.initial.theta])[0]
+    return {"N": n, "integrator": kind, "steps_per_beat": Swimmers(scene).steps_per_beat,
+            "omega1_tau": row["omega1_tau"], "speed": row["speed"],
+            "beats_per_s": beats_per_second(scene) if timed else None}
+
+
+def compile_times() -> dict:
+    """First-call seconds of each kernel in this process (numba compile, or cache load if warm)."""
+    out = {}
+    for kind in ("implicit", "verlet"):
+        t0 = time.perf_counter()
+        Swimmers(_scene(10, kind, None)).warm_up()
+        out[kind] = time.perf_counter() - t0
+    return out
+
+
+def verlet_minimum_steps(n: int) -> int:
+    return math.ceil(1.0 / Physics.from_scene(_scene(n, "verlet", None)).verlet_dt_bound())
+
+
+def sweep(ns=SWEEP_N, implicit_steps=IMPLICIT_STEPS, verlet_factors=VERLET_FACTORS, progress=print):
+    """Rows of the speed-accuracy table and the reference value at each N."""
+    rows, refs = [], {}
+    for n in ns:
+        ref = _run(n, "implicit", REFERENCE_STEPS, timed=False)
+        half = _run(n, "implicit", REFERENCE_STEPS // 2, timed=False)
+        refs[n] = {"omega1_tau": ref["omega1_tau"], "speed": ref["speed"],
+                   "change_from_half_steps": ref["omega1_tau"] / half["omega1_tau"] - 1.0}
+        runs = [_run(n, "implicit", s) for s in implicit_steps]
+        vmin = verlet_minimum_steps(n)
+        runs += [_run(n, "verlet", f * vmin, timed=(n < 50 or f == 1)) for f in verlet_factors]
+        for r in runs:
+            r["omega1_err"] = r["omega1_tau"] / ref["omega1_tau"] - 1.0
+            r["speed_err"] = r["speed"] / ref["speed"] - 1.0
+        imp = [r for r in runs if r["integrator"] == "implicit"]
+        for coarse, fine in zip(imp, imp[1:]):
+            ratio = coarse["omega1_err"] / fine["omega1_err"] if fine["omega1_err"] else math.nan
+            dt_ratio = fine["steps_per_beat"] / coarse["steps_per_beat"]
+            coarse["order"] = math.log(abs(ratio)) / math.log(dt_ratio) if ratio > 0 else None
+        rows += runs
+        progress(f"  N = {n}: done")
+    return rows, refs
+
+
+def n_convergence(ns=CONVERGENCE_N) -> dict:
+    """Converged Omega1 at each N and a Richardson extrapolation Omega1(h) = Omega_inf + C h^p, h = b."""
+    vals = {n: _run(n, "implicit", REFERENCE_STEPS, timed=False)["omega1_tau"] for n in ns}
+    (n1, w1), (n2, w2), (n3, w3) = list(vals.items())[-3:]
+    h1, h2, h3 = (1.0 / (n - 1) for n in (n1, n2, n3))
+    # solve w = W + C h^p through the three finest points (p by bisection on the ratio equation)
+    target = (w1 - w2) / (w2 - w3)
+    lo, hi = 0.1, 6.0
+    for _ in range(100):
+        p = 0.5 * (lo + hi)
+        val = (h1**p - h2**p) / (h2**p - h3**p)
+        lo, hi = (p, hi) if val < target else (lo, p)
+    c = (w2 - w3) / (h2**p - h3**p)
+    w_inf = w3 - c * h3**p
+    rows = [{"N": n, "omega1_tau": w, "rel_to_inf": w / w_inf - 1.0} for n, w in vals.items()]
+    return {"rows": rows, "omega1_inf": w_inf, "order_in_b": p}
+
+
+def batch_throughput(n: int = 30, steps: int | None = None, batches=BATCHES) -> list[dict]:
+    """Beats per second of B swimmers stepped in one call, on 1 and 2 threads."""
+    rows = []
+    for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+        numba.set_num_threads(threads)
+        for b in batches:
+            rate = beats_per_second(_scene(n, "implicit", steps), batch=b)
+            rows.append({"threads": threads, "B": b, "beats_per_s": rate, "per_core": rate / threads})
+    numba.set_num_threads(1)
+    base = {r["B"]: r["beats_per_s"] for r in rows if r["threads"] == 1}
+    for r in rows:
+        r["scaling"] = r["beats_per_s"] / base[r["B"]]
+    return rows
+
+
+def headline(rows: list[dict], ns=(30, 50)) -> list[dict]:
+    out = []
+    for n in ns:
+        imp = [r for r in rows if r["N"] == n and r["integrator"] == "implicit"
+               and abs(r["omega1_err"]) <= ACCURACY]
+        ver = [r for r in rows if r["N"] == n and r["integrator"] == "verlet" and r["beats_per_s"]]
+        if not imp or not ver:
+            continue
+        best = max(imp, key=lambda r: r["beats_per_s"])
+        conv = min(ver, key=lambda r: r["steps_per_beat"])   # verlet at its stability minimum, already converged in dt
+        out.append({"N": n, "implicit_steps": best["steps_per_beat"], "implicit_err": best["omega1_err"],
+                    "implicit_beats_per_s": best["beats_per_s"], "verlet_steps": conv["steps_per_beat"],
+                    "verlet_beats_per_s": conv["beats_per_s"],
+                    "ratio": best["beats_per_s"] / conv["beats_per_s"]})
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="viscogym bench", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
+    ap.add_argument("--quick", action="store_true", help="N = 20 and 30 only, fewer steps (a smoke run)")
+    args = ap.parse_args(argv)
+    quiet = (lambda *a, **k: None) if args.json else print
+    numba.set_num_threads(1)
+    comp = compile_times()
+    quiet(f"kernel first call (compile or cache load): implicit {comp['implicit']:.2f} s, "
+          f"verlet {comp['verlet']:.2f} s -- excluded from every figure below")
+    ns = (20, 30) if args.quick else SWEEP_N
+    rows, refs = sweep(ns, IMPLICIT_STEPS[:4] if args.quick else IMPLICIT_STEPS,
+                       (1,) if args.quick else VERLET_FACTORS, progress=quiet)
+    conv = n_convergence((20, 30, 50) if args.quick else CONVERGENCE_N)
+    batch = batch_throughput(batches=(1, 16) if args.quick else BATCHES)
+    head = headline(rows, ns=(30,) if args.quick else (30, 50))
+    result = {"compile_s": comp, "reference": {str(k): v for k, v in refs.items()}, "sweep": rows,
+              "n_convergence": conv, "batch": batch, "headline": head,
+              "settings": {"beats": BEATS, "transient": TRANSIENT, "reference_steps": REFERENCE_STEPS,
+                           "scene": SCENE, "threads_for_sweep": 1}}
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return 0
+    print()
+    print(format_table([{"N": n, **v} for n, v in refs.items()],
+                       [("N", "N", None), ("omega1_tau", "Omega1 tau (ref)", ".6f"),
+                        ("speed", "speed (ref)", ".6f"), ("change_from_half_steps", "change vs half steps", "+.2e")],
+                       f"Reference: implicit at {REFERENCE_STEPS} steps/beat, {BEATS} beats, fit after {TRANSIENT}"))
+    print()
+    print(format_table(rows, [("N", "N", None), ("integrator", "integrator", None),
+                              ("steps_per_beat", "steps/beat", None), ("omega1_tau", "Omega1 tau", ".6f"),
+                              ("omega1_err", "Omega1 err", "+.3%"), ("speed_err", "speed err", "+.3%"),
+                              ("order", "order", ".2f"), ("beats_per_s", "beats/s (1 core)", ".1f")],
+                       "Speed-accuracy sweep (one core; order = observed order in dt to the next row)"))
+    print()
+    print(format_table(conv["rows"], [("N", "N", None), ("omega1_tau", "Omega1 tau", ".6f"),
+                                      ("rel_to_inf", "vs N->inf", "+.2%")],
+                       f"Discretisation in N (converged dt): Omega1(N->inf) = {conv['omega1_inf']:.6f} "
+                       f"(Richardson, error ~ b^{conv['order_in_b']:.2f})"))
+    print()
+    print(format_table(batch, [("threads", "threads", None), ("B", "batch", None),
+                               ("beats_per_s", "beats/s", ".0f"), ("per_core", "beats/s/core", ".0f"),
+                               ("scaling", "vs 1 thread", ".2f")],
+                       "Batch throughput, implicit, N = 30, default steps/beat"))
+    print()
+    print(format_table(head, [("N", "N", None), ("implicit_steps", "implicit steps", None),
+                              ("implicit_err", "its Omega1 err", "+.2%"),
+                              ("implicit_beats_per_s", "implicit beats/s", ".1f"),
+                              ("verlet_steps", "verlet steps", None),
+                              ("verlet_beats_per_s", "verlet beats/s", ".3f"), ("ratio", "RATIO", ".0f")],
+                       f"Headline: implicit at <= {ACCURACY:.0%} Omega1 error vs verlet at its converged setting"))
+    return 0
