@@ -8,7 +8,8 @@ is 5 and a step costs O(N). The bending energy is quadratic in r (its Hessian de
 the bond Hessian is exact. BDF2 is L-stable, so the stiff bond modes are damped, not excited.
 A step whose Newton iteration fails is retaken as backward-Euler substeps and counted.
 
-State: ``pos`` r_n and ``vel`` (r_n - r_{n-1}) / dt, so a restart with vel = 0 starts from rest.
+State: ``pos`` r_n, ``vel`` (r_n - r_{n-1}) / dt and ``vel_prev`` (r_{n-1} - r_{n-2}) / dt (only
+Newton's first guess uses it), so a restart with both zero starts from rest.
 Units: L, tau, xi_perp L.
 """
 import math
@@ -231,8 +232,8 @@ def bdf2_step(kind, fpar, p, v, vprev, t_new, c0, ac, omega, q, b, k, kb3, xi_pe
 
 
 @njit(cache=True)
-def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par, dt,
-                     n_samples, steps_per_sample, theta, out_theta, out_com, status, newton_iters,
+def _advance_swimmer(kind, p, v, vprev, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par, dt,
+                     n_samples, steps_per_sample, theta, out_theta, out_com, max_strain, status, newton_iters,
                      substeps):
     """One swimmer's share of implicit_advance (serial: keeps parallel lowering out of the hot loop)."""
     n = p.shape[0]
@@ -245,7 +246,6 @@ def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_
     rot = np.empty((max(n - 2, 1), 2))
     eta = np.empty(n)
     xi = np.empty((n, 3))
-    vprev = v.copy()
     tb = t[bi]
     step = 0
     for si in range(n_samples):
@@ -261,7 +261,7 @@ def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_
             newton_iters[bi] += its
         if status[bi] != OK:
             break
-        st, th = record(p, b, theta, out_theta, out_com, bi, si)
+        st, th = record(p, b, theta, out_theta, out_com, max_strain, bi, si)
         if st != OK:
             status[bi] = st
             break
@@ -270,8 +270,8 @@ def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_
 
 
 @njit(cache=True, parallel=True)
-def implicit_advance(kind, pos, vel, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par,
-                     dt, n_samples, steps_per_sample, theta, out_theta, out_com, status, newton_iters,
+def implicit_advance(kind, pos, vel, vel_prev, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par,
+                     dt, n_samples, steps_per_sample, theta, out_theta, out_com, max_strain, status, newton_iters,
                      substeps):
     """Advance every running swimmer by n_samples * steps_per_sample BDF2 steps of dt, in place.
 
@@ -281,6 +281,6 @@ def implicit_advance(kind, pos, vel, t, c0, fpar, ac, omega, q, b, k, kappa, xi_
     """
     for bi in prange(pos.shape[0]):
         if status[bi] == OK:
-            _advance_swimmer(kind, pos[bi], vel[bi], bi, t, c0, fpar[bi], ac, omega, q, b, k, kappa,
+            _advance_swimmer(kind, pos[bi], vel[bi], vel_prev[bi], bi, t, c0, fpar[bi], ac, omega, q, b, k, kappa,
                              xi_perp, xi_par, dt, n_samples, steps_per_sample, theta, out_theta,
-                             out_com, status, newton_iters, substeps)
+                             out_com, max_strain, status, newton_iters, substeps)

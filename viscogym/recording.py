@@ -25,22 +25,24 @@ def polarity_angle(pos, theta_prev):
 
 @njit(cache=True)
 def chain_status(pos, b):
-    """OK, NON_FINITE or BOND_STRAIN for one flagellum."""
+    """(OK, NON_FINITE or BOND_STRAIN, largest |l - b| / b) for one flagellum."""
+    worst = 0.0
     for i in range(pos.shape[0] - 1):
         dx = pos[i + 1, 0] - pos[i, 0]
         dy = pos[i + 1, 1] - pos[i, 1]
         ln = math.sqrt(dx * dx + dy * dy)
         if not math.isfinite(ln):
-            return NON_FINITE
-        if abs(ln - b) > STRAIN_LIMIT * b:
-            return BOND_STRAIN
-    return OK
+            return NON_FINITE, math.inf
+        worst = max(worst, abs(ln - b) / b)
+    return (BOND_STRAIN if worst > STRAIN_LIMIT else OK), worst
 
 
 @njit(cache=True)
-def record(pos, b, theta, out_theta, out_com, bi, si):
-    """Store the sample si of swimmer bi; returns (status, unwrapped theta)."""
-    st = chain_status(pos, b)
+def record(pos, b, theta, out_theta, out_com, max_strain, bi, si):
+    """Store the sample si of swimmer bi and its running maximum bond strain;
+    returns (status, unwrapped theta)."""
+    st, worst = chain_status(pos, b)
+    max_strain[bi] = max(max_strain[bi], worst)
     if st != OK:
         return st, theta[bi]
     th = polarity_angle(pos, theta[bi])

@@ -37,7 +37,7 @@ class Flagellum(_Section):
 
 class ViscosityField(_Section):
     kind: Literal["uniform", "comoving", "linear", "exponential"] = "uniform"
-    alpha: float = Field(0.0, ge=-10.0, le=10.0, description="relative gradient L |grad eta| / eta0")
+    alpha: float = Field(0.0, ge=-100.0, le=100.0, description="relative gradient L |grad eta| / eta0")
     direction: float = Field(math.pi / 2, ge=-2 * math.pi, le=2 * math.pi,
                              description="gradient direction, radians from +x")
     floor: float = Field(0.05, gt=0.0, le=1.0, description="lowest eta / eta0 of the linear field")

@@ -88,18 +88,22 @@ class Swimmers:
         if which is None:
             self.pos = rods
             self.vel = np.zeros_like(rods)
+            self.vel_prev = np.zeros_like(rods)
             self.t = np.zeros(self.batch)
             self.c0 = np.full(self.batch, p.c0)
             self.theta = np.asarray(theta, dtype=float).copy()
             self.status = np.zeros(self.batch, dtype=np.int64)
             self.newton_iters = np.zeros(self.batch, dtype=np.int64)
             self.substeps = np.zeros(self.batch, dtype=np.int64)  # backward-Euler fallbacks (implicit)
+            self.max_strain = np.zeros(self.batch)  # largest |l - b| / b seen at any sample since reset
         else:
             self.pos[which] = rods
             self.vel[which] = 0.0
+            self.vel_prev[which] = 0.0
             self.t[which] = 0.0
             self.theta[which] = np.asarray(theta, dtype=float)
             self.status[which] = OK
+            self.max_strain[which] = 0.0
 
     @property
     def dt(self) -> float:
@@ -111,19 +115,21 @@ class Swimmers:
         if self.integrator == "verlet":
             verlet_advance(p.field_kind, self.pos, self.vel, self.t, self.c0, self.fpar, p.ac, p.omega,
                            p.q, p.b, p.k, p.kappa, p.xi_perp, p.xi_par, p.mass, self.dt, n_samples,
-                           steps_per_sample, self.theta, out_theta, out_com, self.status)
+                           steps_per_sample, self.theta, out_theta, out_com, self.max_strain, self.status)
         else:
-            implicit_advance(p.field_kind, self.pos, self.vel, self.t, self.c0, self.fpar, p.ac, p.omega,
+            implicit_advance(p.field_kind, self.pos, self.vel, self.vel_prev, self.t, self.c0, self.fpar, p.ac, p.omega,
                              p.q, p.b, p.k, p.kappa, p.xi_perp, p.xi_par, self.dt, n_samples,
-                             steps_per_sample, self.theta, out_theta, out_com, self.status,
+                             steps_per_sample, self.theta, out_theta, out_com, self.max_strain, self.status,
                              self.newton_iters, self.substeps)
 
     def warm_up(self) -> float:
         """Compile the kernel for this scene (on a throw-away copy); returns the seconds it took."""
         t0 = time.perf_counter()
-        saved = (self.pos.copy(), self.vel.copy(), self.t.copy(), self.theta.copy(), self.status.copy())
+        names = ("pos", "vel", "vel_prev", "t", "theta", "status", "max_strain", "newton_iters", "substeps")
+        saved = {name: getattr(self, name).copy() for name in names}
         self._kernel(1, 1, np.empty((self.batch, 1)), np.empty((self.batch, 1, 2)))
-        self.pos, self.vel, self.t, self.theta, self.status = saved
+        for name, value in saved.items():
+            setattr(self, name, value)
         return time.perf_counter() - t0
 
     def advance(self, beats: int, samples_per_beat: int | None = None,

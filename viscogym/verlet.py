@@ -38,7 +38,7 @@ def _friction_step(pos, vel, eta, xi_perp, xi_par, h_over_m):
 
 @njit(cache=True)
 def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par, mass,
-                     dt, n_samples, steps_per_sample, theta, out_theta, out_com, status):
+                     dt, n_samples, steps_per_sample, theta, out_theta, out_com, max_strain, status):
     """One swimmer's share of verlet_advance (serial: keeps parallel lowering out of the hot loop)."""
     n = p.shape[0]
     kb3 = kappa / b**3
@@ -67,7 +67,7 @@ def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_
             if kind != 0:
                 fill_viscosity(kind, fpar, p, eta)
             _friction_step(p, v, eta, xi_perp, xi_par, (0.5 if step == total else 1.0) * hm)
-        st, th = record(p, b, theta, out_theta, out_com, bi, si)
+        st, th = record(p, b, theta, out_theta, out_com, max_strain, bi, si)
         if st != OK:
             status[bi] = st
             break
@@ -77,7 +77,7 @@ def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_
 
 @njit(cache=True, parallel=True)
 def verlet_advance(kind, pos, vel, t, c0, fpar, ac, omega, q, b, k, kappa, xi_perp, xi_par, mass,
-                   dt, n_samples, steps_per_sample, theta, out_theta, out_com, status):
+                   dt, n_samples, steps_per_sample, theta, out_theta, out_com, max_strain, status):
     """Advance every running swimmer by n_samples * steps_per_sample steps of dt, in place.
 
     pos, vel (B, N, 2); t, c0, theta (B,); out_theta (B, n_samples); out_com (B, n_samples, 2);
@@ -88,4 +88,4 @@ def verlet_advance(kind, pos, vel, t, c0, fpar, ac, omega, q, b, k, kappa, xi_pe
         if status[bi] == OK:
             _advance_swimmer(kind, pos[bi], vel[bi], bi, t, c0, fpar[bi], ac, omega, q, b, k, kappa,
                              xi_perp, xi_par, mass, dt, n_samples, steps_per_sample, theta,
-                             out_theta, out_com, status)
+                             out_theta, out_com, max_strain, status)

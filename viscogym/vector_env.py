@@ -1,0 +1,125 @@
+"""Native Gymnasium vector environment: all swimmers of a batch in one compiled call per step.
+
+``gym.make_vec("Viscotaxis-v0", num_envs=64)`` returns :class:`ViscotaxisVectorEnv` (through the
+``vector_entry_point`` of the registration). Semantics are those of
+:class:`viscogym.env.ViscotaxisEnv`, per sub-environment, with gymnasium 1.x next-step autoreset.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from .env import (RENDER_FPS, Renderer, SwimmerBatch, _option_rows, action_space, build_scene,
+                  observation_space)
+from .scene import Scene
+
+
+class ViscotaxisVectorEnv(VectorEnv):
+    """``num_envs`` independent Viscotaxis episodes stepped in one ``Swimmers.advance`` call per step.
+
+    - Seeding: ``reset(seed=s)`` seeds sub-environment i with ``s + i`` (the convention of
+      gymnasium's SyncVectorEnv); a list seeds each one explicitly; ``None`` keeps the running
+      generators. Sub-environment i then reproduces ``gym.make(id).reset(seed=s + i)`` followed by
+      the same actions bit for bit, including later episodes (each sub-environment's generator
+      runs on across its autoresets as a single env's does across unseeded resets).
+    - Autoreset (``metadata["autoreset_mode"]`` = NEXT_STEP): the step after a sub-environment
+      terminated or truncated resets it instead of applying its action, and returns its reset
+      observation with reward 0 and terminated = truncated = False. The warm-up beat of that reset
+      (see :class:`~viscogym.env.ViscotaxisEnv`) runs in the same compiled call as the other
+      sub-environments' beats.
+    - ``reset(options=...)``: ``theta``, ``position`` and ``direction`` as for the single env,
+      each a scalar (all sub-environments) or one value per sub-environment; ``reset_mask``
+      (bool array) resets only those sub-environments.
+    - infos: gymnasium's vector layout, ``info[key]`` an array over sub-environments and
+      ``info["_" + key]`` its mask; ``reason`` is present only where a simulation failed.
+    - ``physics_seconds``: wall time spent in ``Swimmers.advance`` (for the Python overhead).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS,
+                "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 1, scene: str | Scene = "viscotaxis", render_mode: str | None = None,
+                 overrides=None, render_size: int = 400, max_episode_steps: int | None = None, **kwargs):
+        if num_envs < 1:
+            raise ValueError(f"num_envs = {num_envs}: must be >= 1")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode = {render_mode!r}: allowed {self.metadata['render_modes']} or None")
+        if max_episode_steps is not None:
+            kwargs.setdefault("max_beats", max_episode_steps)
+        self.scene = build_scene(scene, overrides, **kwargs)
+        self.num_envs = num_envs
+        self.render_mode = render_mode
+        self.single_action_space = action_space()
+        self.single_observation_space = observation_space()
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.batch = SwimmerBatch(self.scene, num_envs, keep_trails=render_mode is not None)
+        self._renderer = Renderer(render_size) if render_mode is not None else None
+        self._all = np.arange(num_envs)
+        self._autoreset = np.zeros(num_envs, dtype=bool)
+
+    @property
+    def physics_seconds(self) -> float:
+        return self.batch.physics_seconds
+
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed if isinstance(seed, int) else None)
+        n = self.num_envs
+        if seed is None:
+            seeds = [None] * n
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"{len(seeds)} seeds for num_envs = {n}")
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        if mask is None:
+            mask = np.ones(n, dtype=bool)
+        else:
+            mask = np.asarray(mask)
+            if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
+                raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},) with a True value")
+        idx = np.flatnonzero(mask)
+        rows = _option_rows(options, n)
+        batch = self.batch
+        for i in idx:
+            batch.seed(int(i), seeds[i])
+        batch.begin_reset(idx, [rows[i] for i in idx])
+        batch.finish_reset(idx, batch.advance(mask))
+        self._autoreset[idx] = False
+        return batch.obs.copy(), batch.infos()
+
+    def step(self, actions):
+        batch = self.batch
+        actions = np.asarray(actions, dtype=float).reshape(self.num_envs)
+        resetting = self._autoreset
+        stepping = ~resetting
+        step_idx = self._all[stepping]
+        reset_idx = self._all[resetting]
+        if reset_idx.size:
+            for i in reset_idx:
+                batch.seed(int(i), None)
+            batch.begin_reset(reset_idx, [{}] * reset_idx.size)
+        batch.set_actions(step_idx, actions[stepping])
+        samples = batch.advance()
+        rewards = np.zeros(self.num_envs)
+        terminated = np.zeros(self.num_envs, dtype=bool)
+        truncated = np.zeros(self.num_envs, dtype=bool)
+        if reset_idx.size:
+            batch.finish_reset(reset_idx, samples)
+        if step_idx.size:
+            rewards[stepping], terminated[stepping], truncated[stepping] = batch.finish_step(step_idx, samples)
+        self._autoreset = terminated | truncated
+        return batch.obs.copy(), rewards, terminated, truncated, batch.infos()
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        b = self.batch
+        return tuple(self._renderer.frame(b.kind, b.sw.fpar[i], b.sw.pos[i], b.trails[i])
+                     for i in range(self.num_envs))
