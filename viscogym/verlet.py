@@ -12,7 +12,6 @@ from numba import njit, prange
 
 from .fields import fill_viscosity
 from .forces import conservative_forces
-from .drag import unit_tangent
 from .recording import OK, record
 
 
@@ -25,15 +24,26 @@ def _decay(a):
 
 
 @njit(cache=True, inline="always")
-def _friction_step(pos, vel, eta, xi_perp, xi_par, h_over_m):
-    for i in range(pos.shape[0]):
-        tx, ty = unit_tangent(pos, i)
-        vt = vel[i, 0] * tx + vel[i, 1] * ty
-        vn = -vel[i, 0] * ty + vel[i, 1] * tx
-        vt *= _decay(eta[i] * xi_par * h_over_m)
-        vn *= _decay(eta[i] * xi_perp * h_over_m)
-        vel[i, 0] = vt * tx - vn * ty
-        vel[i, 1] = vt * ty + vn * tx
+def _decays(eta, xi_perp, xi_par, h_over_m, dec):
+    """dec[i] = (exp(-eta xi_par h/m), exp(-eta xi_perp h/m)) for a friction step of length h."""
+    for i in range(eta.shape[0]):
+        dec[i, 0] = _decay(eta[i] * xi_par * h_over_m)
+        dec[i, 1] = _decay(eta[i] * xi_perp * h_over_m)
+
+
+@njit(cache=True, inline="always")
+def _friction_step(pos, vel, dec):
+    """v <- d_n v + (d_t - d_n) (v.t) t with the decays ``dec``; (v.t) t = (v.T) T / |T|^2 for the
+    unnormalised tangent T = r_{i+1} - r_{i-1}, so no square root is needed."""
+    n = pos.shape[0]
+    for i in range(n):
+        lo = i - 1 if i > 0 else 0
+        hi = i + 1 if i < n - 1 else n - 1
+        tx = pos[hi, 0] - pos[lo, 0]
+        ty = pos[hi, 1] - pos[lo, 1]
+        proj = (dec[i, 0] - dec[i, 1]) * (vel[i, 0] * tx + vel[i, 1] * ty) / (tx * tx + ty * ty)
+        vel[i, 0] = dec[i, 1] * vel[i, 0] + proj * tx
+        vel[i, 1] = dec[i, 1] * vel[i, 1] + proj * ty
 
 
 @njit(cache=True)
@@ -49,7 +59,10 @@ def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_
     tb = t[bi]
     conservative_forces(p, tb, c0[bi], ac, omega, q, b, k, kb3, rot, f)
     fill_viscosity(kind, fpar, p, eta)
-    _friction_step(p, v, eta, xi_perp, xi_par, 0.5 * hm)
+    dec = np.empty((n, 2))
+    _decays(eta, xi_perp, xi_par, 0.5 * hm, dec)
+    _friction_step(p, v, dec)
+    _decays(eta, xi_perp, xi_par, hm, dec)  # a uniform field keeps these for the whole call
     step = 0
     total = n_samples * steps_per_sample
     for si in range(n_samples):
@@ -64,9 +77,11 @@ def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_
             for i in range(n):
                 v[i, 0] += 0.5 * hm * f[i, 0]
                 v[i, 1] += 0.5 * hm * f[i, 1]
-            if kind != 0:
+            last = step == total
+            if kind != 0 or last:
                 fill_viscosity(kind, fpar, p, eta)
-            _friction_step(p, v, eta, xi_perp, xi_par, (0.5 if step == total else 1.0) * hm)
+                _decays(eta, xi_perp, xi_par, (0.5 if last else 1.0) * hm, dec)
+            _friction_step(p, v, dec)
         st, th = record(p, b, theta, out_theta, out_com, max_strain, bi, si)
         if st != OK:
             status[bi] = st
