@@ -20,6 +20,8 @@ import time
 import numba
 import numpy as np
 
+from .forces import bend_rotations, conservative_forces
+from .implicit import assemble_jacobian, band_factor, band_lu_solve, band_storage, friction_blocks
 from .measure import measure_angles
 from .params import Physics
 from .scene import load_scene
@@ -140,6 +142,89 @@ def batch_throughput(n: int = 30, steps: int | None = None, batches=BATCHES) -> 
     return rows
 
 
+@numba.njit(cache=True)
+def _time_components(pos, t, c0, ac, omega, q, b, k, kb3, xi, c, reps):
+    """Run each piece of a Newton iteration ``reps`` times; returns nothing (timed from Python)."""
+    n = pos.shape[0]
+    rot = np.empty((n - 2, 2))
+    f = np.empty((n, 2))
+    band, rhs = band_storage(n)
+    acc = 0.0
+    for _ in range(reps):
+        acc += conservative_forces(pos, t, c0, ac, omega, q, b, k, kb3, rot, f)
+    return acc
+
+
+@numba.njit(cache=True)
+def _time_assembly(pos, rot, k, b, kb3, xi, c, reps):
+    n = pos.shape[0]
+    band, rhs = band_storage(n)
+    for _ in range(reps):
+        assemble_jacobian(pos, rot, k, b, kb3, xi, c, band)
+    return band[0, 0]
+
+
+@numba.njit(cache=True)
+def _time_factor(pos, rot, k, b, kb3, xi, c, reps):
+    n = pos.shape[0]
+    band, rhs = band_storage(n)
+    ok = True
+    for _ in range(reps):
+        assemble_jacobian(pos, rot, k, b, kb3, xi, c, band)
+        ok &= band_factor(band, 2 * n)
+    return ok
+
+
+@numba.njit(cache=True)
+def _time_solve(pos, rot, k, b, kb3, xi, c, reps):
+    n = pos.shape[0]
+    band, rhs = band_storage(n)
+    assemble_jacobian(pos, rot, k, b, kb3, xi, c, band)
+    band_factor(band, 2 * n)
+    for _ in range(reps):
+        rhs[: 2 * n] = 1.0
+        band_lu_solve(band, rhs, 2 * n)
+    return rhs[0]
+
+
+def profile(n: int = 30, steps: int | None = None) -> dict:
+    """Where a beat of the implicit integrator goes: microseconds per call of each piece of a
+    Newton iteration, the iterations and refactorisations per step, and the measured beat."""
+    scene = _scene(n, "implicit", steps)
+    sw = Swimmers(scene)
+    sw.warm_up()
+    sw.advance(2)
+    p = sw.phys
+    pos = sw.pos[0].copy()
+    kb3 = p.kappa / p.b**3
+    xi = np.empty((n, 3))
+    eta = np.ones(n)
+    friction_blocks(pos, eta, p.xi_perp, p.xi_par, xi)
+    rot = np.empty((n - 2, 2))
+    bend_rotations(n, 0.3, p.c0, p.ac, p.omega, p.q, p.b, rot)
+    c = 1.5 * sw.steps_per_beat
+    reps = 20000
+    timings = {}
+    for name, fn, args in (("forces", _time_components, (pos, 0.3, p.c0, p.ac, p.omega, p.q, p.b, p.k, kb3, xi, c)),
+                           ("assembly", _time_assembly, (pos, rot, p.k, p.b, kb3, xi, c)),
+                           ("assembly+factor", _time_factor, (pos, rot, p.k, p.b, kb3, xi, c)),
+                           ("triangular solves", _time_solve, (pos, rot, p.k, p.b, kb3, xi, c))):
+        fn(*args, 10)
+        t0 = time.perf_counter()
+        fn(*args, reps)
+        timings[name] = (time.perf_counter() - t0) / reps * 1e6
+    iters0 = int(sw.newton_iters[0])
+    t0 = time.perf_counter()
+    sw.advance(20)
+    beat_us = (time.perf_counter() - t0) / 20 * 1e6
+    iters = (int(sw.newton_iters[0]) - iters0) / (20 * sw.steps_per_beat)
+    full = timings["forces"] + timings["assembly+factor"] + timings["triangular solves"]
+    return {"N": n, "steps_per_beat": sw.steps_per_beat, "newton_per_step": iters,
+            "us_per_call": timings, "us_per_full_newton_iteration": full,
+            "us_per_beat_measured": beat_us, "beats_per_s": 1e6 / beat_us,
+            "us_per_beat_if_all_full_newton": full * iters * sw.steps_per_beat}
+
+
 def headline(rows: list[dict], ns=(30, 50)) -> list[dict]:
     out = []
     for n in ns:
@@ -173,7 +258,8 @@ def main(argv: list[str] | None = None) -> int:
     conv = n_convergence((20, 30, 50) if args.quick else CONVERGENCE_N)
     batch = batch_throughput(batches=(1, 16) if args.quick else BATCHES)
     head = headline(rows, ns=(30,) if args.quick else (30, 50))
-    result = {"compile_s": comp, "reference": {str(k): v for k, v in refs.items()}, "sweep": rows,
+    prof = profile(30, head[0]["implicit_steps"] if head else None)
+    result = {"profile": prof, "compile_s": comp, "reference": {str(k): v for k, v in refs.items()}, "sweep": rows,
               "n_convergence": conv, "batch": batch, "headline": head,
               "settings": {"beats": BEATS, "transient": TRANSIENT, "reference_steps": REFERENCE_STEPS,
                            "scene": SCENE, "threads_for_sweep": 1}}
@@ -208,4 +294,13 @@ def main(argv: list[str] | None = None) -> int:
                               ("verlet_steps", "verlet steps", None),
                               ("verlet_beats_per_s", "verlet beats/s", ".3f"), ("ratio", "RATIO", ".0f")],
                        f"Headline: implicit at <= {ACCURACY:.0%} Omega1 error vs verlet at its converged setting"))
+    print()
+    u = prof["us_per_call"]
+    print(f"Profile, implicit, N = {prof['N']}, {prof['steps_per_beat']} steps/beat: "
+          f"{prof['newton_per_step']:.2f} Newton iterations per step; microseconds per call: "
+          f"forces {u['forces']:.2f}, Jacobian assembly {u['assembly']:.2f}, assembly + banded LU "
+          f"{u['assembly+factor']:.2f}, triangular solves {u['triangular solves']:.2f}. A full Newton "
+          f"iteration costs {prof['us_per_full_newton_iteration']:.2f} us, so a beat would cost "
+          f"{prof['us_per_beat_if_all_full_newton']:.0f} us without chord iterations; measured "
+          f"{prof['us_per_beat_measured']:.0f} us per beat = {prof['beats_per_s']:.0f} beats/s.")
     return 0
