@@ -64,17 +64,22 @@ def test_jacobian_is_minus_force_derivative():
 
 
 def test_band_solver_matches_dense_solve():
+    """The symmetric banded factorisation (the Jacobian is symmetric) against numpy's dense solve,
+    on an indefinite matrix as the Jacobian can be (compressed bonds)."""
     rng = np.random.default_rng(7)
     n = 12
     m = 2 * n
+    dense = np.zeros((m, m))
+    for r in range(m):
+        for c in range(r, min(m, r + HALF_BAND + 1)):
+            dense[r, c] = dense[c, r] = rng.standard_normal()
+    dense += np.diag(np.where(np.arange(m) % 3 == 0, -20.0, 20.0))
     band, rhs = band_storage(n)
-    band[:m] = rng.standard_normal((m, 2 * HALF_BAND + 1))
-    band[:m, HALF_BAND] += 20.0
-    for r in range(m):  # entries outside the matrix must be zero
-        for off in range(-HALF_BAND, HALF_BAND + 1):
-            if not 0 <= r + off < m:
-                band[r, off + HALF_BAND] = 0.0
+    for r in range(m):
+        for c in range(max(0, r - HALF_BAND), min(m, r + HALF_BAND + 1)):
+            band[r, c - r + HALF_BAND] = dense[r, c]
     a = _dense(band, m)
+    assert np.array_equal(a, dense)
     x = rng.standard_normal(m)
     rhs[:m] = a @ x
     assert band_factor(band, m)

@@ -97,10 +97,13 @@ def band_storage(n):
 
 @njit(cache=True)
 def band_factor(band, m):
-    """LU-factor the leading m x m block in place (no pivoting; multipliers stored below the
-    diagonal). Rows m .. m + HALF_BAND - 1 are identity padding (see band_storage). The matrix is
-    symmetric and dominated by c Xi plus the bond stiffness along the bonds; a zero or non-finite
-    pivot returns False."""
+    """LU-factor the leading m x m block of a SYMMETRIC band matrix in place, no pivoting.
+
+    Symmetry gives U = D L^T, so only the upper band is eliminated (HALF_BAND (HALF_BAND + 1) / 2
+    updates per row instead of HALF_BAND^2) and the multipliers L are stored below the diagonal;
+    the assembled lower band is never read. Rows m .. m + HALF_BAND - 1 are identity padding (see
+    band_storage). The matrix is dominated by c Xi plus the bond stiffness along the bonds; a zero
+    or non-finite pivot returns False."""
     p = HALF_BAND
     for kk in range(m):
         piv = band[kk, p]
@@ -108,9 +111,9 @@ def band_factor(band, m):
             return False
         inv = 1.0 / piv
         for r in range(1, p + 1):
-            fac = band[kk + r, p - r] * inv
+            fac = band[kk, p + r] * inv
             band[kk + r, p - r] = fac
-            for cc in range(1, p + 1):
+            for cc in range(r, p + 1):
                 band[kk + r, p - r + cc] -= fac * band[kk, p + cc]
     return True
 
