@@ -6,7 +6,8 @@ order). Newton's Jacobian (3 / (2 dt)) Xi* + Hess U is banded: each bead couples
 neighbours on each side, so in the interleaved (x0, y0, x1, y1, ...) layout the half bandwidth
 is 5 and a step costs O(N). The bending energy is quadratic in r (its Hessian depends on t only);
 the bond Hessian is exact. BDF2 is L-stable, so the stiff bond modes are damped, not excited.
-A step whose Newton iteration fails is retaken as backward-Euler substeps and counted.
+A step whose Newton iteration fails, or converges to a spurious root with a bond strained beyond
+1 % (the geometric nonlinearity of stiff bonds), is retaken as backward-Euler substeps and counted.
 
 State: ``pos`` r_n, ``vel`` (r_n - r_{n-1}) / dt and ``vel_prev`` (r_{n-1} - r_{n-2}) / dt (only
 Newton's first guess uses it), so a restart with both zero starts from rest.
@@ -28,6 +29,7 @@ NEWTON_TOL = 1e-5          # Newton stops when no bead moves more than this (in 
 CHORD_BELOW = 1e-3        # increments (in b) below which the Jacobian is not refactored
 CHORD_CONTRACTION = 0.25  # ... unless the last iteration shrank the increment less than this
 MAX_SUBSTEPS = 64         # most backward-Euler substeps a failed step is retaken with
+ACCEPT_STRAIN = 0.01      # a Newton answer with a bond strained more than this is rejected
 
 
 @njit(cache=True, inline="always")
@@ -181,13 +183,29 @@ def newton_solve(kind, fpar, r, hist, xi, c, t_new, c0, ac, omega, q, b, k, kb3,
     return -1
 
 
+@njit(cache=True, inline="always")
+def _accept(its, r, b):
+    """Newton's answer is accepted only if it converged and no bond is strained beyond
+    ACCEPT_STRAIN: a large step can converge to a spurious, stretched root (the geometric
+    nonlinearity of stiff bonds), which must be retaken with substeps instead."""
+    if its < 0:
+        return False
+    for i in range(r.shape[0] - 1):
+        dx = r[i + 1, 0] - r[i, 0]
+        dy = r[i + 1, 1] - r[i, 1]
+        if abs(math.sqrt(dx * dx + dy * dy) - b) > ACCEPT_STRAIN * b:
+            return False
+    return True
+
+
 @njit(cache=True)
 def bdf2_step(kind, fpar, p, v, vprev, t_new, c0, ac, omega, q, b, k, kb3, xi_perp, xi_par, dt, tol,
               work_pos, hist, band, rhs, f, rot, eta, xi):
     """One BDF2 step of swimmer state (p = r_n, v = (r_n - r_{n-1})/dt) to t_new, in place.
 
     vprev = (r_{n-1} - r_{n-2})/dt gives Newton a quadratic first guess. If Newton fails, the
-    step is retaken as 2, 4, ... 64 backward-Euler substeps. Returns (iterations, substeps), or
+    step is retaken as 2, 4, ... 64 backward-Euler substeps; so is a step whose answer has a bond
+    strained beyond ACCEPT_STRAIN (a spurious root). Returns (iterations, substeps), or
     iterations = -1 if even the substeps failed (p and v are then unchanged).
     """
     n = p.shape[0]
@@ -202,6 +220,8 @@ def bdf2_step(kind, fpar, p, v, vprev, t_new, c0, ac, omega, q, b, k, kb3, xi_pe
             work_pos[i, d] += dt * (v[i, d] - vprev[i, d])
     its = newton_solve(kind, fpar, work_pos, hist, xi, 1.5 / dt, t_new, c0, ac, omega, q, b, k, kb3,
                        tol, band, rhs, f, rot)
+    if not _accept(its, work_pos, b):
+        its = -1
     subs = 0
     m = 2
     while its < 0 and m <= MAX_SUBSTEPS:   # fall back on backward-Euler substeps from r_n
@@ -219,7 +239,7 @@ def bdf2_step(kind, fpar, p, v, vprev, t_new, c0, ac, omega, q, b, k, kb3, xi_pe
             friction_blocks(work_pos, eta, xi_perp, xi_par, xi)
             sub = newton_solve(kind, fpar, work_pos, hist, xi, 1.0 / h, t_new - dt + (j + 1) * h, c0,
                                ac, omega, q, b, k, kb3, tol, band, rhs, f, rot)
-            if sub < 0:
+            if not _accept(sub, work_pos, b):
                 its = -1
                 break
             its += sub

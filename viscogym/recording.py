@@ -10,8 +10,8 @@ from numba import njit
 OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED = 0, 1, 2, 3
 STATUS_REASONS = {NON_FINITE: "non-finite bead position (NaN or inf)",
                   BOND_STRAIN: "bond strain above the limit",
-                  NEWTON_FAILED: "the implicit step's Newton iteration did not converge "
-                                 "(raise integrator.steps_per_beat)"}
+                  NEWTON_FAILED: "the implicit step's Newton iteration did not converge to an "
+                                 "unstretched chain, even in 64 substeps (raise integrator.steps_per_beat)"}
 STRAIN_LIMIT = 0.25  # |l - b| / b beyond which the chain is considered torn
 
 

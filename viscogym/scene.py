@@ -148,22 +148,30 @@ def validate_scene(data: dict[str, Any]) -> Scene:
         raise SceneError(_format_error(err)) from None
 
 
+def scene_dir() -> Path:
+    """The shipped scenes: the installed ``viscogym.envs_data`` package (``envs/`` mapped into the
+    wheel), or the repository's ``envs/`` when the package is imported from a source checkout."""
+    try:
+        return Path(str(resources.files("viscogym.envs_data")))
+    except ModuleNotFoundError:
+        return Path(__file__).resolve().parent.parent / "envs"
+
+
 def scene_path(name: str | Path) -> Path:
     """Resolve a scene: a file path, or the name of a scene shipped in ``envs/`` (with or without .toml)."""
     p = Path(name)
     if p.exists():
         return p
     stem = p.name if p.suffix == ".toml" else p.name + ".toml"
-    shipped = resources.files("viscogym.envs_data") / stem
+    shipped = scene_dir() / stem
     if shipped.is_file():
-        return Path(str(shipped))
+        return shipped
     raise SceneError(f"scene {str(name)!r}: no such file, and no shipped scene of that name "
                      f"(shipped: {', '.join(shipped_scenes())})")
 
 
 def shipped_scenes() -> list[str]:
-    return sorted(p.name.removesuffix(".toml") for p in resources.files("viscogym.envs_data").iterdir()
-                  if p.name.endswith(".toml"))
+    return sorted(p.stem for p in scene_dir().glob("*.toml"))
 
 
 def load_scene(name: str | Path, overrides=None) -> Scene:

@@ -164,16 +164,17 @@ class Swimmers:
         return Samples(times, out_theta, out_com, samples_per_beat)
 
     def shapes(self, samples: int = 32) -> np.ndarray:
-        """Bead positions at ``samples`` equally spaced times over the next beat, (samples, B, N, 2)."""
-        out = []
-        for _ in range(samples):
-            out.append(self.pos.copy())
-            self._advance_fraction(1.0 / samples)
-        return np.stack(out)
+        """Bead positions at ``samples`` equally spaced times over the next beat, (samples, B, N, 2).
 
-    def _advance_fraction(self, fraction: float):
-        steps = max(1, round(self.steps_per_beat * fraction))
-        self._kernel(1, steps, np.empty((self.batch, 1)), np.empty((self.batch, 1, 2)))
-        if np.any(self.status != OK):
-            raise SimulationDiverged(math.floor(float(self.t.max())), "while recording shapes",
-                                     np.flatnonzero(self.status != OK))
+        The beat's steps are split as evenly as whole steps allow (exactly even when samples divides
+        steps_per_beat)."""
+        out = []
+        edges = np.round(np.linspace(0, self.steps_per_beat, samples + 1)).astype(int)
+        for steps in np.diff(edges):
+            out.append(self.pos.copy())
+            if steps:
+                self._kernel(1, int(steps), np.empty((self.batch, 1)), np.empty((self.batch, 1, 2)))
+            if np.any(self.status != OK):
+                raise SimulationDiverged(math.floor(float(self.t.max())), "while recording shapes",
+                                         np.flatnonzero(self.status != OK))
+        return np.stack(out)
