@@ -1,0 +1,129 @@
+"""Passive measurements of a scene: the numbers ``viscogym measure`` reports.
+
+A scene is run as a batch of straight rods (one per start angle), beat-averaged, and reduced to
+rotation rate, Omega1, speed and beat amplitude (CONVENTIONS.md, "Measured quantities"). Units:
+L = 1, tau = 1, angles in radians.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from . import analysis
+from .scene import Scene
+from .simulate import Samples, Swimmers
+
+KEYS = ("omega_tau", "omega1_tau", "speed", "amplitude", "beats", "wall_s")
+"""The keys of a measurement, in the order ``viscogym measure`` prints them."""
+
+AMPLITUDE_SAMPLES = 64
+"""Snapshots over the extra beat that :func:`measure_angles` records for the beat amplitude
+(``run.samples_per_beat`` instead when 64 does not divide the steps per beat)."""
+
+
+def gradient_cosine(theta, direction: float = math.pi / 2):
+    """cos of the angle between the polarity P (angle theta) and the perpendicular of the gradient.
+
+    Omega = Omega0 + Omega1 alpha cos(theta - direction + pi/2); for the default gradient along +y
+    (direction = pi/2) this is cos(theta).
+    """
+    return np.cos(np.asarray(theta, dtype=float) - direction + math.pi / 2)
+
+
+def measure(scene: Scene, series: bool = False) -> dict:
+    """Run ``scene`` (one swimmer at ``initial.theta``, ``initial.x/y``) and measure it.
+
+    Returns a dict with exactly the keys of :data:`KEYS` (see :func:`measure_angles`); with
+    ``series=True`` also the per-beat series ``theta_beats``, ``com_beats`` and ``theta_mid``.
+    """
+    return measure_angles(scene, [scene.initial.theta], series=series)[0]
+
+
+def measure_angles(scene: Scene, thetas, xy=None, series: bool = False) -> list[dict]:
+    """Run one batch of swimmers starting at the angles ``thetas`` and measure each of them.
+
+    xy (B, 2) are the start centres (default: ``initial.x/y`` for all). The kernel parallelises
+    over the batch, so several angles cost about as much wall time as one on several cores.
+    The kernel is compiled first (``warm_up``), then ``run.beats`` beats are simulated, then one
+    more beat is recorded as snapshots for the amplitude. Each dict holds:
+
+    - ``omega_tau``: rotation rate Omega tau, slope of the beat-averaged theta after
+      ``run.transient`` beats (None if fewer than two beats are left to fit);
+    - ``omega1_tau``: Omega / (alpha cos(theta_mid - direction + pi/2)) tau, theta_mid the
+      beat-averaged angle at the middle of the fit window; None for a uniform field, alpha = 0,
+      or P exactly along the gradient;
+    - ``speed``: centre-of-mass displacement per beat after the transient, L / tau (None if fewer
+      than two beat ends are left);
+    - ``amplitude``: A_b / L, half the peak-to-peak lateral excursion in the swimming frame;
+    - ``beats``: beats simulated (``run.beats``, the amplitude beat not counted);
+    - ``wall_s``: wall seconds of those beats for the whole batch (compile time and the amplitude
+      beat excluded).
+
+    With ``series=True`` each dict also has ``theta_beats`` (beat-averaged theta, one per beat),
+    ``com_beats`` (centre of mass at the end of each beat, [x, y]) and ``theta_mid``.
+    Raises :class:`viscogym.simulate.SimulationDiverged` if a swimmer tears.
+    """
+    thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
+    batch = thetas.shape[0]
+    if xy is None:
+        xy = np.tile([scene.initial.x, scene.initial.y], (batch, 1))
+    xy = np.asarray(xy, dtype=float).reshape(batch, 2)
+    swimmers = Swimmers(scene, batch=batch)
+    swimmers.warm_up()
+    swimmers.reset(thetas, xy)
+    start = time.perf_counter()
+    samples = swimmers.advance(scene.run.beats, scene.run.samples_per_beat)
+    wall = time.perf_counter() - start
+    n_shapes = AMPLITUDE_SAMPLES
+    if swimmers.steps_per_beat % n_shapes:        # snapshots must fall on steps, over exactly one beat
+        n_shapes = scene.run.samples_per_beat
+    shapes = swimmers.shapes(n_shapes)
+    return summarise(scene, samples, shapes, wall, series=series)
+
+
+def summarise(scene: Scene, samples: Samples, shapes: np.ndarray | None, wall_s: float,
+              series: bool = False) -> list[dict]:
+    """Reduce recorded ``samples`` (and one beat of ``shapes`` (S, B, N, 2)) to measurement dicts."""
+    spb = samples.samples_per_beat
+    transient = scene.run.transient
+    theta_beats = analysis.beat_average(samples.theta, spb)          # (B, beats)
+    ends = analysis.beat_end_values(samples.com, spb)                # (B, beats, 2)
+    batch, nbeats = theta_beats.shape
+    if nbeats - transient >= 2:
+        omega, theta_mid = analysis.rotation_rate(theta_beats, transient)
+        speed = analysis.swimming_speed(samples.com, spb, transient)
+    else:
+        omega = np.full(batch, np.nan)
+        theta_mid = theta_beats[:, transient:].mean(axis=-1)
+        speed = np.full(batch, np.nan)
+    fld = scene.field
+    if fld.kind == "uniform" or fld.alpha == 0.0:
+        denom = np.zeros(batch)
+    else:
+        denom = fld.alpha * gradient_cosine(theta_mid, fld.direction)
+    amplitude = analysis.beat_amplitude(shapes) if shapes is not None else np.full(batch, np.nan)
+
+    out = []
+    for i in range(batch):
+        w = _finite_or_none(omega[i])
+        row = {
+            "omega_tau": w,
+            "omega1_tau": (None if w is None or abs(denom[i]) < 1e-300 else float(omega[i] / denom[i])),
+            "speed": _finite_or_none(speed[i]),
+            "amplitude": _finite_or_none(amplitude[i]),
+            "beats": int(scene.run.beats),
+            "wall_s": float(wall_s),
+        }
+        if series:
+            row["theta_beats"] = theta_beats[i].tolist()
+            row["com_beats"] = ends[i].tolist()
+            row["theta_mid"] = float(theta_mid[i])
+        out.append(row)
+    return out
+
+
+def _finite_or_none(x) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
