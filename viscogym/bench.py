@@ -300,7 +300,9 @@ def main(argv: list[str] | None = None) -> int:
           f"{prof['newton_per_step']:.2f} Newton iterations per step; microseconds per call: "
           f"forces {u['forces']:.2f}, Jacobian assembly {u['assembly']:.2f}, assembly + banded LU "
           f"{u['assembly+factor']:.2f}, triangular solves {u['triangular solves']:.2f}. A full Newton "
-          f"iteration costs {prof['us_per_full_newton_iteration']:.2f} us, so a beat would cost "
-          f"{prof['us_per_beat_if_all_full_newton']:.0f} us without chord iterations; measured "
-          f"{prof['us_per_beat_measured']:.0f} us per beat = {prof['beats_per_s']:.0f} beats/s.")
+          f"iteration costs {prof['us_per_full_newton_iteration']:.2f} us: at most "
+          f"{prof['us_per_beat_if_all_full_newton']:.0f} us of Newton work per beat (less where chord "
+          f"iterations skip the factorisation). Measured {prof['us_per_beat_measured']:.0f} us per beat "
+          f"= {prof['beats_per_s']:.0f} beats/s; the rest is per-step set-up (predictor, viscosity and "
+          f"friction blocks, the strain check) and sampling.")
     return 0

@@ -2,6 +2,7 @@
 
     viscogym measure SCENE [--set section.key=value ...] [--json]
     viscogym scenes
+    viscogym bench [physics|env] [--json] [--quick]
 
 Every subcommand is one entry of :data:`COMMANDS`: a name mapped to a function that adds its
 arguments to a sub-parser and a function that runs it and returns the exit code. Bad scenes and
@@ -94,6 +95,23 @@ def _passive(args: argparse.Namespace) -> int:
 from .reproduce import add_arguments as _reproduce_arguments, run as _reproduce  # noqa: E402  (argparse only)
 
 
+# ------------------------------------------------------------------------------------------ bench
+def _bench_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("target", nargs="?", default="physics", choices=["physics", "env"],
+                   help="physics: the integrators' speed-accuracy trade (default); env: environment steps/s")
+    p.add_argument("--json", action="store_true", help="print the same rows as one JSON object")
+    p.add_argument("--quick", action="store_true", help="a reduced run (smoke test)")
+
+
+def _bench(args: argparse.Namespace) -> int:
+    argv = (["--json"] if args.json else []) + (["--quick"] if args.quick else [])
+    if args.target == "env":
+        from .env_bench import main_env_bench
+        return main_env_bench(argv)
+    from .bench import main as bench_main
+    return bench_main(argv)
+
+
 COMMANDS: dict[str, Command] = {
     "measure": Command("run a scene and report rotation rate, Omega1, speed and amplitude",
                        _measure_arguments, _measure),
@@ -102,6 +120,8 @@ COMMANDS: dict[str, Command] = {
                        "against the paper's 0.02196", _passive_arguments, _passive),
     "reproduce": Command("the paper's results as figures, tables and a summary (sweeps on a local pool or Ray)",
                          _reproduce_arguments, _reproduce),
+    "bench": Command("benchmark: integrators side by side (default), or the environments (bench env)",
+                     _bench_arguments, _bench),
 }
 
 
