@@ -12,13 +12,14 @@ from typing import Any, Sequence
 
 import gymnasium as gym
 import numpy as np
+from numba import njit
 from gymnasium import spaces
 from gymnasium.utils import seeding
 
 from .params import FIELD_KINDS
 from .recording import BOND_STRAIN, OK, STATUS_REASONS, STRAIN_LIMIT
 from .scene import Env as EnvSection
-from .scene import Scene, SceneError, load_scene
+from .scene import Scene, load_scene
 from .simulate import Samples, Swimmers
 
 LOG_ETA_BOUND = 20.0
@@ -38,7 +39,6 @@ SHORTCUTS: dict[str, str] = {
 RESET_OPTIONS = ("theta", "position", "direction")
 """Keys ``reset(options=...)`` accepts."""
 
-_SKIP = -1  # temporary status of swimmers left out of an advance (the kernels step only status == OK)
 
 
 def build_scene(scene: str | Scene = "viscotaxis", overrides=None, **kwargs) -> Scene:
@@ -112,6 +112,71 @@ def _option_rows(options: dict | None, num: int) -> list[dict]:
     return rows
 
 
+@njit(cache=True)
+def _log_eta_at(kind, fpar, x, y):
+    """ln(eta / eta0) at the point (x, y) (scalar twin of :func:`log_viscosity`)."""
+    if kind == 0 or kind == 1:
+        return 0.0
+    s = x * fpar[1] + y * fpar[2]
+    if kind == 2:
+        return math.log(max(fpar[3], 1.0 + fpar[0] * s))
+    return fpar[0] * s
+
+
+@njit(cache=True)
+def _beat_results(reset, idx, theta_s, com_s, status, fpar, kind, noise, sigma, has_target, log_target,
+                  max_beats, start_theta, start_com, pending, theta, com, log_eta, obs, beat, diverged,
+                  reward, terminated, truncated):
+    """Turn one beat's samples of the envs idx into state, observations and step results, in place.
+
+    reset: the beat was a reset's warm-up beat (a failure reports the start and sets pending);
+    otherwise a step (reward, beat count, termination, truncation; pending counts as failed).
+    Per env i = idx[j]: theta = mean of the beat's samples, com = the last sample, ln eta there;
+    obs = (cos theta, sin theta, clip(ln eta + sigma noise[j])). Returns the number of failures.
+    """
+    n_s = theta_s.shape[1]
+    failures = 0
+    for j in range(idx.shape[0]):
+        i = idx[j]
+        acc = 0.0
+        for k in range(n_s):
+            acc += theta_s[i, k]
+        th = acc / n_s
+        cx = com_s[i, n_s - 1, 0]
+        cy = com_s[i, n_s - 1, 1]
+        ok = status[i] == 0 and math.isfinite(th + cx + cy)
+        if reset:
+            if not ok:
+                th = start_theta[i]
+                cx = start_com[i, 0]
+                cy = start_com[i, 1]
+                pending[i] = True
+        else:
+            ok = ok and not pending[i]
+            beat[i] += 1
+            terminated[j] = False
+            reward[j] = 0.0
+            truncated[j] = (not ok) or beat[i] >= max_beats
+        diverged[i] = not ok
+        if not ok:
+            failures += 1
+            if not reset:
+                continue
+        le = _log_eta_at(kind, fpar[i], cx, cy)
+        if not reset:
+            reward[j] = le - log_eta[i]
+            terminated[j] = has_target and le >= log_target
+        theta[i] = th
+        com[i, 0] = cx
+        com[i, 1] = cy
+        log_eta[i] = le
+        sensed = le + sigma * noise[j]
+        obs[i, 0] = math.cos(th)
+        obs[i, 1] = math.sin(th)
+        obs[i, 2] = min(max(sensed, -LOG_ETA_BOUND), LOG_ETA_BOUND)
+    return failures
+
+
 class SwimmerBatch:
     """The episodes of ``num`` environments over one :class:`Swimmers` batch (one compiled call per beat).
 
@@ -139,10 +204,14 @@ class SwimmerBatch:
         self.beat = np.zeros(num, dtype=np.int64)
         self.diverged = np.zeros(num, dtype=bool)
         self.reasons: list[str | None] = [None] * num
-        self.pending: list[str | None] = [None] * num  # a reset whose warm-up beat failed
+        self.pending = np.zeros(num, dtype=bool)  # a reset whose warm-up beat failed (reason in reasons)
         self.start_theta = np.zeros(num)
         self.start_com = np.zeros((num, 2))
         self.trails: list[list[np.ndarray]] | None = [[] for _ in range(num)] if keep_trails else None
+        self.substeps = np.zeros(num, dtype=np.int64)  # backward-Euler substeps in the last beat
+        self._no_noise = np.zeros(num)
+        self._scratch = np.zeros(num)
+        self._scratch_bool = np.zeros(num, dtype=bool)
         self.physics_seconds = 0.0
         self.physics_calls = 0
 
@@ -180,99 +249,84 @@ class SwimmerBatch:
         self.beat[idx] = 0
         self.start_theta[idx] = thetas
         self.start_com[idx] = xys
-        for i in idx:
-            self.pending[i] = None
+        self.pending[idx] = False
 
     def finish_reset(self, idx: np.ndarray, samples: Samples) -> None:
-        """Observations of the warm-up beat for the envs idx."""
-        ok, theta, com, log_eta = self._collect(idx, samples)
-        if not ok.all():  # the warm-up beat failed: report the start, end the episode at the next step
-            bad = ~ok
-            theta[bad] = self.start_theta[idx[bad]]
-            com[bad] = self.start_com[idx[bad]]
-            log_eta[bad] = log_viscosity(self.kind, self.sw.fpar[idx[bad]], com[bad])
-            for i in idx[bad]:
-                self.pending[i] = "warm-up beat: " + _reason(int(self.sw.status[i]))
-        self.diverged[idx] = ~ok
-        for j, i in enumerate(idx):
-            self.reasons[i] = self.pending[i]
-        self._store(idx, theta, com, log_eta)
+        """Observations of the warm-up beat for the envs idx (a failed warm-up beat reports the
+        start and ends the episode at the next step)."""
+        failures = self._results(True, idx, samples, None, None, None)
+        if failures:
+            for i in idx[self.diverged[idx]]:
+                self.reasons[i] = "warm-up beat: " + _reason(int(self.sw.status[i]))
         if self.trails is not None:
-            for j, i in enumerate(idx):
-                self.trails[i] = [self.start_com[i].copy(), com[j].copy()]
+            for i in idx:
+                self.trails[i] = [self.start_com[i].copy(), self.com[i].copy()]
 
     # -- step ---------------------------------------------------------------------------------
     def set_actions(self, idx: np.ndarray, actions) -> None:
         """C0 L = c0_max * clip(action, -1, 1) for the envs idx (actions: one per env)."""
-        a = np.asarray(actions, dtype=float).reshape(len(idx))
-        if not np.all(np.isfinite(a)):
+        if self.num == 1 and isinstance(actions, np.ndarray) and actions.size == 1:
+            a = float(actions.flat[0])      # the same IEEE operations as below, without the arrays
+            if not math.isfinite(a):
+                raise ValueError(f"actions must be finite, got {actions}")
+            self.sw.c0[0] = self.c0_max * min(max(a, -1.0), 1.0)
+            return
+        a = np.asarray(actions, dtype=np.float64).reshape(len(idx))
+        if not np.isfinite(a).all():
             raise ValueError(f"actions must be finite, got {a}")
-        self.sw.c0[idx] = self.c0_max * np.clip(a, -1.0, 1.0)
+        self.sw.c0[idx] = self.c0_max * np.minimum(np.maximum(a, -1.0), 1.0)
 
     def finish_step(self, idx: np.ndarray, samples: Samples):
         """Rewards, terminated and truncated (arrays over idx) of the beat just advanced."""
-        ok, theta, com, log_eta = self._collect(idx, samples)
-        pending = np.array([self.pending[i] is not None for i in idx], dtype=bool)
-        ok &= ~pending
-        reward = np.zeros(len(idx))
-        reward[ok] = log_eta[ok] - self.log_eta[idx[ok]]
-        self.beat[idx] += 1
-        failed = ~ok
-        self.diverged[idx] = failed
-        for j, i in enumerate(idx):
-            self.reasons[i] = (self.pending[i] or _reason(int(self.sw.status[i]))) if failed[j] else None
-        good = idx[ok]
-        self._store(good, theta[ok], com[ok], log_eta[ok])
+        n = len(idx)
+        reward, terminated, truncated = np.empty(n), np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+        failures = self._results(False, idx, samples, reward, terminated, truncated)
+        if failures:
+            for i in idx[self.diverged[idx]]:
+                if not self.pending[i]:
+                    self.reasons[i] = _reason(int(self.sw.status[i]))
         if self.trails is not None:
-            for j in np.flatnonzero(ok):
-                self.trails[idx[j]].append(com[j].copy())
-        terminated = ok & (log_eta >= self.log_target) if self.log_target is not None \
-            else np.zeros(len(idx), dtype=bool)
-        truncated = failed | (self.beat[idx] >= self.max_beats)
+            for i in idx[~self.diverged[idx]]:
+                self.trails[i].append(self.com[i].copy())
         return reward, terminated, truncated
+
+    def _results(self, reset, idx, samples, reward, terminated, truncated) -> int:
+        if self.noise > 0.0:  # one draw per env and beat, from that env's generator
+            noise = np.array([self.rngs[i].standard_normal() for i in idx])
+        else:
+            noise = self._no_noise
+        if reward is None:  # a reset: no step results
+            reward, terminated, truncated = self._scratch, self._scratch_bool, self._scratch_bool
+        return _beat_results(reset, idx, samples.theta, samples.com, self.sw.status, self.sw.fpar, self.kind,
+                             noise, self.noise, self.log_target is not None,
+                             0.0 if self.log_target is None else self.log_target, self.max_beats,
+                             self.start_theta, self.start_com, self.pending, self.theta, self.com,
+                             self.log_eta, self.obs, self.beat, self.diverged, reward, terminated, truncated)
 
     # -- the beat -----------------------------------------------------------------------------
     def advance(self, mask: np.ndarray | None = None) -> Samples:
         """One beat of every swimmer (or of those in the boolean mask) in one compiled call."""
         sw = self.sw
-        skip = None
-        if mask is not None and not mask.all():
-            skip = ~mask & (sw.status == OK)
-            sw.status[skip] = _SKIP          # the kernels leave swimmers with status != OK alone
+        before = sw.substeps.copy()
         t0 = time.perf_counter()
-        samples = sw.advance(1, self.spb, raise_on_divergence=False)
-        self.physics_seconds += time.perf_counter() - t0
-        self.physics_calls += 1
-        if skip is not None:
-            sw.status[skip] = OK
+        try:
+            samples = sw.advance(1, self.spb, raise_on_divergence=False, mask=mask, warn_substeps=False)
+        finally:
+            self.physics_seconds += time.perf_counter() - t0
+            self.physics_calls += 1
+        if mask is None:
+            self.substeps = sw.substeps - before
+        else:
+            self.substeps[mask] = (sw.substeps - before)[mask]
         return samples
-
-    def _collect(self, idx, samples: Samples):
-        theta_s = samples.theta[idx]
-        com_end = samples.com[idx, -1].copy()
-        ok = (self.sw.status[idx] == OK) & np.isfinite(theta_s).all(axis=1) & np.isfinite(com_end).all(axis=1)
-        theta = theta_s.mean(axis=1)
-        log_eta = log_viscosity(self.kind, self.sw.fpar[idx], com_end)
-        return ok, theta, com_end, log_eta
-
-    def _store(self, idx, theta, com, log_eta) -> None:
-        self.theta[idx] = theta
-        self.com[idx] = com
-        self.log_eta[idx] = log_eta
-        sensed = log_eta.copy()
-        if self.noise > 0.0:
-            for j, i in enumerate(idx):
-                sensed[j] += self.noise * self.rngs[i].standard_normal()
-        self.obs[idx, 0] = np.cos(theta)
-        self.obs[idx, 1] = np.sin(theta)
-        self.obs[idx, 2] = np.clip(sensed, -LOG_ETA_BOUND, LOG_ETA_BOUND)
 
     # -- info ---------------------------------------------------------------------------------
     def info(self, i: int) -> dict[str, Any]:
         """The info dict of env i (see :class:`ViscotaxisEnv`)."""
         out = {"com": self.com[i].copy(), "theta": float(self.theta[i]),
                "eta": float(math.exp(self.log_eta[i])), "beat": int(self.beat[i]),
-               "direction": float(self.direction[i]), "diverged": bool(self.diverged[i])}
+               "direction": float(self.direction[i]), "substeps": int(self.substeps[i]),
+               "diverged": bool(self.diverged[i])}
         if self.diverged[i]:
             out["reason"] = self.reasons[i]
         return out
@@ -282,7 +336,8 @@ class SwimmerBatch:
         n = self.num
         everyone = np.ones(n, dtype=bool)
         out = {"com": self.com.copy(), "theta": self.theta.copy(), "eta": np.exp(self.log_eta),
-               "beat": self.beat.copy(), "direction": self.direction.copy(), "diverged": self.diverged.copy()}
+               "beat": self.beat.copy(), "direction": self.direction.copy(), "substeps": self.substeps.copy(),
+               "diverged": self.diverged.copy()}
         for key in list(out):
             out["_" + key] = everyone.copy()
         if self.diverged.any():
@@ -447,7 +502,10 @@ class ViscotaxisEnv(gym.Env):
 
     `info` holds `com` (centre of mass at the end of the beat, L), `theta` (beat-averaged,
     unwrapped, rad), `eta` (true eta(r_cm) / eta0), `beat` (steps since reset), `direction`
-    (gradient direction, rad from +x), `diverged` (bool) and, when diverged, `reason`.
+    (gradient direction, rad from +x), `substeps` (backward-Euler substeps the implicit integrator
+    took in this beat where a full step did not converge: a hint to raise `steps_per_beat`; the
+    integrator's SubdividedStepWarning is not emitted by the environments), `diverged` (bool)
+    and, when diverged, `reason`.
 
     ## Arguments
 
@@ -512,6 +570,8 @@ class ViscotaxisEnv(gym.Env):
 
     def step(self, action):
         batch = self._batch
+        if batch.rngs[0] is None:
+            raise gym.error.ResetNeeded("ViscotaxisEnv: call reset() before step()")
         batch.set_actions(self._idx, action)
         reward, terminated, truncated = batch.finish_step(self._idx, batch.advance())
         return batch.obs[0].copy(), float(reward[0]), bool(terminated[0]), bool(truncated[0]), batch.info(0)

@@ -10,10 +10,13 @@ import time
 import warnings
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from .params import Physics
 from .recording import OK, STATUS_REASONS, STRAIN_LIMIT
+
+SKIPPED = -1  # status of a swimmer masked out of one advance() call
 from .scene import Scene, SceneError
 from .implicit import implicit_advance
 from .verlet import verlet_advance
@@ -41,7 +44,8 @@ def straight_rod(n: int, b: float, theta: float, x: float, y: float) -> np.ndarr
 
 @dataclass
 class Samples:
-    """Samples_per_beat records per beat: times (S,), unwrapped polarity angle (B, S), com (B, S, 2)."""
+    """Samples_per_beat records per beat: times (S,) of swimmer 0 (all swimmers share them unless
+    they were reset at different times), unwrapped polarity angle (B, S), com (B, S, 2)."""
     t: np.ndarray
     theta: np.ndarray
     com: np.ndarray
@@ -132,10 +136,15 @@ class Swimmers:
             setattr(self, name, value)
         return time.perf_counter() - t0
 
-    def advance(self, beats: int, samples_per_beat: int | None = None,
-                raise_on_divergence: bool = True) -> Samples:
-        """Step ``beats`` beats, recording samples_per_beat samples per beat (default run.samples_per_beat;
-        it must divide steps_per_beat)."""
+    def advance(self, beats: int, samples_per_beat: int | None = None, raise_on_divergence: bool = True,
+                mask: np.ndarray | None = None, warn_substeps: bool = True) -> Samples:
+        """Step ``beats`` beats in one compiled call, recording samples_per_beat samples per beat
+        (default run.samples_per_beat; it must divide steps_per_beat).
+
+        ``mask`` (B,) bool steps only those swimmers (the others keep their state and get NaN
+        samples). Substeps of the implicit integrator raise a SubdividedStepWarning unless
+        ``warn_substeps`` is False (``substeps`` counts them either way).
+        """
         samples_per_beat = samples_per_beat or self.scene.run.samples_per_beat
         sps, rem = divmod(self.steps_per_beat, samples_per_beat)
         if rem or sps == 0:
@@ -146,9 +155,26 @@ class Swimmers:
         out_com = np.full((self.batch, ns, 2), np.nan)
         t_start = self.t.copy()
         subs_before = int(self.substeps.sum())
-        self._kernel(ns, sps, out_theta, out_com)
+        skip = None
+        if mask is not None and not np.all(mask):
+            skip = ~np.asarray(mask, dtype=bool) & (self.status == OK)
+            self.status[skip] = SKIPPED            # the kernels leave swimmers with status != OK alone
+        # No more threads than running swimmers: a parallel region waits at its barrier for idle
+        # threads too, which costs milliseconds per call when the cores are busy. Results do not
+        # depend on it (each swimmer is integrated serially by one thread).
+        threads = numba.get_num_threads()
+        use = max(1, min(threads, int(np.count_nonzero(self.status == OK))))
+        try:
+            if use != threads:
+                numba.set_num_threads(use)
+            self._kernel(ns, sps, out_theta, out_com)
+        finally:
+            if use != threads:
+                numba.set_num_threads(threads)
+            if skip is not None:
+                self.status[skip] = OK
         subs = int(self.substeps.sum()) - subs_before
-        if subs:
+        if subs and warn_substeps:
             warnings.warn(f"implicit integrator: {subs} backward-Euler substeps taken where a step of "
                           f"dt = {self.dt:.3g} tau did not converge; raise integrator.steps_per_beat "
                           f"for accuracy", SubdividedStepWarning, stacklevel=2)

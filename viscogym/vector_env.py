@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -96,6 +97,8 @@ class ViscotaxisVectorEnv(VectorEnv):
 
     def step(self, actions):
         batch = self.batch
+        if None in batch.rngs:
+            raise gym.error.ResetNeeded("ViscotaxisVectorEnv: call reset() (of every sub-environment) before step()")
         actions = np.asarray(actions, dtype=float).reshape(self.num_envs)
         resetting = self._autoreset
         stepping = ~resetting

@@ -1,0 +1,110 @@
+"""A stable-baselines3 ``VecEnv`` over the native vector environment, so PPO trains on the batch.
+
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecMonitor
+    from viscogym.sb3_adapter import SB3VecEnv
+
+    venv = VecMonitor(SB3VecEnv("Viscotaxis-v0", num_envs=64))   # VecMonitor: episode statistics
+    PPO("MlpPolicy", venv).learn(100_000)
+
+SB3 semantics: ``step`` returns (obs, rewards, dones, infos) with dones = terminated or truncated;
+a finished sub-environment is reset in the same step (SB3's auto-reset), its returned
+observation is the first of the new episode and its info carries ``terminal_observation`` (the
+last observation of the finished episode) and ``TimeLimit.truncated`` (truncated and not
+terminated, for SB3's bootstrapping). The resets' warm-up beats run in one extra compiled call
+for just the finished sub-environments. Seeds from ``seed(s)`` (s + i for sub-environment i)
+and options from ``set_options`` apply at the next ``reset()``, as in SB3's DummyVecEnv.
+"""
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
+
+from .env import _option_rows
+from .vector_env import ViscotaxisVectorEnv
+
+
+class SB3VecEnv(VecEnv):
+    """stable-baselines3 view of a :class:`~viscogym.vector_env.ViscotaxisVectorEnv`.
+
+    ``venv`` is a native vector env, or an env id (then ``num_envs`` and ``**kwargs`` go to
+    ``gymnasium.make_vec``).
+    """
+
+    def __init__(self, venv: ViscotaxisVectorEnv | str = "Viscotaxis-v0", num_envs: int | None = None, **kwargs):
+        if isinstance(venv, str):
+            venv = gym.make_vec(venv, num_envs=num_envs or 1, vectorization_mode="vector_entry_point", **kwargs)
+        elif num_envs is not None or kwargs:
+            raise TypeError("num_envs and keyword arguments apply only when venv is an env id")
+        venv = venv.unwrapped
+        if not isinstance(venv, ViscotaxisVectorEnv):
+            raise TypeError(f"SB3VecEnv wraps a ViscotaxisVectorEnv, not {type(venv).__name__}")
+        self.venv = venv
+        self.batch = venv.batch
+        self._all = np.arange(venv.num_envs)
+        self._actions = None
+        super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+        self.metadata = dict(venv.metadata)
+
+    # -- VecEnv API ---------------------------------------------------------------------------
+    def reset(self) -> VecEnvObs:
+        batch = self.batch
+        for i in self._all:
+            batch.seed(int(i), self._seeds[i])
+        rows = [_option_rows(opts, 1)[0] if opts else {} for opts in self._options]
+        batch.begin_reset(self._all, rows)
+        batch.finish_reset(self._all, batch.advance())
+        self.reset_infos = [batch.info(int(i)) for i in self._all]
+        self._reset_seeds()
+        self._reset_options()
+        return batch.obs.copy()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        batch = self.batch
+        batch.set_actions(self._all, self._actions)
+        rewards, terminated, truncated = batch.finish_step(self._all, batch.advance())
+        dones = terminated | truncated
+        infos = [batch.info(int(i)) for i in self._all]
+        obs = batch.obs.copy()
+        done_idx = np.flatnonzero(dones)
+        for i in done_idx:
+            infos[i]["terminal_observation"] = obs[i].copy()
+            infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        if done_idx.size:
+            for i in done_idx:
+                batch.seed(int(i), None)
+            batch.begin_reset(done_idx, [{}] * done_idx.size)
+            batch.finish_reset(done_idx, batch.advance(dones))
+            obs[done_idx] = batch.obs[done_idx]
+            for i in done_idx:
+                self.reset_infos[i] = batch.info(int(i))
+        return obs, rewards.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        value = getattr(self.venv, attr_name)
+        return [value for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        if indices is not None and sorted(self._get_indices(indices)) != list(range(self.num_envs)):
+            raise ValueError("SB3VecEnv: attributes are shared by all sub-environments; set them for all")
+        setattr(self.venv, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list[Any]:
+        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+        return [result for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        frames = self.venv.render()
+        return [None] * self.num_envs if frames is None else list(frames)
