@@ -92,7 +92,16 @@ def _passive(args: argparse.Namespace) -> int:
 
 
 # -------------------------------------------------------------------------------------- reproduce
-from .reproduce import add_arguments as _reproduce_arguments, run as _reproduce  # noqa: E402  (argparse only)
+def _reproduce_arguments(p: argparse.ArgumentParser) -> None:
+    from .reproduce import add_arguments
+
+    add_arguments(p)
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import run
+
+    return run(args)
 
 
 # ------------------------------------------------------------------------------------------ bench
