@@ -99,6 +99,9 @@ def sweep(ns=SWEEP_N, implicit_steps=IMPLICIT_STEPS, verlet_factors=VERLET_FACTO
         for r in runs:
             r["omega1_err"] = r["omega1_tau"] / ref["omega1_tau"] - 1.0
             r["speed_err"] = r["speed"] / ref["speed"] - 1.0
+            if r["beats_per_s"]:
+                r["s_per_beat"] = 1.0 / r["beats_per_s"]
+                r["bead_steps_per_s"] = r["beats_per_s"] * r["steps_per_beat"] * n
         imp = [r for r in runs if r["integrator"] == "implicit"]
         for coarse, fine in zip(imp, imp[1:]):
             ratio = coarse["omega1_err"] / fine["omega1_err"] if fine["omega1_err"] else math.nan
@@ -275,7 +278,8 @@ def main(argv: list[str] | None = None) -> int:
     print(format_table(rows, [("N", "N", None), ("integrator", "integrator", None),
                               ("steps_per_beat", "steps/beat", None), ("omega1_tau", "Omega1 tau", ".6f"),
                               ("omega1_err", "Omega1 err", "+.3%"), ("speed_err", "speed err", "+.3%"),
-                              ("order", "order", ".2f"), ("beats_per_s", "beats/s (1 core)", ".1f")],
+                              ("order", "order", ".2f"), ("beats_per_s", "beats/s (1 core)", ".1f"),
+                              ("s_per_beat", "s/beat", ".2e"), ("bead_steps_per_s", "bead-steps/s", ".2e")],
                        "Speed-accuracy sweep (one core; order = observed order in dt to the next row)"))
     print()
     print(format_table(conv["rows"], [("N", "N", None), ("omega1_tau", "Omega1 tau", ".6f"),
