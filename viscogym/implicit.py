@@ -21,7 +21,7 @@ from numba import njit, prange
 from .drag import unit_tangent
 from .fields import fill_viscosity
 from .forces import conservative_forces
-from .recording import NEWTON_FAILED, OK, record
+from .recording import NEWTON_FAILED, OK, take_sample
 
 HALF_BAND = 5
 NEWTON_MAX_ITER = 20
@@ -284,11 +284,8 @@ def _advance_swimmer(kind, p, v, vprev, bi, t, c0, fpar, ac, omega, q, b, k, kap
             newton_iters[bi] += its
         if status[bi] != OK:
             break
-        st, th = record(p, b, theta, out_theta, out_com, max_strain, bi, si)
-        if st != OK:
-            status[bi] = st
+        if not take_sample(p, b, theta, out_theta, out_com, max_strain, status, bi, si):
             break
-        theta[bi] = th
     t[bi] = tb + step * dt
 
 

@@ -7,6 +7,8 @@ import math
 
 from numba import njit
 
+from .fields import centre_of_mass
+
 OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED = 0, 1, 2, 3
 STATUS_REASONS = {NON_FINITE: "non-finite bead position (NaN or inf)",
                   BOND_STRAIN: "bond strain above the limit",
@@ -46,13 +48,20 @@ def record(pos, b, theta, out_theta, out_com, max_strain, bi, si):
     if st != OK:
         return st, theta[bi]
     th = polarity_angle(pos, theta[bi])
-    n = pos.shape[0]
-    xc = 0.0
-    yc = 0.0
-    for i in range(n):
-        xc += pos[i, 0]
-        yc += pos[i, 1]
+    xc, yc = centre_of_mass(pos)
     out_theta[bi, si] = th
-    out_com[bi, si, 0] = xc / n
-    out_com[bi, si, 1] = yc / n
+    out_com[bi, si, 0] = xc
+    out_com[bi, si, 1] = yc
     return OK, th
+
+
+@njit(cache=True)
+def take_sample(pos, b, theta, out_theta, out_com, max_strain, status, bi, si):
+    """record() sample si of swimmer bi and keep its unwrapped theta; False (and the status set)
+    if the swimmer has failed and must stop."""
+    st, th = record(pos, b, theta, out_theta, out_com, max_strain, bi, si)
+    if st != OK:
+        status[bi] = st
+        return False
+    theta[bi] = th
+    return True

@@ -156,8 +156,8 @@ def fixed_points(omega0, omega1, alpha):
     return FixedPoints(False, None, None)
 
 
-def cycle_period(omega0, omega1, alpha):
-    """Period of the rotating SPP state Delta T = 2 pi / sqrt(Omega0^2 - (Omega1 alpha)^2) [tau if Omega in 1/tau]."""
+def _rotating_cycle(omega0, omega1, alpha):
+    """(Omega0, Omega1 alpha, eps = Omega1 alpha / Omega0); ValueError unless |Omega0| > |Omega1 alpha|."""
     w0 = float(omega0)
     w1a = float(omega1) * float(alpha)
     if abs(w0) <= abs(w1a):
@@ -165,6 +165,12 @@ def cycle_period(omega0, omega1, alpha):
             f"no rotating cycle: need |omega0| > |omega1*alpha|, got omega0={omega0!r}, "
             f"omega1={omega1!r}, alpha={alpha!r} (|omega1*alpha|={abs(w1a)!r})"
         )
+    return w0, w1a, w1a / w0
+
+
+def cycle_period(omega0, omega1, alpha):
+    """Period of the rotating SPP state Delta T = 2 pi / sqrt(Omega0^2 - (Omega1 alpha)^2) [tau if Omega in 1/tau]."""
+    w0, w1a, _ = _rotating_cycle(omega0, omega1, alpha)
     return 2.0 * math.pi / math.sqrt(w0 * w0 - w1a * w1a)
 
 
@@ -177,28 +183,14 @@ def pitch(speed, omega0, omega1, alpha):
     exact / paper = 2 / (1 + sqrt(1 - eps^2)), i.e. +1 % at eps = 0.2, +11 % at 0.6, +39 % at 0.9, and a
     factor 2 as |eps| -> 1, where both diverge as 1/sqrt(1 - eps^2).
     """
-    w0 = float(omega0)
-    w1a = float(omega1) * float(alpha)
-    if abs(w0) <= abs(w1a):
-        raise ValueError(
-            f"no rotating cycle, pitch undefined: need |omega0| > |omega1*alpha|, got omega0={omega0!r}, "
-            f"omega1={omega1!r}, alpha={alpha!r}"
-        )
-    eps = w1a / w0
+    w0, w1a, eps = _rotating_cycle(omega0, omega1, alpha)
     return -float(speed) * w1a * math.pi / (w0 * abs(w0) * math.sqrt(1.0 - eps * eps))
 
 
 def pitch_exact(speed, omega0, omega1, alpha):
     """Exact SPP drift per cycle along x, (2 pi v / (|Omega0| eps)) (1 - 1/sqrt(1 - eps^2)), eps = Omega1 alpha/Omega0 [L for v in L/tau]."""
     # Delta x = (v/|Omega0|) int_0^{2pi} cos(t) / (1 + eps cos(t)) dt; Delta y = 0 exactly by symmetry.
-    w0 = float(omega0)
-    w1a = float(omega1) * float(alpha)
-    if abs(w0) <= abs(w1a):
-        raise ValueError(
-            f"no rotating cycle, pitch undefined: need |omega0| > |omega1*alpha|, got omega0={omega0!r}, "
-            f"omega1={omega1!r}, alpha={alpha!r}"
-        )
-    eps = w1a / w0
+    w0, w1a, eps = _rotating_cycle(omega0, omega1, alpha)
     v = float(speed)
     if eps == 0.0:
         return 0.0

@@ -12,7 +12,7 @@ from numba import njit, prange
 
 from .fields import fill_viscosity
 from .forces import conservative_forces
-from .recording import OK, record
+from .recording import OK, take_sample
 
 
 @njit(cache=True, inline="always")
@@ -82,11 +82,8 @@ def _advance_swimmer(kind, p, v, bi, t, c0, fpar, ac, omega, q, b, k, kappa, xi_
                 fill_viscosity(kind, fpar, p, eta)
                 _decays(eta, xi_perp, xi_par, (0.5 if last else 1.0) * hm, dec)
             _friction_step(p, v, dec)
-        st, th = record(p, b, theta, out_theta, out_com, max_strain, bi, si)
-        if st != OK:
-            status[bi] = st
+        if not take_sample(p, b, theta, out_theta, out_com, max_strain, status, bi, si):
             break
-        theta[bi] = th
     t[bi] = tb + step * dt
 
 
