@@ -1,0 +1,94 @@
+"""Run the selected figures: one sweep over all their points, then figures, CSVs and the summary."""
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from ..sweep import run_sweep
+from ..tables import format_table
+from . import asymmetric, elasticity, symmetric
+from .common import Check, Config, Figure
+from .tasks import code_version, run_point
+
+FIGURES: dict[str, Figure] = {f.name: f for f in symmetric.FIGURES + asymmetric.FIGURES + elasticity.FIGURES}
+SUMMARY_COLUMNS = ("figure", "quantity", "paper", "this project", "tolerance", "agree", "note")
+
+
+def select(names: list[str] | None) -> list[Figure]:
+    if not names:
+        return list(FIGURES.values())
+    unknown = [n for n in names if n not in FIGURES]
+    if unknown:
+        raise SystemExit(f"viscogym reproduce: unknown result(s) {', '.join(unknown)}; "
+                         f"expected some of: {', '.join(FIGURES)}")
+    return [FIGURES[n] for n in dict.fromkeys(names)]
+
+
+def reproduce(names=None, quick: bool = False, out: str | Path = "reproduce-out", backend: str = "local",
+              address: str | None = None, workers: int | None = None, fresh: bool = False,
+              progress: bool = True, echo=print) -> dict:
+    """Reproduce the named results into ``out``; returns {"checks", "files", "sweep_s", "total_s", ...}."""
+    t0 = time.perf_counter()
+    cfg = Config(quick=quick)
+    figures = select(names)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cache = out / "sweep.jsonl"
+    if fresh and cache.exists():
+        cache.unlink()
+    spans, flat = [], []
+    for fig in figures:
+        pts = fig.points(cfg)
+        spans.append((len(flat), len(flat) + len(pts)))
+        flat += pts
+    echo(f"viscogym reproduce: {len(figures)} result(s), {len(flat)} sweep points ({cfg.label}), backend {backend}"
+         + (f" at {address}" if address else ""))
+    code = code_version()
+    results = run_sweep(run_point, [{**p, "code": code} for p in flat], results_path=cache, backend=backend, workers=workers, address=address,
+                        progress=progress, desc="reproduce")
+    sweep_s = time.perf_counter() - t0
+    echo(f"sweep: {results.computed} point(s) computed, {results.reused} read from {cache}, {sweep_s:.1f} s")
+    checks: list[Check] = []
+    files = []
+    for fig, (a, b) in zip(figures, spans):
+        checks += fig.make(cfg, flat[a:b], results[a:b], out)
+        files += [out / f"{fig.name}.png", out / f"{fig.name}.csv"]
+        echo(f"  wrote {fig.name}.png, {fig.name}.csv  ({fig.title})")
+    total_s = time.perf_counter() - t0
+    summary = write_summary(out, checks, cfg, backend, results.computed, results.reused, total_s, code)
+    echo("")
+    echo(summary)
+    return {"checks": checks, "files": files, "sweep_s": sweep_s, "total_s": total_s,
+            "computed": results.computed, "reused": results.reused}
+
+
+def write_summary(out: Path, checks: list[Check], cfg: Config, backend: str, computed: int, reused: int,
+                  total_s: float, code: str = "") -> str:
+    from .common import write_csv
+    rows = [c.row() for c in checks]
+    write_csv(out / "summary.csv", rows)
+    agree = sum(c.agree for c in checks)
+    head = (f"Reproduction of Anand, Elgeti, Gompper, 'Viscotaxis of beating flagella at surfaces': "
+            f"{cfg.label}, implicit integrator (128 steps per beat), backend {backend}; "
+            f"code {code}; {computed} sweep points computed, {reused} reused; {total_s:.0f} s. "
+            f"{agree} of {len(checks)} rows agree.")
+    md = ["# Reproduction summary", "", head, "",
+          "| " + " | ".join(SUMMARY_COLUMNS) + " |", "|" + "---|" * len(SUMMARY_COLUMNS)]
+    for r in rows:
+        md.append("| " + " | ".join(str(r[k]).replace("|", "\\|") for k in SUMMARY_COLUMNS) + " |")
+    (out / "summary.md").write_text("\n".join(md) + "\n", encoding="utf-8")
+    table = format_table(rows, [(k, k, None) for k in SUMMARY_COLUMNS if k != "note"], title=head)
+    return table
+
+
+def main_from_args(args: argparse.Namespace) -> int:
+    if args.list:
+        for fig in FIGURES.values():
+            print(f"{fig.name:<20} {fig.title}")
+        return 0
+    res = reproduce(args.names, quick=args.quick, out=args.out, backend=args.backend, address=args.address,
+                    workers=args.workers, fresh=args.fresh, progress=not args.no_progress)
+    if args.strict and not all(c.agree for c in res["checks"]):
+        return 1
+    return 0

@@ -1,0 +1,306 @@
+"""A small parameter-sweep engine: points in, results out, on a local process pool or on Ray.
+
+A sweep is a list of *points* (dicts of JSON-able parameters) and a top-level, picklable function
+``fn(point) -> dict``. :func:`run_sweep` evaluates ``fn`` on every point and returns the results in
+the order of the points.
+
+- **Backends.** ``local`` (default): a :class:`concurrent.futures.ProcessPoolExecutor` with the
+  ``spawn`` start method, embedded, nothing to start. ``ray``: one Ray task per point, on an existing
+  cluster (``address="ray://..."`` or ``"auto"``) or on a local Ray started in-process with
+  ``num_cpus=workers`` (and shut down afterwards). Every worker runs numba on one thread, so the
+  parallelism is over points, never inside one.
+- **Results file.** With ``results_path`` each result is appended as it completes, one JSON line per
+  point (``{"key", "fn", "point", "result", "wall_s"}``), flushed and fsynced. The key is the sha1 of
+  the point's sorted, compact JSON (:func:`point_key`), so it is stable across runs and machines. A
+  rerun reads the file and only computes the points whose key is missing: an interrupted sweep loses
+  nothing. One file holds the results of one function (lines written by another are ignored), and a
+  point's key says nothing about the code version: delete the file after changing ``fn``.
+- **Determinism.** Results are reduced to plain JSON types (:func:`plain`: floats, ints, bools,
+  strings, lists, dicts; numpy scalars and arrays converted; NaN and infinities become ``None``), and
+  a fresh result is passed through the same JSON round trip as a stored one, so a deterministic
+  ``fn`` gives bit-identical results on every backend and on a rerun from the file. (Across machines
+  with different CPUs numba may compile different instructions; bit-identity is then not promised.)
+- **Progress.** A tqdm bar counts points done (stored ones included) and estimates the time left from
+  the points computed in this run.
+
+Example::
+
+    from viscogym.sweep import run_sweep
+    results = run_sweep(my_fn, [{"alpha": a} for a in (0.1, 0.2)], results_path="out/sweep.jsonl")
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import hashlib
+import json
+import math
+import multiprocessing
+import os
+import sys
+import time
+import warnings
+from pathlib import Path
+from typing import Any, Callable, Iterable, Sequence
+
+BACKENDS = ("local", "ray")
+SINGLE_THREAD_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+                     "MKL_NUM_THREADS": "1"}
+
+
+class SweepError(RuntimeError):
+    """A point's function raised; ``point`` and ``key`` name it. Finished results are kept."""
+
+    def __init__(self, point: dict, key: str, cause: BaseException):
+        self.point, self.key = point, key
+        super().__init__(f"sweep point {json.dumps(point, sort_keys=True)[:300]} (key {key[:12]}) failed: "
+                         f"{type(cause).__name__}: {cause}")
+
+
+class SweepResults(list):
+    """The results in input order (a list), with ``computed`` (points evaluated in this run),
+    ``reused`` (points read from the results file) and ``wall_s`` (seconds of this run)."""
+
+    computed: int = 0
+    reused: int = 0
+    wall_s: float = 0.0
+
+
+# --------------------------------------------------------------------------------- plain values
+def plain(value: Any) -> Any:
+    """``value`` as plain JSON types: numpy scalars to float/int/bool, arrays and tuples to lists,
+    dict keys to strings, non-finite floats to None. Raises TypeError for anything else."""
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, int):
+        return int(value)
+    if isinstance(value, float):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    try:  # numpy without importing it here
+        import numpy as np
+    except ImportError:  # pragma: no cover
+        np = None
+    if np is not None:
+        if isinstance(value, np.bool_):
+            return bool(value)
+        if isinstance(value, np.integer):
+            return int(value)
+        if isinstance(value, np.floating):
+            return plain(float(value))
+        if isinstance(value, np.ndarray):
+            return plain(value.tolist())
+    raise TypeError(f"sweep values must be JSON-able, got {type(value).__name__}: {value!r}")
+
+
+def _dumps(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def roundtrip(value: Any) -> Any:
+    """The value exactly as it reads back from a results file."""
+    return json.loads(_dumps(plain(value)))
+
+
+def point_key(point: dict) -> str:
+    """Stable key of a point: sha1 of its sorted, compact JSON."""
+    return hashlib.sha1(_dumps(plain(point)).encode()).hexdigest()
+
+
+def function_name(fn: Callable) -> str:
+    return f"{getattr(fn, '__module__', '?')}:{getattr(fn, '__qualname__', repr(fn))}"
+
+
+# --------------------------------------------------------------------------------- results file
+class ResultsFile:
+    """Append-only JSON-lines store of finished points (see the module docstring)."""
+
+    def __init__(self, path: str | os.PathLike, fn_name: str):
+        self.path = Path(path)
+        self.fn_name = fn_name
+
+    def load(self) -> dict[str, Any]:
+        """Results by key. Lines of other functions are skipped; a torn last line (an interrupted
+        write) is skipped with a warning, and the next append starts a fresh line."""
+        out: dict[str, Any] = {}
+        if not self.path.exists():
+            return out
+        bad = 0
+        with open(self.path, encoding="utf-8") as fh:
+            for line in fh:
+                line = line.strip()
+                if not line:
+                    continue
+                try:
+                    rec = json.loads(line)
+                    key, result = rec["key"], rec["result"]
+                except (ValueError, KeyError, TypeError):
+                    bad += 1
+                    continue
+                if rec.get("fn", self.fn_name) == self.fn_name:
+                    out[key] = result
+        if bad:
+            warnings.warn(f"{self.path}: skipped {bad} unreadable line(s) (an interrupted write?)",
+                          RuntimeWarning, stacklevel=3)
+        return out
+
+    def append(self, key: str, point: dict, result: Any, wall_s: float) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        line = _dumps({"key": key, "fn": self.fn_name, "point": plain(point), "result": result,
+                       "wall_s": round(float(wall_s), 6)})
+        with open(self.path, "a+b") as fh:
+            fh.seek(0, os.SEEK_END)
+            if fh.tell():
+                fh.seek(-1, os.SEEK_END)
+                if fh.read(1) != b"\n":  # a torn line from an interrupted write: start afresh
+                    fh.write(b"\n")
+            fh.write(line.encode("utf-8") + b"\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+
+
+# --------------------------------------------------------------------------------- workers
+def _single_thread() -> None:
+    for name, value in SINGLE_THREAD_ENV.items():
+        os.environ[name] = value
+    if "numba" in sys.modules:  # already imported with more threads: use one (thread-local setting)
+        import numba
+        numba.set_num_threads(1)
+
+
+def _call(fn: Callable, point: dict) -> tuple[Any, float]:
+    """Run one point in a worker: one numba thread, plain result, wall seconds."""
+    _single_thread()
+    t0 = time.perf_counter()
+    result = fn(point)
+    _single_thread()
+    return plain(result), time.perf_counter() - t0
+
+
+def _local_backend(fn, todo, workers, on_done):
+    ctx = multiprocessing.get_context("spawn")
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_single_thread) as pool:
+        futures = {pool.submit(_call, fn, point): (key, point) for key, point in todo}
+        try:
+            for fut in cf.as_completed(futures):
+                key, point = futures[fut]
+                try:
+                    result, wall = fut.result()
+                except Exception as err:
+                    raise SweepError(point, key, err) from err
+                on_done(key, point, result, wall)
+        except BaseException:
+            for fut in futures:
+                fut.cancel()
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+
+
+def _ray_backend(fn, todo, workers, address, on_done):
+    try:
+        import ray
+    except ImportError as err:  # pragma: no cover
+        raise RuntimeError("the ray backend needs ray: pip install 'viscogym[sweep]'") from err
+    started = False
+    if not ray.is_initialized():
+        if address:
+            ray.init(address=address, runtime_env={"env_vars": dict(SINGLE_THREAD_ENV)})
+        else:
+            ray.init(num_cpus=workers, include_dashboard=False,
+                     runtime_env={"env_vars": dict(SINGLE_THREAD_ENV)})
+        started = True
+    try:
+        task = ray.remote(num_cpus=1, max_retries=0)(_call)
+        refs = {task.remote(fn, point): (key, point) for key, point in todo}
+        pending = list(refs)
+        try:
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                for ref in done:
+                    key, point = refs[ref]
+                    try:
+                        result, wall = ray.get(ref)
+                    except Exception as err:
+                        raise SweepError(point, key, getattr(err, "cause", None) or err) from err
+                    on_done(key, point, result, wall)
+        except BaseException:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+            raise
+    finally:
+        if started:
+            ray.shutdown()
+
+
+# --------------------------------------------------------------------------------- entry point
+def default_workers() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover
+        return max(1, os.cpu_count() or 1)
+
+
+def run_sweep(fn: Callable[[dict], dict], points: Sequence[dict], *, results_path: str | os.PathLike | None = None,
+              backend: str = "local", workers: int | None = None, address: str | None = None,
+              progress: bool = True, desc: str = "sweep",
+              on_result: Callable[[dict, Any], None] | None = None) -> SweepResults:
+    """Evaluate ``fn`` on every point and return the results in input order.
+
+    ``results_path``: the JSON-lines file results are appended to as they complete, and read from
+    on a rerun (points already there are not recomputed). ``backend``: "local" or "ray".
+    ``workers``: processes (local) or CPUs of a Ray started here (default: the CPUs available).
+    ``address``: an existing Ray cluster. ``on_result(point, result)`` is called after each new result
+    has been stored; an exception it raises stops the sweep (unfinished points are cancelled, stored
+    ones kept). Points with equal keys are evaluated once. A point whose ``fn`` raises stops the sweep
+    with :class:`SweepError`.
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend {backend!r}: expected one of {BACKENDS}")
+    t0 = time.perf_counter()
+    points = list(points)
+    keys = [point_key(p) for p in points]
+    store = ResultsFile(results_path, function_name(fn)) if results_path is not None else None
+    known: dict[str, Any] = store.load() if store else {}
+    todo, seen = [], set()
+    for key, point in zip(keys, points):
+        if key not in known and key not in seen:
+            seen.add(key)
+            todo.append((key, plain(point)))
+    unique = len(set(keys))
+    reused = unique - len(todo)
+    workers = max(1, min(workers or default_workers(), max(1, len(todo))))
+
+    from tqdm.auto import tqdm
+    bar = tqdm(total=unique, initial=reused, desc=desc, unit="pt", disable=not progress, smoothing=0.05,
+               dynamic_ncols=True)
+    computed = 0
+
+    def on_done(key, point, result, wall):
+        nonlocal computed
+        result = roundtrip(result)
+        if store:
+            store.append(key, point, result, wall)
+        known[key] = result
+        computed += 1
+        bar.update(1)
+        if on_result is not None:
+            on_result(point, result)
+
+    try:
+        if todo:
+            if backend == "local":
+                _local_backend(fn, todo, workers, on_done)
+            else:
+                _ray_backend(fn, todo, workers, address, on_done)
+    finally:
+        bar.close()
+    out = SweepResults(known[k] for k in keys)
+    out.computed, out.reused, out.wall_s = computed, reused, time.perf_counter() - t0
+    return out
+
+
+def run_points_serially(fn: Callable[[dict], dict], points: Iterable[dict]) -> list:
+    """Evaluate ``fn`` in this process, with the same plain-JSON reduction (for debugging)."""
+    return [roundtrip(fn(p)) for p in points]
