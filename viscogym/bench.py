@@ -16,6 +16,7 @@ import argparse
 import json
 import math
 import time
+import warnings
 
 import numba
 import numpy as np
@@ -25,7 +26,7 @@ from .implicit import assemble_jacobian, band_factor, band_lu_solve, band_storag
 from .measure import measure_angles
 from .params import Physics
 from .scene import load_scene
-from .simulate import Swimmers
+from .simulate import SubdividedStepWarning, Swimmers
 from .tables import format_table
 
 SCENE = "paper-symmetric"
@@ -48,27 +49,31 @@ def _scene(n: int, kind: str, steps: int | None, **extra):
 TIMING_SECONDS = 0.3              # each throughput figure is timed over at least this long
 
 
-def beats_per_second(scene, batch: int = 1) -> float:
-    """Beats per second (all swimmers together) of a warmed-up batch, timed over >= TIMING_SECONDS."""
+def beats_per_second(scene, batch: int = 1) -> tuple[float, float]:
+    """Beats per second (all swimmers together) of a warmed-up batch, timed over >= TIMING_SECONDS,
+    and the fraction of steps the implicit integrator had to subdivide."""
     sw = Swimmers(scene, batch=batch)
     sw.warm_up()
     beats, wall = 0, 0.0
     chunk = 1
     while wall < TIMING_SECONDS:
         t0 = time.perf_counter()
-        sw.advance(chunk)
+        sw.advance(chunk, warn_substeps=False)
         wall += time.perf_counter() - t0
         beats += chunk
         chunk = min(2 * chunk, 64)
-    return beats * batch / wall
+    return beats * batch / wall, float(sw.substeps.sum()) / (beats * batch * sw.steps_per_beat)
 
 
 def _run(n: int, kind: str, steps: int | None, timed: bool = True) -> dict:
     scene = _scene(n, kind, steps)
-    row = measure_angles(scene, [scene.initial.theta])[0]
+    with warnings.catch_warnings():   # subdivided steps are counted in the table instead
+        warnings.simplefilter("ignore", SubdividedStepWarning)
+        row = measure_angles(scene, [scene.initial.theta])[0]
+    rate, subdivided = beats_per_second(scene) if timed else (None, None)
     return {"N": n, "integrator": kind, "steps_per_beat": Swimmers(scene).steps_per_beat,
-            "omega1_tau": row["omega1_tau"], "speed": row["speed"],
-            "beats_per_s": beats_per_second(scene) if timed else None}
+            "omega1_tau": row["omega1_tau"], "speed": row["speed"], "beats_per_s": rate,
+            "subdivided": subdivided if kind == "implicit" else None}
 
 
 def compile_times() -> dict:
@@ -136,7 +141,7 @@ def batch_throughput(n: int = 30, steps: int | None = None, batches=BATCHES) -> 
     for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
         numba.set_num_threads(threads)
         for b in batches:
-            rate = beats_per_second(_scene(n, "implicit", steps), batch=b)
+            rate, _ = beats_per_second(_scene(n, "implicit", steps), batch=b)
             rows.append({"threads": threads, "B": b, "beats_per_s": rate, "per_core": rate / threads})
     numba.set_num_threads(1)
     base = {r["B"]: r["beats_per_s"] for r in rows if r["threads"] == 1}
@@ -196,7 +201,7 @@ def profile(n: int = 30, steps: int | None = None) -> dict:
     scene = _scene(n, "implicit", steps)
     sw = Swimmers(scene)
     sw.warm_up()
-    sw.advance(2)
+    sw.advance(2, warn_substeps=False)
     p = sw.phys
     pos = sw.pos[0].copy()
     kb3 = p.kappa / p.b**3
@@ -218,7 +223,7 @@ def profile(n: int = 30, steps: int | None = None) -> dict:
         timings[name] = (time.perf_counter() - t0) / reps * 1e6
     iters0 = int(sw.newton_iters[0])
     t0 = time.perf_counter()
-    sw.advance(20)
+    sw.advance(20, warn_substeps=False)
     beat_us = (time.perf_counter() - t0) / 20 * 1e6
     iters = (int(sw.newton_iters[0]) - iters0) / (20 * sw.steps_per_beat)
     full = timings["forces"] + timings["assembly+factor"] + timings["triangular solves"]
@@ -279,7 +284,8 @@ def main(argv: list[str] | None = None) -> int:
                               ("steps_per_beat", "steps/beat", None), ("omega1_tau", "Omega1 tau", ".6f"),
                               ("omega1_err", "Omega1 err", "+.3%"), ("speed_err", "speed err", "+.3%"),
                               ("order", "order", ".2f"), ("beats_per_s", "beats/s (1 core)", ".1f"),
-                              ("s_per_beat", "s/beat", ".2e"), ("bead_steps_per_s", "bead-steps/s", ".2e")],
+                              ("s_per_beat", "s/beat", ".2e"), ("bead_steps_per_s", "bead-steps/s", ".2e"),
+                              ("subdivided", "steps subdivided", ".1e")],
                        "Speed-accuracy sweep (one core; order = observed order in dt to the next row)"))
     print()
     print(format_table(conv["rows"], [("N", "N", None), ("omega1_tau", "Omega1 tau", ".6f"),
