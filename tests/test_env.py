@@ -9,7 +9,8 @@ import pytest
 
 import viscogym
 from viscogym import analysis
-from viscogym.env import LOG_ETA_BOUND, ViscotaxisEnv, log_viscosity
+from viscogym.env import ViscotaxisEnv
+from viscogym.episodes import LOG_ETA_BOUND, log_viscosity
 from viscogym.fields import viscosity_at
 from viscogym.registration import ENVIRONMENTS
 from viscogym.scene import SceneError, load_scene

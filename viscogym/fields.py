@@ -47,3 +47,33 @@ def fill_viscosity(kind, fpar, pos, eta):
     xc, yc = centre_of_mass(pos)
     for i in range(pos.shape[0]):
         eta[i] = bead_viscosity(kind, fpar, pos[i, 0], pos[i, 1], xc, yc)
+
+
+@njit(cache=True)
+def log_viscosity_at(kind, fpar, x, y):
+    """ln(eta / eta0) at an absolute point; 0 for the comoving field (the swimmer's own centre).
+    The exponential field's logarithm is taken exactly (no overflow)."""
+    if kind == 0 or kind == 1:
+        return 0.0
+    if kind == 3:
+        return fpar[0] * (x * fpar[1] + y * fpar[2])
+    return np.log(viscosity_at(kind, fpar, x, y))
+
+
+@njit(cache=True)
+def log_viscosity_points(kind, fpar, xy, out):
+    """out[i] = ln(eta / eta0) at xy[i] in the field fpar[i] (one field per swimmer)."""
+    for i in range(xy.shape[0]):
+        out[i] = log_viscosity_at(kind, fpar[i], xy[i, 0], xy[i, 1])
+
+
+@njit(cache=True)
+def log_viscosity_grid(kind, fpar, xs, ys, xcm, ycm, out):
+    """out[j, i] = ln(eta / eta0) at (xs[i], ys[j]) around a swimmer centred at (xcm, ycm) (a
+    comoving field is evaluated relative to that centre; its non-positive region is clipped)."""
+    for j in range(ys.shape[0]):
+        for i in range(xs.shape[0]):
+            if kind == 3:
+                out[j, i] = fpar[0] * (xs[i] * fpar[1] + ys[j] * fpar[2])
+            else:
+                out[j, i] = np.log(max(1e-6, bead_viscosity(kind, fpar, xs[i], ys[j], xcm, ycm)))

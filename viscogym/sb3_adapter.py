@@ -23,7 +23,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
-from .env import _option_rows
+from .episodes import option_rows
 from .vector_env import ViscotaxisVectorEnv
 
 
@@ -54,7 +54,7 @@ class SB3VecEnv(VecEnv):
         batch = self.batch
         for i in self._all:
             batch.seed(int(i), self._seeds[i])
-        rows = [_option_rows(opts, 1)[0] if opts else {} for opts in self._options]
+        rows = [option_rows(opts, 1)[0] if opts else {} for opts in self._options]
         batch.begin_reset(self._all, rows)
         batch.finish_reset(self._all, batch.advance())
         self.reset_infos = [batch.info(int(i)) for i in self._all]

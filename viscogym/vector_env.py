@@ -13,8 +13,8 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .env import (RENDER_FPS, Renderer, SwimmerBatch, _option_rows, action_space, build_scene,
-                  observation_space)
+from .episodes import SwimmerBatch, action_space, build_scene, observation_space, option_rows
+from .render import RENDER_FPS, Renderer
 from .scene import Scene
 
 
@@ -86,7 +86,7 @@ class ViscotaxisVectorEnv(VectorEnv):
             if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
                 raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},) with a True value")
         idx = np.flatnonzero(mask)
-        rows = _option_rows(options, n)
+        rows = option_rows(options, n)
         batch = self.batch
         for i in idx:
             batch.seed(int(i), seeds[i])
