@@ -1,0 +1,310 @@
+"""Policies for the Viscotaxis environments behind one small interface.
+
+Every policy acts on a batch of ``n`` environments (a native vector env, or ``n = 1`` for a single
+env) and keeps whatever per-episode memory it needs::
+
+    policy.reset(num_envs)               # new episodes in all n environments
+    actions = policy.act_batch(obs)      # obs (n, 3) -> actions (n, 1) float32 in [-1, 1]
+    policy.reset_envs(mask)              # new episodes in the environments of the bool mask
+    action = policy.act(obs)             # single env: obs (3,) -> action (1,)  (after reset(1))
+
+The first call after a reset must be on the reset observation. ``info`` (the env's info dict, or
+the vector env's infos) may be passed to every call; only the privileged :class:`OracleSteering`
+reads it (the true gradient direction), every other policy uses the observations alone.
+
+Observation: (cos theta, sin theta, ln(eta / eta0)), theta the beat-averaged heading of the beat
+just finished. Action: C0 L = c0_max * action for the next beat; C0 < 0 turns anticlockwise, about
+0.097 rad per beat at |action| = 1 with c0_max = 0.3 (``viscogym measure`` of the viscotaxis
+scene, uniform field, C0 L = -0.3: Omega tau = +0.0973).
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+GRADIENT_UP = math.pi / 2
+"""Gradient direction of Viscotaxis-v0 (+y), radians from +x."""
+
+ASSUMED_SPEED = 0.147
+"""Speed the sensing heuristic assumes for dead reckoning, L per beat: the passive swimming speed
+at eta0 (``viscogym.measure`` of the viscotaxis scene in a uniform field: 0.14698). Its value only
+scales the estimated gradient, not its direction."""
+
+
+def wrap(angle):
+    """Angle(s) wrapped to [-pi, pi)."""
+    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def heading(obs: np.ndarray) -> np.ndarray:
+    """Heading theta of each row of a batch of observations (n, 3)."""
+    obs = np.asarray(obs, dtype=np.float64)
+    return np.arctan2(obs[:, 1], obs[:, 0])
+
+
+def steer(theta, target, gain: float = 0.3, deadband: float = 0.0) -> np.ndarray:
+    """Saturated proportional steering: the action that turns heading theta towards target.
+
+    error = wrap(target - theta) > 0 needs an anticlockwise turn, i.e. C0 < 0, i.e. a negative
+    action: action = -clip(error / gain, -1, 1); 0 when |error| < deadband (there passive
+    viscotaxis, Omega = Omega1 alpha cos theta, holds the heading). gain is the error (rad) at which
+    the action saturates.
+    """
+    err = wrap(np.asarray(target, dtype=np.float64) - np.asarray(theta, dtype=np.float64))
+    act = -np.clip(err / gain, -1.0, 1.0)
+    if deadband > 0.0:
+        act = np.where(np.abs(err) < deadband, 0.0, act)
+    return act
+
+
+class Policy:
+    """The common interface (see the module docstring). Subclasses implement :meth:`_act`."""
+
+    name = "policy"
+    deterministic = True
+
+    def __init__(self):
+        self.num_envs = 0
+
+    def reset(self, num_envs: int = 1) -> None:
+        self.num_envs = int(num_envs)
+
+    def reset_envs(self, mask) -> None:
+        """New episodes in the environments of the bool mask (their next obs is a reset obs)."""
+
+    def act_batch(self, obs, info=None) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float32).reshape(-1, 3)
+        if obs.shape[0] != self.num_envs:
+            raise ValueError(f"{type(self).__name__}: {obs.shape[0]} observations for num_envs = "
+                             f"{self.num_envs}; call reset(num_envs) first")
+        act = np.asarray(self._act(obs, info), dtype=np.float64).reshape(-1, 1)
+        return np.clip(act, -1.0, 1.0).astype(np.float32)
+
+    def act(self, obs, info=None) -> np.ndarray:
+        """Single env (after ``reset(1)``): one observation (3,) -> action (1,)."""
+        if self.num_envs != 1:
+            self.reset(1)
+        return self.act_batch(np.asarray(obs)[None], info)[0]
+
+    def _act(self, obs: np.ndarray, info) -> np.ndarray:
+        raise NotImplementedError
+
+
+class Passive(Policy):
+    """Action 0 always: C0 = 0, pure viscotaxis."""
+
+    name = "passive"
+
+    def _act(self, obs, info):
+        return np.zeros(obs.shape[0])
+
+
+class HeadingSteering(Policy):
+    """Steer towards a known direction (default +y, the gradient of Viscotaxis-v0), then hold.
+
+    The largest useful C0 is the full c0_max (|action| = 1): it is the fastest turn the action allows,
+    and the speed barely changes with C0 (0.1466 vs 0.1470 L/beat at C0 L = +-0.3). The saturated
+    proportional law of :func:`steer` turns at full rate while the heading error exceeds ``gain``,
+    then eases in; inside ``deadband`` it returns 0 and passive viscotaxis keeps the heading.
+    """
+
+    name = "heuristic"
+
+    def __init__(self, direction: float = GRADIENT_UP, gain: float = 0.3, deadband: float = 0.0):
+        super().__init__()
+        self.direction, self.gain, self.deadband = float(direction), float(gain), float(deadband)
+
+    def _target(self, obs, info):
+        return self.direction
+
+    def _act(self, obs, info):
+        return steer(heading(obs), self._target(obs, info), self.gain, self.deadband)
+
+
+class OracleSteering(HeadingSteering):
+    """:class:`HeadingSteering` towards the TRUE gradient direction read from ``info["direction"]``.
+
+    Privileged (it sees what the agent cannot): an upper reference for ViscotaxisRandomGradient-v0,
+    not a baseline of what can be learnt.
+    """
+
+    name = "oracle"
+
+    def _target(self, obs, info):
+        if info is None or "direction" not in info:
+            raise ValueError("OracleSteering needs the env's info (its 'direction')")
+        return np.asarray(info["direction"], dtype=np.float64).reshape(-1)
+
+
+class SensingSteering(Policy):
+    """Estimate the gradient from the viscosity sensed along the path, then steer up it (no oracle).
+
+    It uses only the observations. Dead reckoning: the path starts at p = 0 at the reset observation
+    and advances by ``speed`` * (cos theta, sin theta) per beat, theta the observed beat-averaged
+    heading. The field is linear in position (eta = 1 + alpha r . d, above its floor), so a running
+    least-squares fit eta ~ c + g . p of the sensed eta = exp(obs[2]) on the dead-reckoned positions
+    estimates the gradient vector g, and its direction atan2(g_y, g_x) is the target of the
+    proportional law of :func:`steer`.
+
+    A straight path says nothing about the gradient across it, so the fit is trusted only once the
+    path has bent enough: the scatter of the dead-reckoned positions must reach ``min_spread`` L^2
+    across its narrowest direction (the smaller eigenvalue of sum (p - mean)(p - mean)^T, the
+    information of the fit across the path; it never decreases). Until then (the first beats) the
+    swimmer explores: it swims straight for ``straight_beats`` beats (the change of eta along the
+    initial heading), then turns at full rate (``explore_action``; -1 turns anticlockwise) if eta
+    fell along the way and gently (``explore_action * gentle``) if it rose, so a swimmer already
+    heading up the gradient keeps most of its heading while it gathers the cross-path information.
+    """
+
+    name = "sensing"
+
+    def __init__(self, speed: float = ASSUMED_SPEED, gain: float = 0.3, min_spread: float = 0.002,
+                 straight_beats: int = 2, explore_action: float = -1.0, gentle: float = 0.5,
+                 ridge: float = 1e-9):
+        super().__init__()
+        self.speed, self.gain, self.min_spread = float(speed), float(gain), float(min_spread)
+        self.straight_beats, self.explore_action, self.gentle = int(straight_beats), float(explore_action), float(gentle)
+        self.ridge = float(ridge)
+
+    def reset(self, num_envs: int = 1) -> None:
+        super().reset(num_envs)
+        n = self.num_envs
+        self.beats = np.zeros(n, dtype=np.int64)     # observations seen this episode
+        self.pos = np.zeros((n, 2))                   # dead-reckoned position of the last observation
+        self.gram = np.zeros((n, 3, 3))               # sum phi phi^T, phi = (1, x, y)
+        self.rhs = np.zeros((n, 3))                   # sum phi eta
+        self.eta0 = np.zeros(n)                       # eta sensed at the reset observation
+        self.trusted = np.zeros(n, dtype=bool)
+        self.gradient = np.zeros((n, 2))              # the latest estimate of g (grad eta, eta0 / L)
+
+    def reset_envs(self, mask) -> None:
+        m = np.asarray(mask, dtype=bool)
+        self.beats[m] = 0
+        self.pos[m] = 0.0
+        self.gram[m] = 0.0
+        self.rhs[m] = 0.0
+        self.eta0[m] = 0.0
+        self.trusted[m] = False
+        self.gradient[m] = 0.0
+
+    def _act(self, obs, info):
+        theta = heading(obs)
+        eta = np.exp(obs[:, 2].astype(np.float64))
+        first = self.beats == 0
+        step = self.speed * np.stack([np.cos(theta), np.sin(theta)], axis=1)
+        self.pos = np.where(first[:, None], 0.0, self.pos + step)
+        self.eta0 = np.where(first, eta, self.eta0)
+        phi = np.concatenate([np.ones((len(eta), 1)), self.pos], axis=1)
+        self.gram += phi[:, :, None] * phi[:, None, :]
+        self.rhs += phi * eta[:, None]
+        self.beats += 1
+
+        n = self.gram[:, 0, 0]
+        mean = self.gram[:, 0, 1:] / n[:, None]
+        scatter = self.gram[:, 1:, 1:] - n[:, None, None] * mean[:, :, None] * mean[:, None, :]
+        tr = scatter[:, 0, 0] + scatter[:, 1, 1]
+        det = scatter[:, 0, 0] * scatter[:, 1, 1] - scatter[:, 0, 1] * scatter[:, 1, 0]
+        smallest = 0.5 * tr - np.sqrt(np.maximum(0.25 * tr * tr - det, 0.0))
+        self.trusted |= smallest >= self.min_spread
+
+        a = self.gram + self.ridge * np.diag([0.0, 1.0, 1.0])[None]
+        w = np.linalg.solve(a, self.rhs[:, :, None])[:, :, 0]
+        self.gradient = w[:, 1:]
+        target = np.arctan2(self.gradient[:, 1], self.gradient[:, 0])
+
+        rising = eta >= self.eta0
+        explore = np.where(self.beats <= self.straight_beats, 0.0,
+                           np.where(rising, self.gentle * self.explore_action, self.explore_action))
+        return np.where(self.trusted, steer(theta, target, self.gain), explore)
+
+
+class SB3Policy(Policy):
+    """A trained stable-baselines3 (or sb3-contrib RecurrentPPO) model, deterministic actions.
+
+    ``eta_rate`` (a scale) and ``egocentric`` rebuild the features of
+    :class:`baselines.wrappers.VecSensedFeatures` (the rate of change of the sensed viscosity) as in
+    training; ``frame_stack`` k > 1 rebuilds
+    SB3's ``VecFrameStack`` observation (the last k observations concatenated, oldest first, zeros
+    before the episode's first one), so a model trained on VecFrameStack(adapter, k) sees exactly
+    what it saw in training; a recurrent model keeps its LSTM state per environment and restarts it
+    at each episode start.
+    """
+
+    name = "ppo"
+
+    def __init__(self, model, frame_stack: int = 1, name: str | None = None, eta_rate: float | None = None,
+                 egocentric: bool = False):
+        super().__init__()
+        self.model = model
+        self.frame_stack = int(frame_stack)
+        self.eta_rate = float(eta_rate) if eta_rate else None
+        self.egocentric = bool(egocentric)
+        self.width = 3 if self.eta_rate is None else (3 if self.egocentric else 4)
+        self.recurrent = hasattr(model.policy, "lstm_actor")
+        if name:
+            self.name = name
+
+    @classmethod
+    def load(cls, path: str | Path, name: str | None = None, meta_path: str | Path | None = None,
+             device: str = "cpu") -> "SB3Policy":
+        """Load the model ``path`` (.zip) with the training metadata ``meta_path`` (default: the .json
+        next to it, as shipped; a run directory's ``model.json`` otherwise), written by
+        :mod:`baselines.train`: its config says the algorithm and the observation features."""
+        path = Path(path).with_suffix(".zip")
+        if meta_path is None:
+            meta_path = path.with_suffix(".json")
+            if not meta_path.exists():
+                meta_path = path.parent / "model.json"
+        meta_path = Path(meta_path)
+        cfg = json.loads(meta_path.read_text()).get("config", {}) if meta_path.exists() else {}
+        if cfg.get("algo", "ppo") == "recurrent_ppo":
+            from sb3_contrib import RecurrentPPO as Algo
+        else:
+            from stable_baselines3 import PPO as Algo
+        model = Algo.load(str(path), device=device)
+        return cls(model, frame_stack=int(cfg.get("frame_stack", 1) or 1), name=name or path.stem,
+                   eta_rate=cfg.get("eta_rate"), egocentric=bool(cfg.get("egocentric", False)))
+
+    def reset(self, num_envs: int = 1) -> None:
+        super().reset(num_envs)
+        n = self.num_envs
+        self.stack = np.zeros((n, self.width * self.frame_stack), dtype=np.float32)
+        if self.eta_rate is not None:
+            from .wrappers import SensedFeatures
+            self.features = SensedFeatures(n, self.eta_rate, self.egocentric)
+        self.state = None
+        self.start = np.ones(n, dtype=bool)
+
+    def reset_envs(self, mask) -> None:
+        m = np.asarray(mask, dtype=bool)
+        self.stack[m] = 0.0
+        self.start[m] = True
+
+    def _act(self, obs, info):
+        if self.eta_rate is not None:
+            obs = self.features(obs, self.start)
+        if self.frame_stack > 1:
+            self.stack[self.start] = 0.0
+            self.stack = np.roll(self.stack, -self.width, axis=1)
+            self.stack[:, -self.width:] = obs
+            x = self.stack
+        else:
+            x = obs
+        if self.recurrent:
+            action, self.state = self.model.predict(x, state=self.state, episode_start=self.start,
+                                                    deterministic=True)
+        else:
+            action, _ = self.model.predict(x, deterministic=True)
+        self.start = np.zeros(self.num_envs, dtype=bool)
+        return action
+
+
+def make(name: str, env_id: str = "Viscotaxis-v0") -> Policy:
+    """A hand-made policy by name: ``passive``, ``heuristic`` (towards +y), ``sensing``, ``oracle``."""
+    table = {"passive": Passive, "heuristic": HeadingSteering, "sensing": SensingSteering, "oracle": OracleSteering}
+    if name not in table:
+        raise ValueError(f"unknown policy {name!r}; choose from {', '.join(table)}")
+    return table[name]()

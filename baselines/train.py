@@ -1,0 +1,441 @@
+"""Train PPO (stable-baselines3, or sb3-contrib's RecurrentPPO) on the native vector env.
+
+    python -m baselines.train --env Viscotaxis-v0 --seed 0                 # full budget of the config
+    python -m baselines.train --env Viscotaxis-v0 --seed 0 --budget        # the config's small budget
+    python -m baselines.train --env Viscotaxis-v0 --seed 0 --ship baselines/policies
+
+The hyperparameters come from ``baselines/configs/<env-id>.yml`` (RL-Zoo-like keys; ``--set
+key=value`` overrides one, YAML syntax). The run directory (``runs/<env-id>/seed<k>`` unless
+``--run-dir``) holds:
+
+- ``checkpoints/ckpt_<timesteps>.zip`` (+ ``.json``: wall time and episodes so far), saved every
+  ``checkpoint_every`` timesteps at a rollout boundary, after the update (the last 2 kept);
+- ``progress.csv``: the learning curve, one row per rollout in which episodes finished:
+  timesteps, episodes, mean and std of the training episode returns of that rollout (stochastic
+  policy), wall_s (training wall time, summed over resumed segments), beats_per_s;
+- ``model.zip`` and ``model.json`` (seed, config, versions, timings) at the end.
+
+Running the same command again after an interruption (Ctrl-C, kill, a tool timeout) resumes from
+the last checkpoint: the timestep count, the learning curve and the wall time continue. A resumed
+run is not bit-identical to an uninterrupted one (its environments start new episodes, seeded
+from the seed and the timestep of the checkpoint). A finished run is not retrained; ``--fresh``
+starts over. ``--ship DIR`` copies the result to ``DIR/<env-id>/seed<k>.{zip,csv,json}``.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import platform
+import shlex
+import shutil
+import signal
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+CONFIG_DIR = Path(__file__).with_name("configs")
+RUNS_DIR = Path("runs")
+CSV_FIELDS = ("timesteps", "episodes", "mean_return", "std_return", "wall_s", "beats_per_s")
+META_KEYS = ("algo", "n_envs", "n_timesteps", "frame_stack", "eta_rate", "egocentric", "action_bias", "torch_threads", "checkpoint_every", "env_kwargs",
+             "budget", "policy", "normalize")
+"""Config keys that are not arguments of the algorithm's constructor."""
+KEEP_CHECKPOINTS = 2
+EXTENSIBLE = ("n_timesteps", "checkpoint_every")
+"""Config keys a resumed or finished run may change (training longer, checkpointing more often)."""
+
+
+# ------------------------------------------------------------------------------------------ config
+def config_path(env_id: str) -> Path:
+    return CONFIG_DIR / f"{env_id}.yml"
+
+
+def load_config(env_id: str, path: str | Path | None = None, budget: bool = False,
+                overrides: list[str] | None = None) -> dict:
+    """The hyperparameters of ``env_id`` (the section named after it in its YAML file), with the
+    ``budget`` sub-section applied when ``budget`` and then the ``key=value`` overrides."""
+    path = Path(path) if path else config_path(env_id)
+    with open(path) as fh:
+        data = yaml.safe_load(fh)
+    if env_id not in data:
+        raise SystemExit(f"{path}: no section {env_id!r}")
+    cfg = dict(data[env_id])
+    small = cfg.pop("budget", None) or {}
+    if budget:
+        cfg.update(small)
+    for item in overrides or []:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--set {item!r}: expected key=value")
+        cfg[key.strip()] = yaml.safe_load(value)
+    cfg.setdefault("algo", "ppo")
+    cfg.setdefault("frame_stack", 1)
+    cfg.setdefault("torch_threads", 1)
+    cfg.setdefault("checkpoint_every", 20_000)
+    cfg.setdefault("policy", "MlpPolicy")
+    cfg["n_timesteps"] = int(float(cfg["n_timesteps"]))
+    return cfg
+
+
+def _schedule(value):
+    """A learning rate or clip range: a number, or ``lin_<x>`` (linear decay from x to 0, RL Zoo)."""
+    if isinstance(value, str) and value.startswith("lin_"):
+        start = float(value[4:])
+        return lambda progress_remaining: progress_remaining * start
+    return float(value)
+
+
+def _policy_kwargs(raw: dict | None) -> dict:
+    import torch.nn as nn
+
+    kw = dict(raw or {})
+    if "activation_fn" in kw:
+        kw["activation_fn"] = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}[str(kw["activation_fn"]).lower()]
+    return kw
+
+
+def algo_kwargs(cfg: dict) -> dict:
+    kw = {k: v for k, v in cfg.items() if k not in META_KEYS}
+    for key in ("learning_rate", "clip_range"):
+        if key in kw:
+            kw[key] = _schedule(kw[key])
+    for key in ("n_steps", "batch_size", "n_epochs"):
+        if key in kw:
+            kw[key] = int(kw[key])
+    kw["policy_kwargs"] = _policy_kwargs(kw.get("policy_kwargs"))
+    return kw
+
+
+def algo_class(cfg: dict):
+    if cfg["algo"] == "ppo":
+        from stable_baselines3 import PPO
+        return PPO
+    if cfg["algo"] == "recurrent_ppo":
+        from sb3_contrib import RecurrentPPO
+        return RecurrentPPO
+    raise SystemExit(f"algo {cfg['algo']!r}: expected ppo or recurrent_ppo")
+
+
+# ----------------------------------------------------------------------------------------- versions
+def versions() -> dict:
+    import gymnasium
+    import numba
+    import stable_baselines3
+    import torch
+
+    import viscogym
+
+    out = {"python": platform.python_version(), "numpy": np.__version__, "torch": torch.__version__,
+           "stable_baselines3": stable_baselines3.__version__, "gymnasium": gymnasium.__version__,
+           "viscogym": getattr(viscogym, "__version__", None), "numba": numba.__version__,
+           "platform": platform.platform(), "cpu_count": os.cpu_count()}
+    if out["viscogym"] is None:
+        from importlib.metadata import version
+        out["viscogym"] = version("viscogym")
+    try:
+        import sb3_contrib
+        out["sb3_contrib"] = sb3_contrib.__version__
+    except ImportError:
+        pass
+    return out
+
+
+# -------------------------------------------------------------------------------------------- env
+def make_env(env_id: str, cfg: dict, seed: int):
+    """The training VecEnv: the native vector env through the SB3 adapter, VecMonitor, the features
+    of :mod:`baselines.wrappers` when ``eta_rate`` (the scale of the viscosity's rate of change) is set
+    (``egocentric``: turn, rate, ln eta), and VecFrameStack when ``frame_stack`` > 1. Sub-environment i is seeded with ``seed + i``."""
+    from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor
+
+    from viscogym.sb3_adapter import SB3VecEnv
+
+    venv = VecMonitor(SB3VecEnv(env_id, num_envs=int(cfg["n_envs"]), **(cfg.get("env_kwargs") or {})))
+    if cfg.get("eta_rate"):
+        from .wrappers import VecSensedFeatures
+        venv = VecSensedFeatures(venv, float(cfg["eta_rate"]), bool(cfg.get("egocentric", False)))
+    if int(cfg["frame_stack"]) > 1:
+        venv = VecFrameStack(venv, n_stack=int(cfg["frame_stack"]))
+    venv.seed(seed)
+    return venv
+
+
+def env_seed(seed: int, timesteps: int) -> int:
+    """Reset seed of the training envs of a run segment (distinct per training seed and segment)."""
+    return 1000 * seed + 7919 * (timesteps // 1000) if timesteps else 1000 * seed
+
+
+# ------------------------------------------------------------------------------------ checkpoints
+def _checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
+    out = []
+    for p in (run_dir / "checkpoints").glob("ckpt_*.zip"):
+        try:
+            out.append((int(p.stem.split("_")[1]), p))
+        except ValueError:
+            continue
+    return sorted(out)
+
+
+def _atomic_json(path: Path, data: dict) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    os.replace(tmp, path)
+
+
+def _read_curve(path: Path, upto: int | None) -> list[dict]:
+    if not path.exists():
+        return []
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    return [r for r in rows if upto is None or int(r["timesteps"]) <= upto]
+
+
+def _write_curve(path: Path, rows: list[dict]) -> None:
+    tmp = path.with_suffix(".csv.tmp")
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=CSV_FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, path)
+
+
+def make_callback(run_dir: Path, total: int, cfg: dict, wall0: float, episodes0: int, curve: list[dict],
+                  progress: bool):
+    from stable_baselines3.common.callbacks import BaseCallback
+    from tqdm import tqdm
+
+    class TrainingLog(BaseCallback):
+        """Progress bar, learning curve rows and checkpoints at rollout boundaries."""
+
+        def _on_training_start(self) -> None:
+            self.t_start = time.perf_counter()
+            self.start_steps = self.num_timesteps
+            self.episodes = episodes0
+            self.returns: list[float] = []
+            self.last_ckpt = self.num_timesteps
+            self.bar = tqdm(total=total, initial=self.num_timesteps, unit="beat", unit_scale=True,
+                            desc=f"{run_dir.parent.name}/{run_dir.name}", disable=not progress,
+                            mininterval=1.0 if sys.stderr.isatty() else 30.0, dynamic_ncols=True)
+
+        def wall(self) -> float:
+            return wall0 + time.perf_counter() - self.t_start
+
+        def _on_step(self) -> bool:
+            for info in self.locals["infos"]:
+                ep = info.get("episode")
+                if ep is not None:
+                    self.returns.append(float(ep["r"]))
+            self.bar.update(self.training_env.num_envs)
+            return True
+
+        def _on_rollout_start(self) -> None:
+            # after the update of the previous rollout: a consistent point to checkpoint
+            if self.num_timesteps - self.last_ckpt >= int(cfg["checkpoint_every"]):
+                self.checkpoint()
+
+        def _on_rollout_end(self) -> None:
+            if not self.returns:
+                return
+            self.episodes += len(self.returns)
+            wall = self.wall()
+            row = {"timesteps": self.num_timesteps, "episodes": self.episodes,
+                   "mean_return": repr(float(np.mean(self.returns))),
+                   "std_return": repr(float(np.std(self.returns))), "wall_s": f"{wall:.3f}",
+                   "beats_per_s": f"{(self.num_timesteps - self.start_steps) / (wall - wall0):.1f}"}
+            curve.append(row)
+            _write_curve(run_dir / "progress.csv", curve)
+            self.bar.set_postfix(ret=f"{np.mean(self.returns):.3f}", refresh=False)
+            self.returns = []
+
+        def checkpoint(self) -> None:
+            steps = self.num_timesteps
+            ckdir = run_dir / "checkpoints"
+            ckdir.mkdir(parents=True, exist_ok=True)
+            tmp = ckdir / "saving.zip"
+            self.model.save(str(tmp))
+            _atomic_json(ckdir / f"ckpt_{steps}.json", {"timesteps": steps, "wall_s": self.wall(),
+                                                      "episodes": self.episodes})
+            os.replace(tmp, ckdir / f"ckpt_{steps}.zip")
+            for old_steps, old in _checkpoints(run_dir)[:-KEEP_CHECKPOINTS]:
+                old.unlink(missing_ok=True)
+                old.with_suffix(".json").unlink(missing_ok=True)
+            self.last_ckpt = steps
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    return TrainingLog()
+
+
+# ------------------------------------------------------------------------------------------- train
+def train(env_id: str, seed: int, cfg: dict, run_dir: Path, progress: bool = True, fresh: bool = False,
+          command: str | None = None, log=print) -> dict:
+    """Train (or resume, or return the finished run in) ``run_dir``; returns the model metadata."""
+    import torch
+
+    from stable_baselines3.common.utils import set_random_seed
+
+    run_dir = Path(run_dir)
+    if fresh and run_dir.exists():
+        shutil.rmtree(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    final_meta = run_dir / "model.json"
+    if final_meta.exists() and (run_dir / "model.zip").exists():
+        meta = json.loads(final_meta.read_text())
+        if meta["config"] == cfg and meta["seed"] == seed:
+            log(f"{run_dir}: already trained ({meta['timesteps']} timesteps); --fresh to retrain")
+            return meta
+        if not (_same(meta["config"], cfg) and meta["seed"] == seed):
+            raise SystemExit(
+                f"{run_dir}: holds a finished run with another config or seed; use --fresh or --run-dir")
+        final_meta.unlink()              # the same run, trained further (a larger n_timesteps)
+
+    run_meta_path = run_dir / "run.json"
+    if run_meta_path.exists():
+        old = json.loads(run_meta_path.read_text())
+        if not _same(old["config"], cfg) or old["seed"] != seed or old["env_id"] != env_id:
+            raise SystemExit(f"{run_dir}: its checkpoints belong to another config, seed or env "
+                             f"(see {run_meta_path}); use --fresh or another --run-dir")
+    else:
+        _atomic_json(run_meta_path, {"env_id": env_id, "seed": seed, "config": cfg, "command": command})
+
+    set_torch_threads(int(cfg["torch_threads"]))
+    Algo = algo_class(cfg)
+    ckpts = _checkpoints(run_dir)
+    total = int(cfg["n_timesteps"])
+    if ckpts:
+        steps, path = ckpts[-1]
+        info = json.loads(path.with_suffix(".json").read_text())
+        venv = make_env(env_id, cfg, env_seed(seed, steps))
+        set_random_seed(seed + steps)
+        model = Algo.load(str(path), env=venv, device="cpu")
+        venv.seed(env_seed(seed, steps))
+        wall0, episodes0 = float(info["wall_s"]), int(info["episodes"])
+        curve = _read_curve(run_dir / "progress.csv", steps)
+        log(f"{run_dir}: resuming from {path.name} at {model.num_timesteps} timesteps "
+            f"({wall0:.0f} s of training so far)")
+    else:
+        venv = make_env(env_id, cfg, env_seed(seed, 0))
+        model = Algo(cfg["policy"], venv, seed=seed, device="cpu", verbose=0, **algo_kwargs(cfg))
+        if cfg.get("action_bias"):
+            init_action_bias(model, float(cfg["action_bias"]))
+        venv.seed(env_seed(seed, 0))        # the constructor seeded the envs with `seed`; distinct per seed
+        wall0, episodes0, curve = 0.0, 0, []
+        _write_curve(run_dir / "progress.csv", curve)
+    remaining = total - model.num_timesteps
+    per_rollout = int(cfg["n_envs"]) * int(cfg.get("n_steps", 2048))
+    bar_total = model.num_timesteps + per_rollout * math.ceil(max(remaining, 0) / per_rollout)
+    callback = make_callback(run_dir, bar_total, cfg, wall0, episodes0, curve, progress)
+    if remaining > 0:
+        model.learn(remaining, callback=callback, reset_num_timesteps=False)
+        callback.checkpoint()
+    wall = callback.wall() if remaining > 0 else wall0
+    model.save(str(run_dir / "model.zip"))
+    meta = {"env_id": env_id, "seed": seed, "config": cfg, "timesteps": int(model.num_timesteps),
+            "wall_s": wall, "beats_per_s": model.num_timesteps / wall if wall > 0 else None,
+            "command": command, "versions": versions(), "torch_threads_after": torch.get_num_threads(),
+            "numba_threads": _numba_threads(), "algo_class": f"{Algo.__module__}.{Algo.__name__}"}
+    _atomic_json(final_meta, meta)
+    venv.close()
+    log(f"{run_dir}: {meta['timesteps']} timesteps in {wall:.0f} s ({meta['beats_per_s']:.0f} beats/s)")
+    return meta
+
+
+def init_action_bias(model, bias: float) -> None:
+    """Start the policy's mean action at ``bias`` (the bias of its action layer) instead of 0.
+
+    In ViscotaxisRandomGradient-v0 left and right are symmetric: averaged over the gradient
+    directions, turning either way is worth the same, so at a policy whose mean action is 0 the
+    policy gradient of the mean vanishes and PPO stays near passive for a long time (measured: no
+    progress in 300k beats). A policy that already turns one way gets a first-order signal for *when*
+    to turn (while the viscosity is not rising fast) and when to stop.
+    """
+    import torch
+
+    with torch.no_grad():
+        model.policy.action_net.bias.fill_(bias)
+
+
+def set_torch_threads(n: int) -> None:
+    """torch.set_num_threads(n) that lasts: numba's OpenMP threading layer, started by the first
+    parallel kernel (the env's first beat), resets the OpenMP thread count that torch shares to
+    numba's own (2 on 2 cores), undoing an earlier torch.set_num_threads. Start it first."""
+    import torch
+
+    try:
+        from numba.np.ufunc.parallel import _launch_threads
+        _launch_threads()
+    except ImportError:     # pragma: no cover - numba internals moved; the check below still reports it
+        pass
+    torch.set_num_threads(n)
+
+
+def _same(a: dict, b: dict) -> bool:
+    """Configs equal but for the keys of :data:`EXTENSIBLE`."""
+    strip = lambda c: {k: v for k, v in c.items() if k not in EXTENSIBLE}
+    return strip(a) == strip(b)
+
+
+def _numba_threads() -> int:
+    import numba
+    return numba.get_num_threads()
+
+
+def ship(run_dir: Path, dest_dir: Path, seed: int) -> Path:
+    """Copy a finished run to ``dest_dir/seed<k>.{zip,csv,json}``."""
+    dest_dir.mkdir(parents=True, exist_ok=True)
+    stem = dest_dir / f"seed{seed}"
+    shutil.copyfile(run_dir / "model.zip", stem.with_suffix(".zip"))
+    shutil.copyfile(run_dir / "progress.csv", stem.with_suffix(".csv"))
+    shutil.copyfile(run_dir / "model.json", stem.with_suffix(".json"))
+    return stem
+
+
+def _sigterm(signum, frame):
+    raise KeyboardInterrupt
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m baselines.train", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--env", default="Viscotaxis-v0", help="environment id (default Viscotaxis-v0)")
+    ap.add_argument("--seed", type=int, nargs="+", default=[0], help="training seed(s), run one after another")
+    ap.add_argument("--config", help="YAML file (default baselines/configs/<env-id>.yml)")
+    ap.add_argument("--budget", action="store_true", help="apply the config's budget section (small, fast)")
+    ap.add_argument("--timesteps", type=float, help="override n_timesteps")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
+    ap.add_argument("--run-dir", help="run directory (default runs/<env-id>/seed<k>; with several seeds: "
+                                      "<run-dir>/seed<k>)")
+    ap.add_argument("--ship", metavar="DIR", help="copy the trained policy to DIR/<env-id>/seed<k>.*")
+    ap.add_argument("--fresh", action="store_true", help="delete the run directory and start over")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = ap.parse_args(argv)
+    overrides = list(args.set)
+    if args.timesteps is not None:
+        overrides.append(f"n_timesteps={int(args.timesteps)}")
+    cfg = load_config(args.env, args.config, args.budget, overrides)
+    signal.signal(signal.SIGTERM, _sigterm)
+    command = "python -m baselines.train " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
+    for seed in args.seed:
+        if args.run_dir:
+            run_dir = Path(args.run_dir) / f"seed{seed}" if len(args.seed) > 1 else Path(args.run_dir)
+        else:
+            run_dir = RUNS_DIR / args.env / f"seed{seed}"
+        try:
+            train(args.env, seed, cfg, run_dir, progress=not args.no_progress, fresh=args.fresh, command=command)
+        except KeyboardInterrupt:
+            ck = _checkpoints(run_dir)
+            where = f"the last checkpoint is at {ck[-1][0]} timesteps" if ck else "no checkpoint yet"
+            print(f"\ninterrupted: {where}; run the same command again to resume", file=sys.stderr)
+            return 130
+        if args.ship:
+            stem = ship(run_dir, Path(args.ship) / args.env, seed)
+            print(f"shipped {stem}.zip")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,94 @@
+"""Observation features for PPO on ViscotaxisRandomGradient-v0, computed from the observations only.
+
+The field is linear in position, so between two beats the sensed eta changes by
+eta_t - eta_{t-1} ~ alpha v cos(heading - gradient direction): about 0.059 per beat straight up
+the gradient at eta0. A policy that sees the last few headings with these changes can tell where the
+gradient is; raw ln eta values, whose beat-to-beat changes are small against their range, make that
+much harder to learn for an MLP on stacked frames (baselines/README.md has the measurements).
+
+:class:`SensedFeatures` turns each observation (cos theta, sin theta, ln eta) into
+
+- ``egocentric = False``: (cos theta, sin theta, ln eta, rate);
+- ``egocentric = True``: (turn, rate, ln eta), turn = wrap(theta_t - theta_{t-1}) / 0.1 rad, the
+  turn of the last beat in units of about the fastest turn the action allows. Without the absolute
+  heading the features are the same for every gradient direction (the task is symmetric under
+  rotations), and a stack of them still fixes the heading relative to the gradient (rates at two
+  headings a known turn apart);
+
+with rate = ``scale`` * (eta_t - eta_{t-1}); turn and rate are 0 at an episode's first observation.
+:class:`VecSensedFeatures` applies it to a stable-baselines3 VecEnv during training and
+:class:`baselines.policies.SB3Policy` applies the same object at evaluation, so both see the same
+numbers.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvWrapper
+
+RATE_BOUND = 10.0
+TURN_UNIT = 0.1
+"""rad per beat: about the turn at |action| = 1 with c0_max = 0.3 (0.097 rad per beat)."""
+
+
+class SensedFeatures:
+    """Per-environment feature state (the previous eta and heading); see the module docstring."""
+
+    def __init__(self, num_envs: int, scale: float = 10.0, egocentric: bool = False):
+        self.scale, self.egocentric = float(scale), bool(egocentric)
+        self.prev_eta = np.zeros(num_envs)
+        self.prev_theta = np.zeros(num_envs)
+
+    @property
+    def width(self) -> int:
+        return 3 if self.egocentric else 4
+
+    def space(self) -> spaces.Box:
+        if self.egocentric:
+            low, high = [-40.0, -RATE_BOUND, -20.0], [40.0, RATE_BOUND, 20.0]
+        else:
+            low, high = [-1.0, -1.0, -20.0, -RATE_BOUND], [1.0, 1.0, 20.0, RATE_BOUND]
+        return spaces.Box(np.array(low, dtype=np.float32), np.array(high, dtype=np.float32), dtype=np.float32)
+
+    def compute(self, obs: np.ndarray, start: np.ndarray, prev_eta: np.ndarray, prev_theta: np.ndarray):
+        """(features (n, width) float32, eta, theta) of obs (n, 3) given the previous eta and theta."""
+        obs = np.asarray(obs, dtype=np.float32)
+        eta = np.exp(obs[:, 2].astype(np.float64))
+        theta = np.arctan2(obs[:, 1].astype(np.float64), obs[:, 0].astype(np.float64))
+        rate = np.where(start, 0.0, self.scale * (eta - prev_eta))
+        rate = np.clip(rate, -RATE_BOUND, RATE_BOUND)
+        if self.egocentric:
+            turn = (theta - prev_theta + math.pi) % (2 * math.pi) - math.pi
+            turn = np.where(start, 0.0, turn / TURN_UNIT)
+            out = np.stack([turn, rate, obs[:, 2].astype(np.float64)], axis=1)
+        else:
+            out = np.concatenate([obs.astype(np.float64), rate[:, None]], axis=1)
+        return out.astype(np.float32), eta, theta
+
+    def __call__(self, obs: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """Features of a batch of observations (one per env); start marks episodes' first observations."""
+        out, self.prev_eta, self.prev_theta = self.compute(obs, start, self.prev_eta, self.prev_theta)
+        return out
+
+
+class VecSensedFeatures(VecEnvWrapper):
+    """Replace the observations of a VecEnv by :class:`SensedFeatures` (terminal observations too)."""
+
+    def __init__(self, venv: VecEnv, scale: float = 10.0, egocentric: bool = False):
+        self.features = SensedFeatures(venv.num_envs, scale, egocentric)
+        super().__init__(venv, observation_space=self.features.space())
+
+    def reset(self):
+        return self.features(self.venv.reset(), np.ones(self.num_envs, dtype=bool))
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        f = self.features
+        for i in np.flatnonzero(dones):
+            term = infos[i].get("terminal_observation")
+            if term is not None:
+                infos[i]["terminal_observation"] = f.compute(np.asarray(term)[None], np.zeros(1, dtype=bool),
+                                                             f.prev_eta[i:i + 1], f.prev_theta[i:i + 1])[0][0]
+        return f(obs, dones), rewards, dones, infos
