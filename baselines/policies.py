@@ -302,7 +302,7 @@ class SB3Policy(Policy):
         return action
 
 
-def make(name: str, env_id: str = "Viscotaxis-v0") -> Policy:
+def make(name: str) -> Policy:
     """A hand-made policy by name: ``passive``, ``heuristic`` (towards +y), ``sensing``, ``oracle``."""
     table = {"passive": Passive, "heuristic": HeadingSteering, "sensing": SensingSteering, "oracle": OracleSteering}
     if name not in table:

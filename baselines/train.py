@@ -283,6 +283,7 @@ def train(env_id: str, seed: int, cfg: dict, run_dir: Path, progress: bool = Tru
     if fresh and run_dir.exists():
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
+    _lock(run_dir)
     final_meta = run_dir / "model.json"
     if final_meta.exists() and (run_dir / "model.zip").exists():
         meta = json.loads(final_meta.read_text())
@@ -374,6 +375,23 @@ def set_torch_threads(n: int) -> None:
     torch.set_num_threads(n)
 
 
+def _lock(run_dir: Path) -> None:
+    """Refuse to train in a run directory another live process is training in."""
+    import atexit
+
+    lock = run_dir / "train.lock"
+    if lock.exists():
+        try:
+            pid = int(lock.read_text().strip())
+            os.kill(pid, 0)
+        except (ValueError, ProcessLookupError, PermissionError):
+            pid = None
+        if pid is not None and pid != os.getpid():
+            raise SystemExit(f"{run_dir}: process {pid} is training here (remove {lock} if it is not)")
+    lock.write_text(str(os.getpid()))
+    atexit.register(lambda: lock.unlink(missing_ok=True))
+
+
 def _same(a: dict, b: dict) -> bool:
     """Configs equal but for the keys of :data:`EXTENSIBLE`."""
     strip = lambda c: {k: v for k, v in c.items() if k not in EXTENSIBLE}
@@ -418,6 +436,7 @@ def main(argv=None) -> int:
         overrides.append(f"n_timesteps={int(args.timesteps)}")
     cfg = load_config(args.env, args.config, args.budget, overrides)
     signal.signal(signal.SIGTERM, _sigterm)
+    signal.signal(signal.SIGINT, signal.default_int_handler)   # also when started in the background
     command = "python -m baselines.train " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
     for seed in args.seed:
         if args.run_dir:
