@@ -58,7 +58,7 @@ def passive_speed(env_id: str) -> float:
     """Passive swimming speed at eta0 of the env's swimmer (uniform field, C0 = 0), L / tau."""
     import gymnasium as gym
 
-    from viscogym.measure import measure
+    from viscogym.analysis.measure import measure
 
     scene = gym.make(env_id).unwrapped.scene
     scene = scene.with_overrides({"field.kind": "uniform", "field.alpha": 0.0, "flagellum.c0": 0.0,

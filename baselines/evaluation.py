@@ -82,7 +82,7 @@ def rollout(policy: Policy, env_id: str, episodes: int = 100, seed: int = EVAL_S
     if beats is not None:
         env_kwargs["max_beats"] = beats
     env = gym.make_vec(env_id, num_envs=episodes, vectorization_mode="vector_entry_point", **env_kwargs)
-    T = env.unwrapped.batch.max_beats
+    T = env.unwrapped.engine.max_beats
     obs, info = env.reset(seed=seed)
     com = np.full((episodes, T + 1, 2), np.nan)
     theta = np.full((episodes, T + 1), np.nan)

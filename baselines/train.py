@@ -152,7 +152,7 @@ def make_env(env_id: str, cfg: dict, seed: int):
     (``egocentric``: turn, rate, ln eta), and VecFrameStack when ``frame_stack`` > 1. Sub-environment i is seeded with ``seed + i``."""
     from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor
 
-    from viscogym.sb3_adapter import SB3VecEnv
+    from viscogym.envs.sb3_adapter import SB3VecEnv
 
     venv = VecMonitor(SB3VecEnv(env_id, num_envs=int(cfg["n_envs"]), **(cfg.get("env_kwargs") or {})))
     if cfg.get("eta_rate"):

@@ -169,7 +169,7 @@ def test_sb3_policy_rebuilds_the_training_observations():
     from stable_baselines3.common.vec_env import VecEnvWrapper, VecFrameStack
 
     from baselines.wrappers import VecSensedFeatures
-    from viscogym.sb3_adapter import SB3VecEnv
+    from viscogym.envs.sb3_adapter import SB3VecEnv
 
     class Tap(VecEnvWrapper):
         def reset(self):

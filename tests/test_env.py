@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 
 import viscogym
-from viscogym import analysis
-from viscogym.env import ViscotaxisEnv
-from viscogym.episodes import LOG_ETA_BOUND, log_viscosity
-from viscogym.fields import viscosity_at
-from viscogym.registration import ENVIRONMENTS
-from viscogym.scene import SceneError, load_scene
-from viscogym.simulate import Swimmers
-from viscogym.vector_env import ViscotaxisVectorEnv
+from viscogym.analysis import fits as analysis
+from viscogym.envs.env import ViscotaxisEnv
+from viscogym.envs.engine import LOG_ETA_BOUND, log_viscosity
+from viscogym.physics.fields import viscosity_at
+from viscogym.envs.registration import ENVIRONMENTS
+from viscogym.simulation.scene import SceneError, load_scene
+from viscogym.simulation.swimmers import Swimmers
+from viscogym.envs.vector_env import ViscotaxisVectorEnv
 
 IDS = list(ENVIRONMENTS)
 FAST = {"max_beats": 6}           # short episodes keep the tests fast
@@ -48,7 +48,7 @@ def test_every_id_is_registered_from_its_scene_file():
     for env_id, scene in ENVIRONMENTS.items():
         spec = gym.spec(env_id)
         assert spec.kwargs == {"scene": scene}
-        assert spec.vector_entry_point == "viscogym.vector_env:ViscotaxisVectorEnv"
+        assert spec.vector_entry_point == "viscogym.envs.vector_env:ViscotaxisVectorEnv"
         load_scene(scene)  # shipped and valid
     assert isinstance(gym.make("Viscotaxis-v0").unwrapped, ViscotaxisEnv)
     assert isinstance(gym.make("viscogym:Viscotaxis-v0").unwrapped, ViscotaxisEnv)
@@ -135,16 +135,16 @@ def test_start_angle_and_direction_are_drawn_from_the_seeded_generator():
     thetas, dirs = [], []
     for seed in range(40):
         env.reset(seed=seed)
-        thetas.append(env._batch.start_theta[0])
-        dirs.append(env._batch.direction[0])
+        thetas.append(env.engine.start_theta[0])
+        dirs.append(env.engine.direction[0])
         rng = np.random.default_rng(seed)
-        assert env._batch.start_theta[0] == rng.uniform(-math.pi, math.pi)
-        assert env._batch.direction[0] == rng.uniform(-math.pi, math.pi)
+        assert env.engine.start_theta[0] == rng.uniform(-math.pi, math.pi)
+        assert env.engine.direction[0] == rng.uniform(-math.pi, math.pi)
     assert min(thetas) >= -math.pi and max(thetas) < math.pi and np.std(thetas) > 1.0
     assert np.std(dirs) > 1.0
     fixed = gym.make("Viscotaxis-v0").unwrapped
     fixed.reset(seed=1)
-    assert fixed._batch.direction[0] == pytest.approx(math.pi / 2)
+    assert fixed.engine.direction[0] == pytest.approx(math.pi / 2)
 
 
 # ------------------------------------------------------------------------------ reset options
@@ -160,7 +160,7 @@ def test_reset_options_set_the_start_exactly():
     assert np.array_equal(info["com"], s.com[0, -1])
     assert info["theta"] == pytest.approx(analysis.beat_average(s.theta, spb)[0, 0], abs=1e-13)
     assert obs[0] == np.float32(math.cos(info["theta"])) and obs[1] == np.float32(math.sin(info["theta"]))
-    assert env._batch.start_theta[0] == theta0 and tuple(env._batch.start_com[0]) == xy
+    assert env.engine.start_theta[0] == theta0 and tuple(env.engine.start_com[0]) == xy
     assert info["beat"] == 0
     assert info["eta"] == pytest.approx(viscosity_at(2, sw.fpar[0], *s.com[0, -1]), rel=1e-14)
     # the direction option of the random-gradient variant
@@ -285,7 +285,7 @@ def test_vector_reset_options_per_env_and_reset_mask():
 
 # --------------------------------------------------------------------------------- SB3 adapter
 def test_sb3_adapter_semantics_match_the_single_env():
-    from viscogym.sb3_adapter import SB3VecEnv
+    from viscogym.envs.sb3_adapter import SB3VecEnv
 
     num = 2
     adapter = SB3VecEnv("Viscotaxis-v0", num_envs=num, max_beats=3)
@@ -312,7 +312,7 @@ def test_sb3_adapter_semantics_match_the_single_env():
 def test_ppo_trains_on_the_native_batch():
     from stable_baselines3 import PPO
 
-    from viscogym.sb3_adapter import SB3VecEnv
+    from viscogym.envs.sb3_adapter import SB3VecEnv
 
     adapter = SB3VecEnv("Viscotaxis-v0", num_envs=4, max_beats=10)
     with warnings.catch_warnings():
@@ -380,7 +380,7 @@ def test_divergence_in_the_vector_env_ends_only_that_episode():
 
 def test_failed_warm_up_beat_ends_the_episode_at_the_first_step():
     env = gym.make("Viscotaxis-v0").unwrapped
-    batch, idx = env._batch, env._idx
+    batch, idx = env.engine, env._idx
     env.reset(seed=0)
     batch.begin_reset(idx, [{"theta": 0.5}])
     batch.sw.pos[0, 4] = np.nan
@@ -394,7 +394,7 @@ def test_failed_warm_up_beat_ends_the_episode_at_the_first_step():
 
 # ---------------------------------------------------------------------------- passive benchmark
 def test_passive_benchmark_reproduces_the_paper(tmp_path, capsys):
-    from viscogym.passive import PAPER_OMEGA1, main_passive, run_passive
+    from viscogym.envs.passive import PAPER_OMEGA1, main_passive, run_passive
 
     result = run_passive(angles=4, alphas=(0.4,), beats=8)
     assert result["beads"] == 50
@@ -407,7 +407,7 @@ def test_passive_benchmark_reproduces_the_paper(tmp_path, capsys):
 
 
 def test_env_bench_smoke(capsys):
-    from viscogym.env_bench import main_env_bench
+    from viscogym.bench.envs import main_env_bench
 
     assert main_env_bench(["--episodes", "64", "--beats", "2", "--beads", "8"]) == 0
     out = capsys.readouterr().out

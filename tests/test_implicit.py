@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from viscogym.analysis import beat_average, rotation_rate
-from viscogym.forces import conservative_forces
-from viscogym.implicit import HALF_BAND, assemble_jacobian, band_factor, band_lu_solve, band_storage
-from viscogym.params import Physics
-from viscogym.scene import load_scene
-from viscogym.simulate import Swimmers, straight_rod
+from viscogym.analysis.fits import beat_average, rotation_rate
+from viscogym.physics.forces import conservative_forces
+from viscogym.physics.implicit import HALF_BAND, assemble_jacobian, band_factor, band_lu_solve, band_storage
+from viscogym.simulation.model import Physics
+from viscogym.simulation.scene import load_scene
+from viscogym.simulation.swimmers import Swimmers, straight_rod
 
 
 def _scene(**over):

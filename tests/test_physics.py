@@ -18,13 +18,14 @@ import tomllib
 import numpy as np
 import pytest
 
-from viscogym import analysis, theory
+from viscogym.analysis import fits as analysis
+from viscogym.analysis import theory
 from viscogym.cli import main
-from viscogym.drag import drag_forces
-from viscogym.forces import conservative_forces
-from viscogym.measure import KEYS, measure, measure_angles
-from viscogym.scene import Scene, SceneError, load_scene, scene_path, validate_scene
-from viscogym.simulate import Swimmers
+from viscogym.physics.friction import drag_forces
+from viscogym.physics.forces import conservative_forces
+from viscogym.analysis.measure import KEYS, measure, measure_angles
+from viscogym.simulation.scene import Scene, SceneError, load_scene, scene_path, validate_scene
+from viscogym.simulation.swimmers import Swimmers
 
 # --------------------------------------------------------------------------------- configuration
 PHYSICS_INTEGRATOR = "implicit"

@@ -7,11 +7,11 @@ import warnings
 import numpy as np
 import pytest
 
-from viscogym.analysis import beat_amplitude, beat_average, rotation_rate, swimming_speed
-from viscogym.fields import viscosity_at
-from viscogym.scene import SceneError, load_scene
-from viscogym.simulate import SimulationDiverged, SubdividedStepWarning, Swimmers
-from viscogym.theory import beat_amplitude_vs_sp4
+from viscogym.analysis.fits import beat_amplitude, beat_average, rotation_rate, swimming_speed
+from viscogym.physics.fields import viscosity_at
+from viscogym.simulation.scene import SceneError, load_scene
+from viscogym.simulation.swimmers import SimulationDiverged, SubdividedStepWarning, Swimmers
+from viscogym.analysis.theory import beat_amplitude_vs_sp4
 
 
 def _scene(**over):

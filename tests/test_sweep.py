@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from viscogym.reproduce.tasks import run_point
-from viscogym.sweep import ResultsFile, SweepError, plain, point_key, run_points_serially, run_sweep
+from viscogym.reproduce.sweep import ResultsFile, SweepError, plain, point_key, run_points_serially, run_sweep
 
 ray = pytest.importorskip("ray")
 

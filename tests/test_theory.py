@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from viscogym import theory as th
+from viscogym.analysis import theory as th
 
 TWO_PI = 2.0 * math.pi
 FR = 1.81  # xi_perp / xi_par, CONVENTIONS.md default

@@ -2,4 +2,4 @@
 
 __version__ = "0.1.0"
 
-from . import registration  # noqa: E402,F401  (registers the Gymnasium environments)
+from viscogym.envs import registration  # noqa: E402,F401  (registers the Gymnasium environments)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import theory
+from viscogym.analysis import theory
 from .common import (ALPHA, C0_STRAIGHT, C0_TROCHOID, PAPER_STYLE, THEORY_STYLE, TRANSIENT, Check, Config, Figure,
                      angles_point, colors, comoving, crossings, fit_cosine, fit_offset_cosine, interp, long_point,
                      omega0_point, periodic_roots, pyplot, save, wrap, write_csv)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import theory
+from viscogym.analysis import theory
 from .common import (AC_L, ALPHA, FRICTION_RATIO, SP4_BEATS, SP4_TRANSIENT, THEORY_STYLE, Check, Config, Figure,
                      angles_point, colors, comoving, fit_offset_cosine, pyplot, save, uniform, wrap, write_csv)
 

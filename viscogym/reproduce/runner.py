@@ -5,8 +5,8 @@ import argparse
 import time
 from pathlib import Path
 
-from ..sweep import run_sweep
-from ..tables import format_table
+from viscogym.reproduce.sweep import run_sweep
+from viscogym.utils.tables import format_table
 from . import asymmetric, elasticity, symmetric
 from .common import Check, Config, Figure
 from .tasks import code_version, run_point

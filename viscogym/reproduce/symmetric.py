@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import theory
+from viscogym.analysis import theory
 from .common import (ALPHA, FRICTION_RATIO, PAPER_OMEGA1, PAPER_STYLE, THEORY_STYLE, TRANSIENT, Check, Config,
                      Figure, angles_point, colors, comoving, fit_cosine, long_point, pyplot, rel, save, uniform,
                      write_csv)

@@ -9,36 +9,28 @@ Omega in rad per beat (= Omega tau), speeds in L per beat (= v tau / L).
 """
 from __future__ import annotations
 
-import hashlib
 import math
 import warnings
-from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
-from .. import analysis, theory
-from ..measure import summarise
-from ..scene import load_scene, scene_path
-from ..simulate import SubdividedStepWarning, Swimmers
+from viscogym.analysis import fits as analysis
+from viscogym.analysis import theory
+from viscogym.analysis.measure import summarise
+from viscogym.simulation.model import chain_from_scene
+from viscogym.simulation.scene import load_scene, scene_path
+from viscogym.utils.fingerprint import source_fingerprint
+from viscogym.simulation.swimmers import SubdividedStepWarning, Swimmers
 
 SCENE = "paper-symmetric"
 SHAPES_PER_BEAT = 64
-PHYSICS_SOURCES = ("analysis", "drag", "fields", "forces", "implicit", "measure", "params", "recording", "scene",
-                   "simulate", "theory")
 
 
 def code_version() -> str:
     """Fingerprint of the code a point's result depends on: the simulation and measurement modules,
     this file and the scene file. ``viscogym reproduce`` puts it into every point, so stored results
     of older code are never reused (their keys differ)."""
-    h = hashlib.sha1()
-    pkg = Path(__file__).resolve().parent.parent
-    for name in PHYSICS_SOURCES:
-        h.update((pkg / f"{name}.py").read_bytes())
-    h.update(Path(__file__).read_bytes())
-    h.update(scene_path(SCENE).read_bytes())
-    return h.hexdigest()[:12]
+    return source_fingerprint(extra=(__file__, scene_path(SCENE)))
 
 
 def scene_for(point: dict, beats: int | None = None, transient: int | None = None):
@@ -59,10 +51,8 @@ class RescaledSwimmers(Swimmers):
 
     def __init__(self, scene, batch: int, omega: float, kappa: float, xi_scale: float):
         super().__init__(scene, batch)
-        p = self.phys
         self.period = 2.0 * math.pi / omega
-        self.phys = replace(p, omega=omega, kappa=kappa, k=kappa / (scene.flagellum.stiffness * p.b * p.b),
-                            xi_perp=p.xi_perp * xi_scale, xi_par=p.xi_par * xi_scale)
+        self.chain = chain_from_scene(scene, omega=omega, kappa=kappa, xi_scale=xi_scale)
 
     @property
     def dt(self) -> float:
@@ -97,14 +87,14 @@ def shape_measures(sw: Swimmers, shapes: np.ndarray) -> dict[str, np.ndarray]:
       fitted to the lateral bead displacement in the swimming frame, with a heave and a yaw per
       snapshot removed (the rigid-body rocking of the free flagellum), s the arclength from bead 0.
     """
-    p = sw.phys
+    p = sw.chain
     rod = float(theory.rod_rotational_drag(p.xi_perp, p.b, p.n))
     eta = np.ones(p.n)
     s_count, batch = shapes.shape[:2]
     ratio = np.empty((s_count, batch))
     for s in range(s_count):
         for b in range(batch):
-            ratio[s, b] = analysis.rotational_friction(shapes[s, b], eta, p.xi_perp, p.xi_par) / rod
+            ratio[s, b] = analysis.rotational_friction(p, shapes[s, b], eta) / rod
     l_eff = np.linalg.norm(shapes[:, :, 0, :] - shapes[:, :, -1, :], axis=-1)
     arc = np.arange(p.n) * p.b
     phase = p.q * arc[None, :] - 2.0 * math.pi * (np.arange(s_count) / s_count)[:, None]   # (S, N)

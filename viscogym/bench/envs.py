@@ -28,12 +28,12 @@ SPEEDUP_GOAL = 1.8      # native x64 over one env, on 2 cores
 OVERHEAD_GOAL = 0.05    # Python overhead per step relative to the physics time
 
 
-def _batches(env, kind):
+def _engines(env, kind):
     if kind == "single":
-        return [env.unwrapped._batch]
+        return [env.unwrapped.engine]
     if kind == "sync":
-        return [e.unwrapped._batch for e in env.envs]
-    return [env.unwrapped.batch]
+        return [e.unwrapped.engine for e in env.envs]
+    return [env.unwrapped.engine]
 
 
 def measure(env_id: str, kind: str, num: int, episodes: int = 64, beats: int = 100, seed: int = 0,
@@ -41,7 +41,7 @@ def measure(env_id: str, kind: str, num: int, episodes: int = 64, beats: int = 1
     """Beats per second and Python overhead of one configuration (see the module docstring)."""
     import gymnasium as gym
 
-    from . import registration  # noqa: F401
+    from viscogym.envs import registration  # noqa: F401
 
     if episodes % num:
         raise ValueError(f"episodes = {episodes} must be a multiple of num_envs = {num}")
@@ -54,7 +54,7 @@ def measure(env_id: str, kind: str, num: int, episodes: int = 64, beats: int = 1
     actions = np.random.default_rng(seed).uniform(-1, 1, (beats, episodes, 1)).astype(np.float32)
     env.reset(seed=seed)                     # compile outside the timing
     env.step(actions[0, 0] if kind == "single" else actions[0, :num])
-    batches = _batches(env, kind)
+    batches = _engines(env, kind)
     wall = physics = 0.0
     for first in range(0, episodes, num):
         env.reset(seed=seed + first)
@@ -93,8 +93,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import numba
 
-    from .registration import ENVIRONMENTS
-    from .scene import load_scene
+    from viscogym.envs.registration import ENVIRONMENTS
+    from viscogym.simulation.scene import load_scene
 
     kwargs = {} if args.beads is None else {"beads": args.beads}
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")

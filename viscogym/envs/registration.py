@@ -2,7 +2,7 @@
 
 ``import viscogym`` registers them, so ``gym.make("Viscotaxis-v0")`` and
 ``gym.make("viscogym:Viscotaxis-v0")`` both work; ``gym.make_vec(id, num_envs=n)`` returns the
-native :class:`viscogym.vector_env.ViscotaxisVectorEnv`.
+native :class:`viscogym.envs.vector_env.ViscotaxisVectorEnv`.
 """
 from __future__ import annotations
 
@@ -15,8 +15,8 @@ ENVIRONMENTS: dict[str, str] = {
 }
 """Registered id -> scene file stem in ``envs/`` (shipped as package data ``viscogym.envs_data``)."""
 
-ENTRY_POINT = "viscogym.env:ViscotaxisEnv"
-VECTOR_ENTRY_POINT = "viscogym.vector_env:ViscotaxisVectorEnv"
+ENTRY_POINT = "viscogym.envs.env:ViscotaxisEnv"
+VECTOR_ENTRY_POINT = "viscogym.envs.vector_env:ViscotaxisVectorEnv"
 
 
 def register_envs() -> None:

@@ -2,7 +2,7 @@
 
 ``gym.make_vec("Viscotaxis-v0", num_envs=64)`` returns :class:`ViscotaxisVectorEnv` (through the
 ``vector_entry_point`` of the registration). Semantics are those of
-:class:`viscogym.env.ViscotaxisEnv`, per sub-environment, with gymnasium 1.x next-step autoreset.
+:class:`viscogym.envs.env.ViscotaxisEnv`, per sub-environment, with gymnasium 1.x next-step autoreset.
 """
 from __future__ import annotations
 
@@ -13,9 +13,9 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .episodes import SwimmerBatch, action_space, build_scene, observation_space, option_rows
-from .render import RENDER_FPS, Renderer
-from .scene import Scene
+from viscogym.envs.engine import EpisodeEngine, action_space, build_scene, observation_space, option_rows
+from viscogym.envs.render import RENDER_FPS, Renderer
+from viscogym.simulation.scene import Scene
 
 
 class ViscotaxisVectorEnv(VectorEnv):
@@ -29,7 +29,7 @@ class ViscotaxisVectorEnv(VectorEnv):
     - Autoreset (``metadata["autoreset_mode"]`` = NEXT_STEP): the step after a sub-environment
       terminated or truncated resets it instead of applying its action, and returns its reset
       observation with reward 0 and terminated = truncated = False. The warm-up beat of that reset
-      (see :class:`~viscogym.env.ViscotaxisEnv`) runs in the same compiled call as the other
+      (see :class:`~viscogym.envs.env.ViscotaxisEnv`) runs in the same compiled call as the other
       sub-environments' beats.
     - ``reset(options=...)``: ``theta``, ``position`` and ``direction`` as for the single env,
       each a scalar (all sub-environments) or one value per sub-environment; ``reset_mask``
@@ -57,14 +57,14 @@ class ViscotaxisVectorEnv(VectorEnv):
         self.single_observation_space = observation_space()
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
-        self.batch = SwimmerBatch(self.scene, num_envs, keep_trails=render_mode is not None)
+        self.engine = EpisodeEngine(self.scene, num_envs, keep_trails=render_mode is not None)
         self._renderer = Renderer(render_size) if render_mode is not None else None
         self._all = np.arange(num_envs)
         self._autoreset = np.zeros(num_envs, dtype=bool)
 
     @property
     def physics_seconds(self) -> float:
-        return self.batch.physics_seconds
+        return self.engine.physics_seconds
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed if isinstance(seed, int) else None)
@@ -87,42 +87,24 @@ class ViscotaxisVectorEnv(VectorEnv):
                 raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},) with a True value")
         idx = np.flatnonzero(mask)
         rows = option_rows(options, n)
-        batch = self.batch
+        engine = self.engine
         for i in idx:
-            batch.seed(int(i), seeds[i])
-        batch.begin_reset(idx, [rows[i] for i in idx])
-        batch.finish_reset(idx, batch.advance(mask))
+            engine.seed(int(i), seeds[i])
+        engine.reset(idx, [rows[i] for i in idx])
         self._autoreset[idx] = False
-        return batch.obs.copy(), batch.infos()
+        return engine.obs.copy(), engine.infos()
 
     def step(self, actions):
-        batch = self.batch
-        if None in batch.rngs:
-            raise gym.error.ResetNeeded("ViscotaxisVectorEnv: call reset() (of every sub-environment) before step()")
+        engine = self.engine
+        engine.require_seeded("ViscotaxisVectorEnv")
         actions = np.asarray(actions, dtype=float).reshape(self.num_envs)
-        resetting = self._autoreset
-        stepping = ~resetting
-        step_idx = self._all[stepping]
-        reset_idx = self._all[resetting]
-        if reset_idx.size:
-            for i in reset_idx:
-                batch.seed(int(i), None)
-            batch.begin_reset(reset_idx, [{}] * reset_idx.size)
-        batch.set_actions(step_idx, actions[stepping])
-        samples = batch.advance()
-        rewards = np.zeros(self.num_envs)
-        terminated = np.zeros(self.num_envs, dtype=bool)
-        truncated = np.zeros(self.num_envs, dtype=bool)
-        if reset_idx.size:
-            batch.finish_reset(reset_idx, samples)
-        if step_idx.size:
-            rewards[stepping], terminated[stepping], truncated[stepping] = batch.finish_step(step_idx, samples)
+        stepping = ~self._autoreset
+        rewards, terminated, truncated = engine.step(self._all[stepping], actions[stepping],
+                                                     reset_idx=self._all[self._autoreset])
         self._autoreset = terminated | truncated
-        return batch.obs.copy(), rewards, terminated, truncated, batch.infos()
+        return engine.obs.copy(), rewards, terminated, truncated, engine.infos()
 
     def render(self):
         if self.render_mode is None:
             return None
-        b = self.batch
-        return tuple(self._renderer.frame(b.kind, b.sw.fpar[i], b.sw.pos[i], b.trails[i])
-                     for i in range(self.num_envs))
+        return tuple(self.engine.frame(self._renderer, i) for i in range(self.num_envs))

@@ -11,9 +11,9 @@ import time
 
 import numpy as np
 
-from . import analysis
-from .scene import Scene
-from .simulate import Samples, Swimmers
+from viscogym.analysis import fits as analysis
+from viscogym.simulation.scene import Scene
+from viscogym.simulation.swimmers import Samples, Swimmers
 
 KEYS = ("omega_tau", "omega1_tau", "speed", "amplitude", "beats", "wall_s")
 """The keys of a measurement, in the order ``viscogym measure`` prints them."""

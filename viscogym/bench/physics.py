@@ -21,13 +21,11 @@ import warnings
 import numba
 import numpy as np
 
-from .forces import bend_rotations, conservative_forces
-from .implicit import assemble_jacobian, band_factor, band_lu_solve, band_storage, friction_blocks
-from .measure import measure_angles
-from .params import Physics
-from .scene import load_scene
-from .simulate import SubdividedStepWarning, Swimmers
-from .tables import format_table
+from viscogym.analysis.measure import measure_angles
+from viscogym.physics import profile as pieces
+from viscogym.simulation import SubdividedStepWarning, Swimmers, load_scene
+from viscogym.simulation.model import verlet_dt_bound
+from viscogym.utils.tables import format_table
 
 SCENE = "paper-symmetric"
 BEATS, TRANSIENT = 10, 2
@@ -87,7 +85,7 @@ def compile_times() -> dict:
 
 
 def verlet_minimum_steps(n: int) -> int:
-    return math.ceil(1.0 / Physics.from_scene(_scene(n, "verlet", None)).verlet_dt_bound())
+    return math.ceil(1.0 / verlet_dt_bound(Swimmers(_scene(n, "verlet", None)).chain))
 
 
 def sweep(ns=SWEEP_N, implicit_steps=IMPLICIT_STEPS, verlet_factors=VERLET_FACTORS, progress=print):
@@ -150,51 +148,6 @@ def batch_throughput(n: int = 30, steps: int | None = None, batches=BATCHES) -> 
     return rows
 
 
-@numba.njit(cache=True)
-def _time_components(pos, t, c0, ac, omega, q, b, k, kb3, xi, c, reps):
-    """Run each piece of a Newton iteration ``reps`` times; returns nothing (timed from Python)."""
-    n = pos.shape[0]
-    rot = np.empty((n - 2, 2))
-    f = np.empty((n, 2))
-    band, rhs = band_storage(n)
-    acc = 0.0
-    for _ in range(reps):
-        acc += conservative_forces(pos, t, c0, ac, omega, q, b, k, kb3, rot, f)
-    return acc
-
-
-@numba.njit(cache=True)
-def _time_assembly(pos, rot, k, b, kb3, xi, c, reps):
-    n = pos.shape[0]
-    band, rhs = band_storage(n)
-    for _ in range(reps):
-        assemble_jacobian(pos, rot, k, b, kb3, xi, c, band)
-    return band[0, 0]
-
-
-@numba.njit(cache=True)
-def _time_factor(pos, rot, k, b, kb3, xi, c, reps):
-    n = pos.shape[0]
-    band, rhs = band_storage(n)
-    ok = True
-    for _ in range(reps):
-        assemble_jacobian(pos, rot, k, b, kb3, xi, c, band)
-        ok &= band_factor(band, 2 * n)
-    return ok
-
-
-@numba.njit(cache=True)
-def _time_solve(pos, rot, k, b, kb3, xi, c, reps):
-    n = pos.shape[0]
-    band, rhs = band_storage(n)
-    assemble_jacobian(pos, rot, k, b, kb3, xi, c, band)
-    band_factor(band, 2 * n)
-    for _ in range(reps):
-        rhs[: 2 * n] = 1.0
-        band_lu_solve(band, rhs, 2 * n)
-    return rhs[0]
-
-
 def profile(n: int = 30, steps: int | None = None) -> dict:
     """Where a beat of the implicit integrator goes: microseconds per call of each piece of a
     Newton iteration, the iterations and refactorisations per step, and the measured beat."""
@@ -202,24 +155,15 @@ def profile(n: int = 30, steps: int | None = None) -> dict:
     sw = Swimmers(scene)
     sw.warm_up()
     sw.advance(2, warn_substeps=False)
-    p = sw.phys
     pos = sw.pos[0].copy()
-    kb3 = p.kappa / p.b**3
-    xi = np.empty((n, 3))
-    eta = np.ones(n)
-    friction_blocks(pos, eta, p.xi_perp, p.xi_par, xi)
-    rot = np.empty((n - 2, 2))
-    bend_rotations(n, 0.3, p.c0, p.ac, p.omega, p.q, p.b, rot)
+    rot, xi = pieces.newton_inputs(sw.chain, pos, 0.3, 0.0)
     c = 1.5 * sw.steps_per_beat
     reps = 20000
     timings = {}
-    for name, fn, args in (("forces", _time_components, (pos, 0.3, p.c0, p.ac, p.omega, p.q, p.b, p.k, kb3, xi, c)),
-                           ("assembly", _time_assembly, (pos, rot, p.k, p.b, kb3, xi, c)),
-                           ("assembly+factor", _time_factor, (pos, rot, p.k, p.b, kb3, xi, c)),
-                           ("triangular solves", _time_solve, (pos, rot, p.k, p.b, kb3, xi, c))):
-        fn(*args, 10)
+    for name, fn in pieces.PIECES:
+        fn(sw.chain, pos, rot, xi, c, 10)
         t0 = time.perf_counter()
-        fn(*args, reps)
+        fn(sw.chain, pos, rot, xi, c, reps)
         timings[name] = (time.perf_counter() - t0) / reps * 1e6
     iters0 = int(sw.newton_iters[0])
     t0 = time.perf_counter()

@@ -42,8 +42,8 @@ def run_passive(angles: int | np.ndarray = 8, alphas=(0.2, 0.4), beats: int = 12
     ``passed`` (within :data:`TOLERANCE`), ``beats``, ``transient``, ``beads`` and ``wall_s``."""
     import gymnasium as gym
 
-    from . import analysis
-    from . import registration  # noqa: F401  (registers env_id)
+    from viscogym.analysis import fits as analysis
+    from viscogym.envs import registration  # noqa: F401  (registers env_id)
 
     thetas = start_angles(angles) if np.ndim(angles) == 0 else np.asarray(angles, dtype=float)
     if beats < transient + 2:
@@ -62,7 +62,7 @@ def run_passive(angles: int | np.ndarray = 8, alphas=(0.2, 0.4), beats: int = 12
         for _ in range(beats):
             obs, _, terminated, truncated, info = venv.step(zero)
             if np.any(info["diverged"]):
-                from .simulate import SimulationDiverged
+                from viscogym.simulation.swimmers import SimulationDiverged
 
                 bad = np.flatnonzero(info["diverged"])
                 raise SimulationDiverged(int(info["beat"][bad[0]]), f"alpha = {alpha}, start angles "

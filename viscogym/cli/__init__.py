@@ -15,7 +15,7 @@ import json
 import sys
 from typing import Callable, NamedTuple
 
-from . import __version__
+from viscogym import __version__
 
 
 class Command(NamedTuple):
@@ -35,8 +35,8 @@ def _measure_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _measure(args: argparse.Namespace) -> int:
-    from .measure import KEYS, measure
-    from .scene import load_scene
+    from viscogym.analysis.measure import KEYS, measure
+    from viscogym.simulation.scene import load_scene
 
     scene = load_scene(args.scene, args.overrides)
     result = measure(scene)
@@ -67,7 +67,7 @@ def _scenes_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _scenes(args: argparse.Namespace) -> int:
-    from .scene import SceneError, load_scene, shipped_scenes
+    from viscogym.simulation.scene import SceneError, load_scene, shipped_scenes
 
     for name in shipped_scenes():
         try:
@@ -80,26 +80,26 @@ def _scenes(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------------------------------- passive
 def _passive_arguments(p: argparse.ArgumentParser) -> None:
-    from .passive import add_arguments
+    from viscogym.envs.passive import add_arguments
 
     add_arguments(p)
 
 
 def _passive(args: argparse.Namespace) -> int:
-    from .passive import run
+    from viscogym.envs.passive import run
 
     return run(args)
 
 
 # -------------------------------------------------------------------------------------- reproduce
 def _reproduce_arguments(p: argparse.ArgumentParser) -> None:
-    from .reproduce import add_arguments
+    from viscogym.reproduce import add_arguments
 
     add_arguments(p)
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import run
+    from viscogym.reproduce import run
 
     return run(args)
 
@@ -115,9 +115,9 @@ def _bench_arguments(p: argparse.ArgumentParser) -> None:
 def _bench(args: argparse.Namespace) -> int:
     argv = (["--json"] if args.json else []) + (["--quick"] if args.quick else [])
     if args.target == "env":
-        from .env_bench import main_env_bench
+        from viscogym.bench.envs import main_env_bench
         return main_env_bench(argv)
-    from .bench import main as bench_main
+    from viscogym.bench.physics import main as bench_main
     return bench_main(argv)
 
 
@@ -145,8 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``viscogym`` console script; returns the exit status."""
-    from .scene import SceneError
-    from .simulate import SimulationDiverged
+    from viscogym.simulation.scene import SceneError
+    from viscogym.simulation.swimmers import SimulationDiverged
 
     args = build_parser().parse_args(argv)
     try:

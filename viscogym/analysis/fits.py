@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .drag import drag_forces
+from viscogym.physics.friction import drag_forces
 
 
 def beat_average(values: np.ndarray, samples_per_beat: int) -> np.ndarray:
@@ -54,8 +54,7 @@ def beat_amplitude(shapes: np.ndarray) -> np.ndarray:
     return 0.5 * (lateral.max(axis=(0, 2)) - lateral.min(axis=(0, 2)))
 
 
-def rotational_friction(pos: np.ndarray, eta: np.ndarray, xi_perp: float, xi_par: float,
-                        omega: float = 1.0) -> float:
+def rotational_friction(chain, pos: np.ndarray, eta: np.ndarray, omega: float = 1.0) -> float:
     """xi_R = T / Omega of a rigid rotation at rate omega about the centre of mass of pos (N, 2).
 
     The torque is that of the RFT drag on the velocities Omega x (r_i - r_c); units xi_perp L^3.
@@ -64,6 +63,6 @@ def rotational_friction(pos: np.ndarray, eta: np.ndarray, xi_perp: float, xi_par
     rel = pos - rc
     vel = omega * np.stack([-rel[:, 1], rel[:, 0]], axis=-1)
     f = np.empty_like(pos)
-    drag_forces(np.ascontiguousarray(pos), vel, np.ascontiguousarray(eta, dtype=float), xi_perp, xi_par, f)
+    drag_forces(chain, np.ascontiguousarray(pos), vel, np.ascontiguousarray(eta, dtype=float), f)
     torque = np.sum(rel[:, 0] * f[:, 1] - rel[:, 1] * f[:, 0])
     return -torque / omega

@@ -154,7 +154,7 @@ def scene_dir() -> Path:
     try:
         return Path(str(resources.files("viscogym.envs_data")))
     except ModuleNotFoundError:
-        return Path(__file__).resolve().parent.parent / "envs"
+        return Path(__file__).resolve().parents[2] / "envs"
 
 
 def scene_path(name: str | Path) -> Path:

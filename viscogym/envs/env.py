@@ -6,10 +6,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from .episodes import SwimmerBatch, action_space, build_scene, observation_space, option_rows
-from .render import RENDER_FPS, Renderer
-from .scene import Scene
-from .simulate import Swimmers
+from viscogym.envs.engine import EpisodeEngine, action_space, build_scene, observation_space, option_rows
+from viscogym.envs.render import RENDER_FPS, Renderer
+from viscogym.simulation import Scene, Swimmers
 
 class ViscotaxisEnv(gym.Env):
     r"""A beating flagellum that steers through a viscosity gradient by its mean curvature.
@@ -113,7 +112,7 @@ class ViscotaxisEnv(gym.Env):
 
     ## Vector environment
 
-    `gym.make_vec(id, num_envs=n)` returns the native :class:`viscogym.vector_env.ViscotaxisVectorEnv`,
+    `gym.make_vec(id, num_envs=n)` returns the native :class:`viscogym.envs.vector_env.ViscotaxisVectorEnv`,
     which steps all n swimmers in one compiled call; `reset(seed=s)` seeds env i with s + i, so
     env i reproduces `gym.make(id).reset(seed=s + i)` bit for bit.
     """
@@ -128,35 +127,31 @@ class ViscotaxisEnv(gym.Env):
         self.render_mode = render_mode
         self.action_space = action_space()
         self.observation_space = observation_space()
-        self._batch = SwimmerBatch(self.scene, 1, keep_trails=render_mode is not None)
+        self.engine = EpisodeEngine(self.scene, 1, keep_trails=render_mode is not None)
         self._renderer = Renderer(render_size) if render_mode is not None else None
         self._idx = np.zeros(1, dtype=np.intp)
 
     @property
     def swimmers(self) -> Swimmers:
         """The physics state (a batch of one)."""
-        return self._batch.sw
+        return self.engine.swimmers
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        batch = self._batch
-        batch.rngs[0] = self.np_random
-        batch.begin_reset(self._idx, option_rows(options, 1))
-        batch.finish_reset(self._idx, batch.advance())
-        return batch.obs[0].copy(), batch.info(0)
+        engine = self.engine
+        engine.rngs[0] = self.np_random
+        engine.reset(self._idx, option_rows(options, 1))
+        return engine.obs[0].copy(), engine.info(0)
 
     def step(self, action):
-        batch = self._batch
-        if batch.rngs[0] is None:
-            raise gym.error.ResetNeeded("ViscotaxisEnv: call reset() before step()")
-        batch.set_actions(self._idx, action)
-        reward, terminated, truncated = batch.finish_step(self._idx, batch.advance())
-        return batch.obs[0].copy(), float(reward[0]), bool(terminated[0]), bool(truncated[0]), batch.info(0)
+        engine = self.engine
+        engine.require_seeded("ViscotaxisEnv")
+        reward, terminated, truncated = engine.step(self._idx, action)
+        return engine.obs[0].copy(), float(reward[0]), bool(terminated[0]), bool(truncated[0]), engine.info(0)
 
     def render(self):
         if self.render_mode is None:
             gym.logger.warn("ViscotaxisEnv.render() called without a render_mode; "
                             "create the env with render_mode='rgb_array'")
             return None
-        batch = self._batch
-        return self._renderer.frame(batch.kind, batch.sw.fpar[0], batch.sw.pos[0], batch.trails[0])
+        return self.engine.frame(self._renderer, 0)

@@ -6,8 +6,6 @@ from typing import Sequence
 
 import numpy as np
 
-from .fields import log_viscosity_grid
-from .params import FIELD_KINDS
 
 RENDER_FPS = 10
 """Frames per second of rendered videos: one frame per beat."""
@@ -33,9 +31,12 @@ class Renderer:
         self.dx = c[None, :]
         self.dy = -c[:, None]
 
-    def frame(self, kind: int, fpar: np.ndarray, pos: np.ndarray, trail: Sequence[np.ndarray]) -> np.ndarray:
+    def frame(self, swimmers, i: int, trail: Sequence[np.ndarray]) -> np.ndarray:
+        """The frame of swimmer i of the :class:`~viscogym.simulation.Swimmers` batch ``swimmers``
+        with its centre-of-mass ``trail`` (points, L)."""
+        pos = swimmers.pos[i]
         centre = pos.mean(axis=0)
-        log_eta = self._log_eta(kind, fpar, centre)
+        log_eta = self._log_eta(swimmers, i, centre)
         idx = np.clip((log_eta / self.LOG_ETA_SPAN + 1.0) * 127.5, 0, 255).astype(np.intp)
         img = self.lut[idx]
         if np.ndim(log_eta) == 2:
@@ -54,13 +55,10 @@ class Renderer:
         self._polyline(img, np.array([[x0, y0], [x0 + self.scale, y0]]), 1.5, (0, 0, 0))
         return img
 
-    def _log_eta(self, kind, fpar, centre):
-        if kind == FIELD_KINDS["uniform"]:
+    def _log_eta(self, swimmers, i, centre):
+        if swimmers.uniform_field:
             return np.float64(0.0)  # one colour
-        out = np.empty((self.size, self.size))
-        log_viscosity_grid(kind, fpar, centre[0] + self.dx[0], centre[1] + self.dy[:, 0],
-                           centre[0], centre[1], out)
-        return out
+        return swimmers.log_viscosity_grid(i, centre[0] + self.dx[0], centre[1] + self.dy[:, 0], centre)
 
     def _pixels(self, xy, centre):
         xy = np.atleast_2d(xy)
@@ -91,5 +89,3 @@ class Renderer:
         keep = (cols >= 0) & (cols < self.size) & (rows >= 0) & (rows < self.size)
         img[rows[keep], cols[keep]] = colour
 
-
-# ---------------------------------------------------------------------------------- environment

@@ -1,39 +1,35 @@
-"""Run a scene: a batch of flagella stepped beat by beat by one of the integrators.
+"""A batch of flagella of one scene, stepped beat by beat by one of the integrators.
 
-Positions in L, time in tau. A swimmer that tears (bond strain) or produces non-finite numbers
-raises :class:`SimulationDiverged` naming the beat and the reason; nothing returns NaN.
+:class:`Swimmers` owns the state, the field (its direction per swimmer, ln eta anywhere) and the
+failure reasons; everything above this layer talks to it, never to the kernels. Positions in L,
+time in tau. A swimmer that tears (bond strain) or produces non-finite numbers raises
+:class:`SimulationDiverged` naming the beat and the reason; nothing returns NaN.
 """
 from __future__ import annotations
 
 import math
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from .params import Physics
-from .recording import OK, STATUS_REASONS, STRAIN_LIMIT
+from viscogym.physics.fields import log_viscosity_grid, log_viscosity_points
+from viscogym.physics.implicit import implicit_advance
+from viscogym.physics.params import Record, State, Steps
+from viscogym.physics.sampling import OK, SKIPPED, SUMMARY_COLUMNS, beat_summary
+from viscogym.physics.verlet import verlet_advance
+from viscogym.simulation.errors import SimulationDiverged, SubdividedStepWarning, status_reason
+from viscogym.simulation.model import chain_from_scene, field_from_scene, verlet_dt_bound
+from viscogym.simulation.scene import Scene, SceneError
 
-SKIPPED = -1  # status of a swimmer masked out of one advance() call
-from .scene import Scene, SceneError
-from .implicit import implicit_advance
-from .verlet import verlet_advance
+IMPLICIT_DEFAULT_STEPS = 128
+"""Steps per beat of the implicit integrator by default: Omega1 within 1 % of converged at
+N = 20..80 (``viscogym bench``)."""
 
-IMPLICIT_DEFAULT_STEPS = 128  # Omega1 within 1 % of converged at N = 20..80 (viscogym bench)
-
-
-class SubdividedStepWarning(RuntimeWarning):
-    """The implicit integrator retook some steps as substeps (it says how many)."""
-
-
-class SimulationDiverged(RuntimeError):
-    """The integration failed; ``beat`` and ``reason`` say when and why, ``swimmers`` which ones."""
-
-    def __init__(self, beat: float, reason: str, swimmers):
-        self.beat, self.reason, self.swimmers = beat, reason, list(swimmers)
-        super().__init__(f"simulation diverged in beat {beat:.0f} (swimmers {self.swimmers}): {reason}")
+__all__ = ["Samples", "Swimmers", "SimulationDiverged", "SubdividedStepWarning", "straight_rod",
+           "IMPLICIT_DEFAULT_STEPS"]
 
 
 def straight_rod(n: int, b: float, theta: float, x: float, y: float) -> np.ndarray:
@@ -52,28 +48,34 @@ class Samples:
     samples_per_beat: int
 
 
-@dataclass
 class Swimmers:
-    """The state of a batch of B flagella of one scene, and the integrator that steps it."""
-    scene: Scene
-    batch: int = 1
-    phys: Physics = field(init=False)
-    steps_per_beat: int = field(init=False)
+    """The state of a batch of ``batch`` flagella of one scene, and the integrator that steps it.
 
-    def __post_init__(self):
-        self.phys = Physics.from_scene(self.scene)
-        self.integrator = self.scene.integrator.kind
-        spb = self.scene.run.samples_per_beat
+    Attributes: ``chain`` and ``field`` (the kernels' parameter bundles), ``pos``, ``vel``,
+    ``vel_prev`` (B, N, 2), ``t``, ``c0``, ``theta`` (B,) (time in tau, C0 in 1/L, unwrapped
+    polarity angle), and the health counters ``status``, ``newton_iters``, ``substeps``,
+    ``max_strain`` (B,).
+    """
+
+    STATE = State._fields
+    COUNTERS = ("max_strain", "status", "newton_iters", "substeps")
+
+    def __init__(self, scene: Scene, batch: int = 1):
+        self.scene, self.batch = scene, int(batch)
+        self.chain = chain_from_scene(scene)
+        self.field = field_from_scene(scene, self.batch)
+        self.integrator = scene.integrator.kind
+        self._kernel = verlet_advance if self.integrator == "verlet" else implicit_advance
+        spb = scene.run.samples_per_beat
         # every recorded sample falls on a step: steps per beat are a multiple of the samples
-        self.steps_per_beat = spb * math.ceil(self._choose_steps_per_beat(self.scene.integrator.steps_per_beat) / spb)
-        self.fpar = np.tile(self.phys.field_array(), (self.batch, 1))  # (B, 4), per swimmer
-        ini = self.scene.initial
+        self.steps_per_beat = spb * math.ceil(self._choose_steps_per_beat(scene.integrator.steps_per_beat) / spb)
+        ini = scene.initial
         self.reset(np.full(self.batch, ini.theta), np.tile([ini.x, ini.y], (self.batch, 1)))
 
     # -- set-up -------------------------------------------------------------------------------
     def _choose_steps_per_beat(self, requested: int | None) -> int:
         if self.integrator == "verlet":
-            bound = self.phys.verlet_dt_bound()
+            bound = verlet_dt_bound(self.chain)
             minimum = math.ceil(1.0 / bound)
             if requested is None:
                 return 2 * minimum
@@ -81,20 +83,21 @@ class Swimmers:
                 raise SceneError(
                     f"integrator.steps_per_beat = {requested}: the verlet step dt = {1 / requested:.3g} tau "
                     f"exceeds the stability bound sqrt(m / (4k + 16 kappa/b^3)) = {bound:.3g} tau of this "
-                    f"flagellum (k = {self.phys.k:.4g}, m = {self.phys.mass:.3g}); allowed: >= {minimum}")
+                    f"flagellum (k = {self.chain.k:.4g}, m = {self.chain.mass:.3g}); allowed: >= {minimum}")
             return requested
         return IMPLICIT_DEFAULT_STEPS if requested is None else requested
 
     def reset(self, theta, xy, which=None):
-        """Straight rods at angles theta (B,) and centres xy (B, 2), at t = 0; ``which`` a mask or indices."""
-        p = self.phys
-        rods = np.stack([straight_rod(p.n, p.b, th, x, y) for th, (x, y) in zip(np.atleast_1d(theta), np.atleast_2d(xy))])
+        """Straight rods at angles theta (B,) and centres xy (B, 2), at t = 0; ``which`` a mask or
+        indices (C0 is left as it is)."""
+        c = self.chain
+        rods = np.stack([straight_rod(c.n, c.b, th, x, y) for th, (x, y) in zip(np.atleast_1d(theta), np.atleast_2d(xy))])
         if which is None:
             self.pos = rods
             self.vel = np.zeros_like(rods)
             self.vel_prev = np.zeros_like(rods)
             self.t = np.zeros(self.batch)
-            self.c0 = np.full(self.batch, p.c0)
+            self.c0 = np.full(self.batch, self.scene.flagellum.c0)
             self.theta = np.asarray(theta, dtype=float).copy()
             self.status = np.zeros(self.batch, dtype=np.int64)
             self.newton_iters = np.zeros(self.batch, dtype=np.int64)
@@ -113,27 +116,55 @@ class Swimmers:
     def dt(self) -> float:
         return 1.0 / self.steps_per_beat
 
+    # -- the field ----------------------------------------------------------------------------
+    def set_direction(self, which, angles) -> None:
+        """Point the gradient of the swimmers ``which`` along ``angles`` (rad from +x)."""
+        angles = np.asarray(angles, dtype=float)
+        self.field.params["dx"][which] = np.cos(angles)
+        self.field.params["dy"][which] = np.sin(angles)
+
+    def log_viscosity(self, xy: np.ndarray, idx=None) -> np.ndarray:
+        """ln(eta / eta0) at points xy (M, 2), point j in the field of swimmer idx[j] (default: of
+        swimmer j). A comoving field is eta0 at the swimmer's own centre, so its ln eta there is 0."""
+        xy = np.ascontiguousarray(xy, dtype=float).reshape(-1, 2)
+        idx = np.arange(len(xy)) if idx is None else np.asarray(idx, dtype=np.intp).reshape(len(xy))
+        out = np.empty(len(xy))
+        log_viscosity_points(self.field, idx, xy, out)
+        return out
+
+    def log_viscosity_grid(self, i: int, xs: np.ndarray, ys: np.ndarray, centre) -> np.ndarray:
+        """ln(eta / eta0) (len(ys), len(xs)) on the grid xs x ys in the field of swimmer i, whose
+        centre (for a comoving field) is ``centre``."""
+        out = np.empty((len(ys), len(xs)))
+        log_viscosity_grid(self.field, int(i), np.ascontiguousarray(xs, dtype=float),
+                           np.ascontiguousarray(ys, dtype=float), float(centre[0]), float(centre[1]), out)
+        return out
+
+    @property
+    def uniform_field(self) -> bool:
+        return self.scene.field.kind == "uniform"
+
+    # -- failures -----------------------------------------------------------------------------
+    def failure_reason(self, i: int) -> str:
+        """Why swimmer i stopped (its status), in words."""
+        return status_reason(self.status[i])
+
     # -- stepping -----------------------------------------------------------------------------
-    def _kernel(self, n_samples, steps_per_sample, out_theta, out_com):
-        p = self.phys
-        if self.integrator == "verlet":
-            verlet_advance(p.field_kind, self.pos, self.vel, self.t, self.c0, self.fpar, p.ac, p.omega,
-                           p.q, p.b, p.k, p.kappa, p.xi_perp, p.xi_par, p.mass, self.dt, n_samples,
-                           steps_per_sample, self.theta, out_theta, out_com, self.max_strain, self.status)
-        else:
-            implicit_advance(p.field_kind, self.pos, self.vel, self.vel_prev, self.t, self.c0, self.fpar, p.ac, p.omega,
-                             p.q, p.b, p.k, p.kappa, p.xi_perp, p.xi_par, self.dt, n_samples,
-                             steps_per_sample, self.theta, out_theta, out_com, self.max_strain, self.status,
-                             self.newton_iters, self.substeps)
+    def _call(self, n_samples: int, steps_per_sample: int) -> Record:
+        rec = Record(np.full((self.batch, n_samples), np.nan), np.full((self.batch, n_samples, 2), np.nan),
+                     self.max_strain, self.status, self.newton_iters, self.substeps)
+        state = State(self.pos, self.vel, self.vel_prev, self.t, self.c0, self.theta)
+        self._kernel(self.chain, self.field, Steps(self.dt, n_samples, steps_per_sample), state, rec)
+        return rec
 
     def warm_up(self) -> float:
         """Compile the kernel for this scene (on a throw-away copy); returns the seconds it took."""
         t0 = time.perf_counter()
-        names = ("pos", "vel", "vel_prev", "t", "theta", "status", "max_strain", "newton_iters", "substeps")
+        names = self.STATE + self.COUNTERS
         saved = {name: getattr(self, name).copy() for name in names}
-        self._kernel(1, 1, np.empty((self.batch, 1)), np.empty((self.batch, 1, 2)))
+        self._call(1, 1)
         for name, value in saved.items():
-            setattr(self, name, value)
+            getattr(self, name)[...] = value
         return time.perf_counter() - t0
 
     def advance(self, beats: int, samples_per_beat: int | None = None, raise_on_divergence: bool = True,
@@ -151,8 +182,6 @@ class Swimmers:
             raise ValueError(f"samples_per_beat = {samples_per_beat} must divide steps_per_beat = "
                              f"{self.steps_per_beat}")
         ns = beats * samples_per_beat
-        out_theta = np.full((self.batch, ns), np.nan)
-        out_com = np.full((self.batch, ns, 2), np.nan)
         t_start = self.t.copy()
         subs_before = int(self.substeps.sum())
         skip = None
@@ -167,7 +196,7 @@ class Swimmers:
         try:
             if use != threads:
                 numba.set_num_threads(use)
-            self._kernel(ns, sps, out_theta, out_com)
+            rec = self._call(ns, sps)
         finally:
             if use != threads:
                 numba.set_num_threads(threads)
@@ -181,13 +210,19 @@ class Swimmers:
         bad = np.flatnonzero(self.status != OK)
         if bad.size and raise_on_divergence:
             beat = float(np.max(self.t[bad]))
-            code = int(self.status[bad[0]])
-            reason = STATUS_REASONS[code]
-            if code == 2:
-                reason += f" ({STRAIN_LIMIT:.0%} of b)"
-            raise SimulationDiverged(math.floor(beat), reason, bad)
+            raise SimulationDiverged(math.floor(beat), self.failure_reason(bad[0]), bad)
         times = t_start[0] + (np.arange(ns) + 1) / samples_per_beat
-        return Samples(times, out_theta, out_com, samples_per_beat)
+        return Samples(times, rec.theta, rec.com, samples_per_beat)
+
+    def beat_summary(self, samples: Samples, idx: np.ndarray) -> dict[str, np.ndarray]:
+        """The beat just advanced, for the swimmers idx: ``theta`` (mean over the beat's samples),
+        ``cos`` and ``sin`` of it, ``x``, ``y`` (the last centre of mass), ``log_eta`` there, and
+        ``ok`` (bool: running, and all of these finite)."""
+        out = np.empty((len(idx), len(SUMMARY_COLUMNS)))
+        beat_summary(self.field, samples.theta, samples.com, self.status, np.asarray(idx, dtype=np.intp), out)
+        cols = {name: out[:, j] for j, name in enumerate(SUMMARY_COLUMNS)}
+        cols["ok"] = cols["ok"] > 0.5
+        return cols
 
     def shapes(self, samples: int = 32) -> np.ndarray:
         """Bead positions at ``samples`` equally spaced times over the next beat, (samples, B, N, 2).
@@ -199,7 +234,7 @@ class Swimmers:
         for steps in np.diff(edges):
             out.append(self.pos.copy())
             if steps:
-                self._kernel(1, int(steps), np.empty((self.batch, 1)), np.empty((self.batch, 1, 2)))
+                self._call(1, int(steps))
             if np.any(self.status != OK):
                 raise SimulationDiverged(math.floor(float(self.t.max())), "while recording shapes",
                                          np.flatnonzero(self.status != OK))

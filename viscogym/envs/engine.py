@@ -1,9 +1,11 @@
-"""The batched episode engine shared by the single and the vector environments.
+"""The episode engine shared by the single env, the native vector env and the SB3 adapter.
 
-:class:`SwimmerBatch` runs n swimmers of one scene as n episodes (resets, actions, one beat per
-step, observations, rewards, divergence), so that :class:`viscogym.env.ViscotaxisEnv` (n = 1) and
-:class:`viscogym.vector_env.ViscotaxisVectorEnv` give the same numbers bit for bit. Units: L = 1,
-tau = 1 (one step is one beat), eta in eta0, angles in radians.
+:class:`EpisodeEngine` runs n swimmers of one scene as n episodes (resets, actions, one beat per
+step, observations, rewards, divergence) on one :class:`~viscogym.simulation.Swimmers` batch, so
+that :class:`~viscogym.envs.env.ViscotaxisEnv` (n = 1), :class:`~viscogym.envs.vector_env.ViscotaxisVectorEnv`
+and :class:`~viscogym.envs.sb3_adapter.SB3VecEnv` give the same numbers bit for bit: the reset
+and step sequences are written here once. Units: L = 1, tau = 1 (one step is one beat), eta in
+eta0, angles in radians.
 """
 from __future__ import annotations
 
@@ -11,16 +13,13 @@ import math
 import time
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
-from numba import njit
 from gymnasium import spaces
 from gymnasium.utils import seeding
 
-from .fields import log_viscosity_at, log_viscosity_points
-from .recording import BOND_STRAIN, OK, STATUS_REASONS, STRAIN_LIMIT
-from .scene import Env as EnvSection
-from .scene import Scene, load_scene
-from .simulate import Samples, Swimmers
+from viscogym.simulation import Samples, Scene, Swimmers, load_scene
+from viscogym.simulation.scene import Env as EnvSection
 
 LOG_ETA_BOUND = 20.0
 """The observed ln(eta / eta0) is clipped to [-LOG_ETA_BOUND, LOG_ETA_BOUND] (finite Box bounds)."""
@@ -35,7 +34,6 @@ SHORTCUTS: dict[str, str] = {
 
 RESET_OPTIONS = ("theta", "position", "direction")
 """Keys ``reset(options=...)`` accepts."""
-
 
 
 def build_scene(scene: str | Scene = "viscotaxis", overrides=None, **kwargs) -> Scene:
@@ -62,23 +60,6 @@ def action_space() -> spaces.Box:
     return spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
 
 
-def log_viscosity(kind: int, fpar: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """ln(eta / eta0) at points xy (B, 2) in the fields fpar (B, 4) (:mod:`viscogym.fields`; the
-    comoving field is 1 at the swimmer's own centre, so its ln eta there is 0)."""
-    out = np.empty(xy.shape[0])
-    log_viscosity_points(kind, np.ascontiguousarray(fpar, dtype=float), np.ascontiguousarray(xy, dtype=float), out)
-    return out
-
-
-def _reason(code: int) -> str:
-    if code == OK:
-        return "non-finite sample"
-    reason = STATUS_REASONS.get(code, f"status {code}")
-    if code == BOND_STRAIN:
-        reason += f" ({STRAIN_LIMIT:.0%} of b)"
-    return reason
-
-
 def option_rows(options: dict | None, num: int) -> list[dict]:
     """Per-env reset options from one dict whose values are scalars (all envs) or per-env sequences."""
     if not options:
@@ -103,75 +84,19 @@ def option_rows(options: dict | None, num: int) -> list[dict]:
     return rows
 
 
-@njit(cache=True)
-def _beat_results(reset, idx, theta_s, com_s, status, fpar, kind, noise, sigma, has_target, log_target,
-                  max_beats, start_theta, start_com, pending, theta, com, log_eta, obs, beat, diverged,
-                  reward, terminated, truncated):
-    """Turn one beat's samples of the envs idx into state, observations and step results, in place.
-
-    reset: the beat was a reset's warm-up beat (a failure reports the start and sets pending);
-    otherwise a step (reward, beat count, termination, truncation; pending counts as failed).
-    Per env i = idx[j]: theta = mean of the beat's samples, com = the last sample, ln eta there;
-    obs = (cos theta, sin theta, clip(ln eta + sigma noise[j])). Returns the number of failures.
-    """
-    n_s = theta_s.shape[1]
-    failures = 0
-    for j in range(idx.shape[0]):
-        i = idx[j]
-        acc = 0.0
-        for k in range(n_s):
-            acc += theta_s[i, k]
-        th = acc / n_s
-        cx = com_s[i, n_s - 1, 0]
-        cy = com_s[i, n_s - 1, 1]
-        ok = status[i] == 0 and math.isfinite(th + cx + cy)
-        if reset:
-            if not ok:
-                th = start_theta[i]
-                cx = start_com[i, 0]
-                cy = start_com[i, 1]
-                pending[i] = True
-        else:
-            ok = ok and not pending[i]
-            beat[i] += 1
-            terminated[j] = False
-            reward[j] = 0.0
-            truncated[j] = (not ok) or beat[i] >= max_beats
-        diverged[i] = not ok
-        if not ok:
-            failures += 1
-            if not reset:
-                continue
-        le = log_viscosity_at(kind, fpar[i], cx, cy)
-        if not reset:
-            reward[j] = le - log_eta[i]
-            terminated[j] = has_target and le >= log_target
-        theta[i] = th
-        com[i, 0] = cx
-        com[i, 1] = cy
-        log_eta[i] = le
-        sensed = le + sigma * noise[j]
-        obs[i, 0] = math.cos(th)
-        obs[i, 1] = math.sin(th)
-        obs[i, 2] = min(max(sensed, -LOG_ETA_BOUND), LOG_ETA_BOUND)
-    return failures
-
-
-class SwimmerBatch:
+class EpisodeEngine:
     """The episodes of ``num`` environments over one :class:`Swimmers` batch (one compiled call per beat).
 
     Each environment i has its own generator ``rngs[i]`` (start angle, gradient direction, sensing
-    noise, in that order). A reset puts straight rods at the start and then needs one beat of
-    :meth:`advance` (the warm-up beat, C0 = 0) before :meth:`finish_reset`; a step sets C0 from
-    the actions, advances one beat and :meth:`finish_step` turns the samples into observations.
-    ``physics_seconds`` accumulates the wall time spent in ``Swimmers.advance``.
+    noise, in that order). :meth:`reset` starts new episodes: straight rods at the start, then one
+    warm-up beat (C0 = 0) whose average is the first observation. :meth:`step` applies actions
+    for one beat to some environments while others reset in the same compiled call (the vector
+    env's autoreset). ``physics_seconds`` accumulates the wall time spent in ``Swimmers.advance``.
     """
 
     def __init__(self, scene: Scene, num: int, keep_trails: bool = False):
         self.scene, self.num = scene, num
-        self.sw = Swimmers(scene, batch=num)
-        self.kind = self.sw.phys.field_kind
-        self.spb = scene.run.samples_per_beat
+        self.swimmers = Swimmers(scene, batch=num)
         env = scene.env
         self.c0_max, self.max_beats, self.noise = env.c0_max, env.max_beats, env.sensing_noise
         self.log_target = None if env.target_eta is None else math.log(env.target_eta)
@@ -189,11 +114,10 @@ class SwimmerBatch:
         self.start_com = np.zeros((num, 2))
         self.trails: list[list[np.ndarray]] | None = [[] for _ in range(num)] if keep_trails else None
         self.substeps = np.zeros(num, dtype=np.int64)  # backward-Euler substeps in the last beat
-        self._no_noise = np.zeros(num)
-        self._scratch = np.zeros(num)
-        self._scratch_bool = np.zeros(num, dtype=bool)
         self.physics_seconds = 0.0
         self.physics_calls = 0
+        self._all = np.arange(num)
+        self._none = np.zeros(0, dtype=np.intp)
 
     # -- seeding ------------------------------------------------------------------------------
     def seed(self, i: int, seed: int | None) -> None:
@@ -201,9 +125,44 @@ class SwimmerBatch:
         if seed is not None or self.rngs[i] is None:
             self.rngs[i], _ = seeding.np_random(seed)
 
+    def require_seeded(self, who: str) -> None:
+        if any(r is None for r in self.rngs):
+            raise gym.error.ResetNeeded(f"{who}: call reset() (of every sub-environment) before step()")
+
+    # -- the two operations -------------------------------------------------------------------
+    def reset(self, idx: np.ndarray, options: list[dict] | None = None) -> None:
+        """New episodes in the envs idx (options[j] for idx[j]), warm-up beat included; the other
+        envs keep their state. Observations in ``obs``, infos from :meth:`info`."""
+        idx = np.asarray(idx, dtype=np.intp)
+        self._begin_reset(idx, options or [{}] * len(idx))
+        mask = None
+        if len(idx) != self.num:
+            mask = np.zeros(self.num, dtype=bool)
+            mask[idx] = True
+        self._finish_reset(idx, self._advance(mask))
+
+    def step(self, step_idx: np.ndarray, actions, reset_idx: np.ndarray | None = None):
+        """One beat: the envs step_idx apply ``actions`` (one per env of step_idx), the envs
+        reset_idx start new episodes (their warm-up beat), all in one compiled call. Returns
+        rewards, terminated, truncated over all ``num`` envs (0 / False outside step_idx)."""
+        reset_idx = self._none if reset_idx is None else reset_idx
+        if reset_idx.size:
+            for i in reset_idx:
+                self.seed(int(i), None)
+            self._begin_reset(reset_idx, [{}] * reset_idx.size)
+        self._set_actions(step_idx, actions)
+        samples = self._advance(None)
+        rewards = np.zeros(self.num)
+        terminated = np.zeros(self.num, dtype=bool)
+        truncated = np.zeros(self.num, dtype=bool)
+        if reset_idx.size:
+            self._finish_reset(reset_idx, samples)
+        if step_idx.size:
+            rewards[step_idx], terminated[step_idx], truncated[step_idx] = self._finish_step(step_idx, samples)
+        return rewards, terminated, truncated
+
     # -- reset --------------------------------------------------------------------------------
-    def begin_reset(self, idx: np.ndarray, options: list[dict]) -> None:
-        """Straight rods at the start of a new episode for the envs idx; options[j] for idx[j]."""
+    def _begin_reset(self, idx: np.ndarray, options: list[dict]) -> None:
         scene = self.scene
         thetas = np.empty(len(idx))
         xys = np.empty((len(idx), 2))
@@ -222,75 +181,107 @@ class SwimmerBatch:
             else:
                 self.direction[i] = scene.field.direction
             xys[j] = opt["position"] if "position" in opt else (scene.initial.x, scene.initial.y)
-        self.sw.reset(thetas, xys, which=idx)
-        self.sw.fpar[idx, 1] = np.cos(self.direction[idx])
-        self.sw.fpar[idx, 2] = np.sin(self.direction[idx])
-        self.sw.c0[idx] = 0.0
+        sw = self.swimmers
+        sw.reset(thetas, xys, which=idx)
+        sw.set_direction(idx, self.direction[idx])
+        sw.c0[idx] = 0.0
         self.beat[idx] = 0
         self.start_theta[idx] = thetas
         self.start_com[idx] = xys
         self.pending[idx] = False
 
-    def finish_reset(self, idx: np.ndarray, samples: Samples) -> None:
-        """Observations of the warm-up beat for the envs idx (a failed warm-up beat reports the
-        start and ends the episode at the next step)."""
-        failures = self._results(True, idx, samples, None, None, None)
-        if failures:
-            for i in idx[self.diverged[idx]]:
-                self.reasons[i] = "warm-up beat: " + _reason(int(self.sw.status[i]))
+    def _finish_reset(self, idx: np.ndarray, samples: Samples) -> None:
+        """Observations of the warm-up beat (a failed warm-up beat reports the start and ends the
+        episode at the next step)."""
+        s = self.swimmers.beat_summary(samples, idx)
+        ok = s["ok"]
+        bad = ~ok
+        theta, cos, sin, x, y, log_eta = s["theta"], s["cos"], s["sin"], s["x"], s["y"], s["log_eta"]
+        if bad.any():
+            failed = idx[bad]
+            theta[bad] = self.start_theta[failed]
+            x[bad], y[bad] = self.start_com[failed, 0], self.start_com[failed, 1]
+            cos[bad], sin[bad] = np.cos(theta[bad]), np.sin(theta[bad])
+            log_eta[bad] = self.swimmers.log_viscosity(self.start_com[failed], failed)
+            self.pending[failed] = True
+            for i in failed:
+                self.reasons[i] = "warm-up beat: " + self._reason(int(i))
+        self.diverged[idx] = bad
+        self._observe(idx, theta, cos, sin, x, y, log_eta, self._noise(idx))
         if self.trails is not None:
             for i in idx:
                 self.trails[i] = [self.start_com[i].copy(), self.com[i].copy()]
 
     # -- step ---------------------------------------------------------------------------------
-    def set_actions(self, idx: np.ndarray, actions) -> None:
+    def _set_actions(self, idx: np.ndarray, actions) -> None:
         """C0 L = c0_max * clip(action, -1, 1) for the envs idx (actions: one per env)."""
+        c0 = self.swimmers.c0
         if self.num == 1 and isinstance(actions, np.ndarray) and actions.size == 1:
             a = float(actions.flat[0])      # the same IEEE operations as below, without the arrays
             if not math.isfinite(a):
                 raise ValueError(f"actions must be finite, got {actions}")
-            self.sw.c0[0] = self.c0_max * min(max(a, -1.0), 1.0)
+            c0[0] = self.c0_max * min(max(a, -1.0), 1.0)
             return
         a = np.asarray(actions, dtype=np.float64).reshape(len(idx))
         if not np.isfinite(a).all():
             raise ValueError(f"actions must be finite, got {a}")
-        self.sw.c0[idx] = self.c0_max * np.minimum(np.maximum(a, -1.0), 1.0)
+        c0[idx] = self.c0_max * np.minimum(np.maximum(a, -1.0), 1.0)
 
-    def finish_step(self, idx: np.ndarray, samples: Samples):
+    def _finish_step(self, idx: np.ndarray, samples: Samples):
         """Rewards, terminated and truncated (arrays over idx) of the beat just advanced."""
-        n = len(idx)
-        reward, terminated, truncated = np.empty(n), np.empty(n, dtype=bool), np.empty(n, dtype=bool)
-        failures = self._results(False, idx, samples, reward, terminated, truncated)
-        if failures:
-            for i in idx[self.diverged[idx]]:
-                if not self.pending[i]:
-                    self.reasons[i] = _reason(int(self.sw.status[i]))
-        if self.trails is not None:
-            for i in idx[~self.diverged[idx]]:
-                self.trails[i].append(self.com[i].copy())
+        noise = self._noise(idx)
+        s = self.swimmers.beat_summary(samples, idx)
+        ok = s["ok"] & ~self.pending[idx]
+        self.beat[idx] += 1
+        reward = np.where(ok, s["log_eta"] - self.log_eta[idx], 0.0)
+        if self.log_target is None:
+            terminated = np.zeros(len(idx), dtype=bool)
+        else:
+            terminated = ok & (s["log_eta"] >= self.log_target)
+        truncated = ~ok | (self.beat[idx] >= self.max_beats)
+        self.diverged[idx] = ~ok
+        for i in idx[~ok]:
+            if not self.pending[i]:
+                self.reasons[i] = self._reason(int(i))
+        good = np.flatnonzero(ok)
+        if good.size:
+            self._observe(idx[good], *(s[k][good] for k in ("theta", "cos", "sin", "x", "y", "log_eta")), noise[good])
+            if self.trails is not None:
+                for i in idx[good]:
+                    self.trails[i].append(self.com[i].copy())
         return reward, terminated, truncated
 
-    def _results(self, reset, idx, samples, reward, terminated, truncated) -> int:
-        if self.noise > 0.0:  # one draw per env and beat, from that env's generator
-            noise = np.array([self.rngs[i].standard_normal() for i in idx])
-        else:
-            noise = self._no_noise
-        if reward is None:  # a reset: no step results
-            reward, terminated, truncated = self._scratch, self._scratch_bool, self._scratch_bool
-        return _beat_results(reset, idx, samples.theta, samples.com, self.sw.status, self.sw.fpar, self.kind,
-                             noise, self.noise, self.log_target is not None,
-                             0.0 if self.log_target is None else self.log_target, self.max_beats,
-                             self.start_theta, self.start_com, self.pending, self.theta, self.com,
-                             self.log_eta, self.obs, self.beat, self.diverged, reward, terminated, truncated)
+    def _noise(self, idx) -> np.ndarray:
+        """Standard normal sensing noise: one draw per env of idx and beat, from that env's generator."""
+        if self.noise > 0.0:
+            return np.array([self.rngs[i].standard_normal() for i in idx])
+        return np.zeros(len(idx))
+
+    def _observe(self, idx, theta, cos, sin, x, y, log_eta, noise) -> None:
+        """State and observations of the envs idx after a beat; the observed ln eta carries
+        ``sensing_noise`` * noise."""
+        self.theta[idx] = theta
+        self.com[idx, 0] = x
+        self.com[idx, 1] = y
+        self.log_eta[idx] = log_eta
+        sensed = log_eta + self.noise * noise
+        self.obs[idx, 0] = cos
+        self.obs[idx, 1] = sin
+        self.obs[idx, 2] = np.clip(sensed, -LOG_ETA_BOUND, LOG_ETA_BOUND)
+
+    def _reason(self, i: int) -> str:
+        sw = self.swimmers
+        return "non-finite sample" if sw.status[i] == 0 else sw.failure_reason(i)
 
     # -- the beat -----------------------------------------------------------------------------
-    def advance(self, mask: np.ndarray | None = None) -> Samples:
+    def _advance(self, mask: np.ndarray | None) -> Samples:
         """One beat of every swimmer (or of those in the boolean mask) in one compiled call."""
-        sw = self.sw
+        sw = self.swimmers
         before = sw.substeps.copy()
         t0 = time.perf_counter()
         try:
-            samples = sw.advance(1, self.spb, raise_on_divergence=False, mask=mask, warn_substeps=False)
+            samples = sw.advance(1, self.scene.run.samples_per_beat, raise_on_divergence=False, mask=mask,
+                                 warn_substeps=False)
         finally:
             self.physics_seconds += time.perf_counter() - t0
             self.physics_calls += 1
@@ -327,5 +318,7 @@ class SwimmerBatch:
             out["reason"], out["_reason"] = reason, self.diverged.copy()
         return out
 
-
-# -------------------------------------------------------------------------------------- rendering
+    # -- rendering ----------------------------------------------------------------------------
+    def frame(self, renderer, i: int) -> np.ndarray:
+        """An rgb_array frame of env i drawn by ``renderer`` (:class:`~viscogym.envs.render.Renderer`)."""
+        return renderer.frame(self.swimmers, i, self.trails[i])

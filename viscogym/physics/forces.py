@@ -1,7 +1,8 @@
 """Conservative energy terms of the bead-spring flagellum and their forces (numba).
 
 Units: positions in L, energies in xi_perp L^2 / tau. Each function works on one flagellum
-``pos`` (N, 2), returns its energy and *adds* its force -dU/dr into ``f`` (N, 2).
+``pos`` (N, 2) of the :class:`~viscogym.physics.params.Chain` ``chain``, returns its energy and
+*adds* its force -dU/dr into ``f`` (N, 2).
 """
 import math
 
@@ -9,8 +10,10 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def bond_energy_forces(pos, k, b, f):
+def bond_energy_forces(chain, pos, f):
     """U_bond = k/2 sum_i (|r_{i+1} - r_i| - b)^2."""
+    k = chain.k
+    b = chain.b
     u = 0.0
     for i in range(pos.shape[0] - 1):
         dx = pos[i + 1, 0] - pos[i, 0]
@@ -40,17 +43,20 @@ def _cos_sin_small(x):
 
 
 @njit(cache=True, inline="always")
-def bend_rotations(n, t, c0, ac, omega, q, b, rot):
-    """rot[j] = (cos, sin) of b C(s_{j+1}, t), C = c0 + ac sin(q s - omega t), s_j = j b.
+def bend_rotations(chain, t, c0, rot):
+    """rot[j] = (cos, sin) of b C(s_{j+1}, t), C = c0 + Ac sin(q s - omega t), s_j = j b.
 
     The wave phase advances by q b per bond: a complex-rotation recurrence replaces N sines.
     """
-    ph = q * b - omega * t
+    b = chain.b
+    q = chain.q
+    ac = chain.ac
+    ph = q * b - chain.omega * t
     sp = math.sin(ph)
     cp = math.cos(ph)
     sd = math.sin(q * b)
     cd = math.cos(q * b)
-    for j in range(n - 2):
+    for j in range(chain.n - 2):
         cs, sn = _cos_sin_small(b * (c0 + ac * sp))
         rot[j, 0] = cs
         rot[j, 1] = sn
@@ -58,11 +64,12 @@ def bend_rotations(n, t, c0, ac, omega, q, b, rot):
 
 
 @njit(cache=True, inline="always")
-def bend_energy_forces(pos, rot, kb3, f):
-    """U_bend = kappa/(2 b^3) sum_j |R_{j+1} - Rot_j R_j|^2, R_j = r_{j+1} - r_j; kb3 = kappa / b^3.
+def bend_energy_forces(chain, pos, rot, f):
+    """U_bend = kappa/(2 b^3) sum_j |R_{j+1} - Rot_j R_j|^2, R_j = r_{j+1} - r_j, Rot_j = rot[j].
 
     The term is quadratic in the positions: e_j = r_{j+2} - (I + Q_j) r_{j+1} + Q_j r_j.
     """
+    kb3 = chain.kb3
     u = 0.0
     for j in range(pos.shape[0] - 2):
         c = rot[j, 0]
@@ -86,8 +93,9 @@ def bend_energy_forces(pos, rot, kb3, f):
 
 
 @njit(cache=True)
-def conservative_forces(pos, t, c0, ac, omega, q, b, k, kb3, rot, f):
-    """Zero ``f``, add bond and bending forces at time t; return U_bond + U_bend."""
+def conservative_forces(chain, pos, t, c0, rot, f):
+    """Zero ``f``, add bond and bending forces at time t (mean curvature c0); return U_bond + U_bend.
+    ``rot`` (N - 2, 2) receives the bond rotations of :func:`bend_rotations`."""
     f[:, :] = 0.0
-    bend_rotations(pos.shape[0], t, c0, ac, omega, q, b, rot)
-    return bond_energy_forces(pos, k, b, f) + bend_energy_forces(pos, rot, kb3, f)
+    bend_rotations(chain, t, c0, rot)
+    return bond_energy_forces(chain, pos, f) + bend_energy_forces(chain, pos, rot, f)

@@ -2,7 +2,7 @@
 
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor
-    from viscogym.sb3_adapter import SB3VecEnv
+    from viscogym.envs.sb3_adapter import SB3VecEnv
 
     venv = VecMonitor(SB3VecEnv("Viscotaxis-v0", num_envs=64))   # VecMonitor: episode statistics
     PPO("MlpPolicy", venv).learn(100_000)
@@ -23,12 +23,12 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
-from .episodes import option_rows
-from .vector_env import ViscotaxisVectorEnv
+from viscogym.envs.engine import option_rows
+from viscogym.envs.vector_env import ViscotaxisVectorEnv
 
 
 class SB3VecEnv(VecEnv):
-    """stable-baselines3 view of a :class:`~viscogym.vector_env.ViscotaxisVectorEnv`.
+    """stable-baselines3 view of a :class:`~viscogym.envs.vector_env.ViscotaxisVectorEnv`.
 
     ``venv`` is a native vector env, or an env id (then ``num_envs`` and ``**kwargs`` go to
     ``gymnasium.make_vec``).
@@ -43,7 +43,7 @@ class SB3VecEnv(VecEnv):
         if not isinstance(venv, ViscotaxisVectorEnv):
             raise TypeError(f"SB3VecEnv wraps a ViscotaxisVectorEnv, not {type(venv).__name__}")
         self.venv = venv
-        self.batch = venv.batch
+        self.engine = venv.engine
         self._all = np.arange(venv.num_envs)
         self._actions = None
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
@@ -51,39 +51,35 @@ class SB3VecEnv(VecEnv):
 
     # -- VecEnv API ---------------------------------------------------------------------------
     def reset(self) -> VecEnvObs:
-        batch = self.batch
+        engine = self.engine
         for i in self._all:
-            batch.seed(int(i), self._seeds[i])
-        rows = [option_rows(opts, 1)[0] if opts else {} for opts in self._options]
-        batch.begin_reset(self._all, rows)
-        batch.finish_reset(self._all, batch.advance())
-        self.reset_infos = [batch.info(int(i)) for i in self._all]
+            engine.seed(int(i), self._seeds[i])
+        engine.reset(self._all, [option_rows(opts, 1)[0] if opts else {} for opts in self._options])
+        self.reset_infos = [engine.info(int(i)) for i in self._all]
         self._reset_seeds()
         self._reset_options()
-        return batch.obs.copy()
+        return engine.obs.copy()
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.asarray(actions)
 
     def step_wait(self) -> VecEnvStepReturn:
-        batch = self.batch
-        batch.set_actions(self._all, self._actions)
-        rewards, terminated, truncated = batch.finish_step(self._all, batch.advance())
+        engine = self.engine
+        rewards, terminated, truncated = engine.step(self._all, self._actions)
         dones = terminated | truncated
-        infos = [batch.info(int(i)) for i in self._all]
-        obs = batch.obs.copy()
+        infos = [engine.info(int(i)) for i in self._all]
+        obs = engine.obs.copy()
         done_idx = np.flatnonzero(dones)
         for i in done_idx:
             infos[i]["terminal_observation"] = obs[i].copy()
             infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
         if done_idx.size:
             for i in done_idx:
-                batch.seed(int(i), None)
-            batch.begin_reset(done_idx, [{}] * done_idx.size)
-            batch.finish_reset(done_idx, batch.advance(dones))
-            obs[done_idx] = batch.obs[done_idx]
+                engine.seed(int(i), None)
+            engine.reset(done_idx)
+            obs[done_idx] = engine.obs[done_idx]
             for i in done_idx:
-                self.reset_infos[i] = batch.info(int(i))
+                self.reset_infos[i] = engine.info(int(i))
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:

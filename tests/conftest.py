@@ -1,0 +1,22 @@
+"""Shared test set-up.
+
+- numba's on-disk cache does not notice an edit to an inlined helper in another module, so a test
+  run after a kernel edit could run stale compiled code. The tests therefore compile into a cache
+  folder keyed by the fingerprint of the source of ``viscogym.physics``, ``viscogym.simulation``
+  and ``viscogym.analysis`` (``.numba-cache/<fingerprint>`` at the repository root): any edit
+  there starts a fresh cache. Set ``NUMBA_CACHE_DIR`` yourself to override it.
+- ``@pytest.mark.slow`` marks the tests that take more than a few seconds; the README's test
+  command runs them all, ``-m "not slow"`` skips them while editing.
+"""
+import os
+from pathlib import Path
+
+from viscogym.utils.fingerprint import source_fingerprint
+
+ROOT = Path(__file__).resolve().parents[1]
+if "NUMBA_CACHE_DIR" not in os.environ:
+    os.environ["NUMBA_CACHE_DIR"] = str(ROOT / ".numba-cache" / source_fingerprint())
+
+import numba  # noqa: E402  (after NUMBA_CACHE_DIR is set)
+
+assert numba.config.CACHE_DIR == os.environ["NUMBA_CACHE_DIR"], "numba was imported before tests/conftest.py"

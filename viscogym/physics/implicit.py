@@ -1,0 +1,246 @@
+"""Implicit overdamped integrator: Xi(r) dr/dt = F(r, t), BDF2 in time, Newton-iterated.
+
+Each step solves  (3 / (2 dt)) Xi* (r - (4 r_n - r_{n-1}) / 3) = F(r, t_{n+1})  for r = r_{n+1},
+with the RFT friction Xi* evaluated at the extrapolated configuration 2 r_n - r_{n-1} (second
+order). Newton's Jacobian (3 / (2 dt)) Xi* + Hess U is banded: each bead couples to two
+neighbours on each side, so in the interleaved (x0, y0, x1, y1, ...) layout the half bandwidth
+is 5 and a step costs O(N). The bending energy is quadratic in r (its Hessian depends on t only);
+the bond Hessian is exact. BDF2 is L-stable, so the stiff bond modes are damped, not excited.
+A step whose Newton iteration fails, or converges to a spurious root with a bond strained beyond
+1 % (the geometric nonlinearity of stiff bonds), is retaken as backward-Euler substeps and counted.
+
+State (:class:`~viscogym.physics.params.State`): ``pos`` r_n, ``vel`` (r_n - r_{n-1}) / dt and
+``vel_prev`` (r_{n-1} - r_{n-2}) / dt (only Newton's first guess uses it), so a restart with both
+zero starts from rest. Units: L, tau, xi_perp L.
+"""
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit, prange
+
+from viscogym.physics.banded import HALF_BAND, add_block, add_sym, band_factor, band_lu_solve, band_storage
+from viscogym.physics.fields import fill_viscosity
+from viscogym.physics.forces import conservative_forces
+from viscogym.physics.friction import friction_blocks
+from viscogym.physics.sampling import NEWTON_FAILED, OK, take_sample
+
+NEWTON_MAX_ITER = 20
+NEWTON_TOL = 1e-5          # Newton stops when no bead moves more than this (in b)
+CHORD_BELOW = 1e-3        # increments (in b) below which the Jacobian is not refactored
+CHORD_CONTRACTION = 0.25  # ... unless the last iteration shrank the increment less than this
+MAX_SUBSTEPS = 64         # most backward-Euler substeps a failed step is retaken with
+ACCEPT_STRAIN = 0.01      # a Newton answer with a bond strained more than this is rejected
+
+
+class Work(NamedTuple):
+    """Scratch arrays of one swimmer's steps (N beads)."""
+    pos: np.ndarray    # (N, 2) Newton's iterate r
+    hist: np.ndarray   # (N, 2) the history term of the step
+    band: np.ndarray   # banded Newton matrix (banded.band_storage)
+    rhs: np.ndarray    # its right-hand side, then the increment
+    f: np.ndarray      # (N, 2) conservative forces
+    rot: np.ndarray    # (N - 2, 2) bond rotations of the bending energy
+    eta: np.ndarray    # (N,) eta / eta0 at the beads
+    xi: np.ndarray     # (N, 3) friction tensors (xx, xy, yy)
+
+
+@njit(cache=True)
+def new_work(n):
+    band, rhs = band_storage(n)
+    return Work(np.empty((n, 2)), np.empty((n, 2)), band, rhs, np.empty((n, 2)), np.empty((max(n - 2, 1), 2)),
+                np.empty(n), np.empty((n, 3)))
+
+
+@njit(cache=True)
+def assemble_jacobian(chain, pos, rot, xi, c, band):
+    """band = c Xi + Hess(U_bond + U_bend); xi (N, 3) holds each bead's friction (xx, xy, yy),
+    rot the bond rotations of the bending energy at this time."""
+    n = pos.shape[0]
+    k = chain.k
+    b = chain.b
+    kb3 = chain.kb3
+    band[:, :] = 0.0
+    for r in range(2 * n, band.shape[0]):
+        band[r, HALF_BAND] = 1.0
+    for i in range(n):
+        add_block(band, i, i, c * xi[i, 0], c * xi[i, 1], c * xi[i, 1], c * xi[i, 2])
+    for i in range(n - 1):  # bonds: K = k [u u^T + (1 - b/l)(I - u u^T)]
+        dx = pos[i + 1, 0] - pos[i, 0]
+        dy = pos[i + 1, 1] - pos[i, 1]
+        ln = math.sqrt(dx * dx + dy * dy)
+        ux = dx / ln
+        uy = dy / ln
+        s = 1.0 - b / ln
+        kxx = k * (ux * ux + s * (1.0 - ux * ux))
+        kxy = k * (ux * uy * (1.0 - s))
+        kyy = k * (uy * uy + s * (1.0 - uy * uy))
+        add_block(band, i, i, kxx, kxy, kxy, kyy)
+        add_block(band, i + 1, i + 1, kxx, kxy, kxy, kyy)
+        add_sym(band, i, i + 1, -kxx, -kxy, -kxy, -kyy)
+    for j in range(n - 2):  # bending: kb3 A_j^T A_j with A_j = [Q, -(I + Q), I]
+        cs = rot[j, 0]
+        sn = rot[j, 1]
+        add_block(band, j, j, kb3, 0.0, 0.0, kb3)
+        add_block(band, j + 2, j + 2, kb3, 0.0, 0.0, kb3)
+        d = kb3 * (2.0 + 2.0 * cs)
+        add_block(band, j + 1, j + 1, d, 0.0, 0.0, d)
+        # (j, j+1): -(Q^T + I); Q = [[c, -s], [s, c]], Q^T = [[c, s], [-s, c]]
+        add_sym(band, j, j + 1, -kb3 * (cs + 1.0), -kb3 * sn, kb3 * sn, -kb3 * (cs + 1.0))
+        # (j, j+2): Q^T
+        add_sym(band, j, j + 2, kb3 * cs, kb3 * sn, -kb3 * sn, kb3 * cs)
+        # (j+1, j+2): -(I + Q^T)
+        add_sym(band, j + 1, j + 2, -kb3 * (1.0 + cs), -kb3 * sn, kb3 * sn, -kb3 * (1.0 + cs))
+
+
+@njit(cache=True)
+def newton_solve(chain, w, c, t_new, c0, tol):
+    """Solve c Xi (r - w.hist) = F(r, t_new) for r = w.pos (in place, from the guess in w.pos);
+    the friction w.xi is held fixed.
+
+    Full Newton while the increment is large, chord iterations (reusing the factors) once it is
+    below CHORD_BELOW b and shrinking fast. Returns the iterations used, or -1 on failure.
+    """
+    r, hist, xi, band, rhs, f, rot = w.pos, w.hist, w.xi, w.band, w.rhs, w.f, w.rot
+    n = r.shape[0]
+    dmax = math.inf
+    dprev = math.inf
+    for it in range(NEWTON_MAX_ITER):
+        conservative_forces(chain, r, t_new, c0, rot, f)
+        for i in range(n):
+            ex = r[i, 0] - hist[i, 0]
+            ey = r[i, 1] - hist[i, 1]
+            rhs[2 * i] = f[i, 0] - c * (xi[i, 0] * ex + xi[i, 1] * ey)
+            rhs[2 * i + 1] = f[i, 1] - c * (xi[i, 1] * ex + xi[i, 2] * ey)
+        if dmax > CHORD_BELOW * chain.b or dmax > CHORD_CONTRACTION * dprev:
+            assemble_jacobian(chain, r, rot, xi, c, band)
+            if not band_factor(band, 2 * n):
+                return -1
+        band_lu_solve(band, rhs, 2 * n)
+        for m in range(2 * n, rhs.shape[0]):
+            rhs[m] = 0.0
+        dprev = dmax
+        dmax = 0.0
+        for i in range(n):
+            r[i, 0] += rhs[2 * i]
+            r[i, 1] += rhs[2 * i + 1]
+            dmax = max(dmax, abs(rhs[2 * i]), abs(rhs[2 * i + 1]))
+        if not math.isfinite(dmax):
+            return -1
+        if dmax < tol:
+            return it + 1
+    return -1
+
+
+@njit(cache=True, inline="always")
+def _accept(its, r, b):
+    """Newton's answer is accepted only if it converged and no bond is strained beyond
+    ACCEPT_STRAIN: a large step can converge to a spurious, stretched root (the geometric
+    nonlinearity of stiff bonds), which must be retaken with substeps instead."""
+    if its < 0:
+        return False
+    for i in range(r.shape[0] - 1):
+        dx = r[i + 1, 0] - r[i, 0]
+        dy = r[i + 1, 1] - r[i, 1]
+        if abs(math.sqrt(dx * dx + dy * dy) - b) > ACCEPT_STRAIN * b:
+            return False
+    return True
+
+
+@njit(cache=True)
+def bdf2_step(chain, kind, fp, p, v, vprev, t_new, c0, dt, tol, w):
+    """One BDF2 step of one swimmer (p = r_n, v = (r_n - r_{n-1})/dt, field ``kind`` with
+    parameters ``fp``) to t_new, in place; ``w`` is its :class:`Work` scratch.
+
+    vprev = (r_{n-1} - r_{n-2})/dt gives Newton a quadratic first guess. If Newton fails, the
+    step is retaken as 2, 4, ... 64 backward-Euler substeps; so is a step whose answer has a bond
+    strained beyond ACCEPT_STRAIN (a spurious root). Returns (iterations, substeps), or
+    iterations = -1 if even the substeps failed (p and v are then unchanged).
+    """
+    n = p.shape[0]
+    b = chain.b
+    work_pos, hist, eta, xi = w.pos, w.hist, w.eta, w.xi
+    for i in range(n):  # friction at the extrapolated configuration; history term
+        for d in range(2):
+            work_pos[i, d] = p[i, d] + dt * v[i, d]
+            hist[i, d] = p[i, d] + dt * v[i, d] / 3.0   # (4 r_n - r_{n-1}) / 3
+    fill_viscosity(kind, fp, work_pos, eta)
+    friction_blocks(chain, work_pos, eta, xi)
+    for i in range(n):  # quadratic predictor 3 r_n - 3 r_{n-1} + r_{n-2}
+        for d in range(2):
+            work_pos[i, d] += dt * (v[i, d] - vprev[i, d])
+    its = newton_solve(chain, w, 1.5 / dt, t_new, c0, tol)
+    if not _accept(its, work_pos, b):
+        its = -1
+    subs = 0
+    m = 2
+    while its < 0 and m <= MAX_SUBSTEPS:   # fall back on backward-Euler substeps from r_n
+        its = 0
+        subs = m
+        for i in range(n):
+            for d in range(2):
+                work_pos[i, d] = p[i, d]
+        h = dt / m
+        for j in range(m):
+            for i in range(n):
+                for d in range(2):
+                    hist[i, d] = work_pos[i, d]
+            fill_viscosity(kind, fp, work_pos, eta)
+            friction_blocks(chain, work_pos, eta, xi)
+            sub = newton_solve(chain, w, 1.0 / h, t_new - dt + (j + 1) * h, c0, tol)
+            if not _accept(sub, work_pos, b):
+                its = -1
+                break
+            its += sub
+        m *= 2
+    if its < 0:
+        return -1, subs
+    for i in range(n):
+        for d in range(2):
+            vprev[i, d] = v[i, d]
+            v[i, d] = (work_pos[i, d] - p[i, d]) / dt
+            p[i, d] = work_pos[i, d]
+    return its, subs
+
+
+@njit(cache=True)
+def _advance_swimmer(chain, field, steps, state, rec, bi):
+    """Swimmer bi's share of :func:`implicit_advance` (serial: keeps parallel lowering out of the
+    hot loop)."""
+    n = chain.n
+    dt = steps.dt
+    tol = NEWTON_TOL * chain.b
+    kind = field.kind
+    fp = field.params[bi]
+    p = state.pos[bi]
+    v = state.vel[bi]
+    vprev = state.vel_prev[bi]
+    c0 = state.c0[bi]
+    w = new_work(n)
+    tb = state.t[bi]
+    step = 0
+    for si in range(steps.n_samples):
+        for _ in range(steps.steps_per_sample):
+            its, subs = bdf2_step(chain, kind, fp, p, v, vprev, tb + (step + 1) * dt, c0, dt, tol, w)
+            rec.substeps[bi] += subs
+            if its < 0:
+                rec.status[bi] = NEWTON_FAILED
+                break
+            step += 1
+            rec.newton_iters[bi] += its
+        if rec.status[bi] != OK:
+            break
+        if not take_sample(chain, p, state, rec, bi, si):
+            break
+    state.t[bi] = tb + step * dt
+
+
+@njit(cache=True, parallel=True)
+def implicit_advance(chain, field, steps, state, rec):
+    """Advance every swimmer whose ``rec.status`` is OK by steps.n_samples * steps.steps_per_sample
+    BDF2 steps of steps.dt, in place, recording a sample after every steps_per_sample steps.
+    ``rec.newton_iters`` accumulates the Newton iterations, ``rec.substeps`` the backward-Euler
+    substeps of failed steps. Parallel over the batch, each swimmer integrated serially."""
+    for bi in prange(state.pos.shape[0]):
+        if rec.status[bi] == OK:
+            _advance_swimmer(chain, field, steps, state, rec, bi)

@@ -1,0 +1,89 @@
+"""The named bundles every kernel takes, and the one definition of each packed layout.
+
+Kernels receive a few NamedTuples instead of long positional lists, so a swapped argument is a
+type or name error, not a silent wrong result. numba compiles them as typed tuples (the fields are
+read by name at no cost). Units: lengths in L, times in tau, friction in xi_perp L at eta0.
+
+- :class:`Chain`: the flagellum (geometry, beat, elasticity, friction): one per batch.
+- :class:`Field`: the viscosity field: its kind and one :data:`FIELD_DTYPE` record per swimmer.
+- :class:`Steps`: how one kernel call steps (dt, samples, steps per sample).
+- :class:`State`: the batch state, arrays over the B swimmers.
+- :class:`Record`: what a kernel call writes: samples and health counters.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Chain(NamedTuple):
+    """A bead-spring flagellum of n beads (units L, tau, xi_perp L)."""
+    n: int            # beads
+    b: float          # bond rest length, L / (n - 1)
+    omega: float      # beat angular frequency, 2 pi / tau
+    q: float          # wave number 2 pi / lambda, 1 / L
+    ac: float         # curvature amplitude Ac, 1 / L
+    k: float          # bond spring constant, xi_perp L / tau per length
+    kappa: float      # bending rigidity, xi_perp L^4 / tau
+    kb3: float        # kappa / b^3, the prefactor of the discrete bending energy
+    xi_perp: float    # perpendicular friction per bead at eta0
+    xi_par: float     # parallel friction per bead at eta0
+    mass: float       # bead mass, xi_perp L tau (verlet only)
+
+
+FIELD_KINDS = {"uniform": 0, "comoving": 1, "linear": 2, "exponential": 3}
+"""Scene name of a viscosity field -> the kind code the kernels branch on."""
+
+UNIFORM, COMOVING, LINEAR, EXPONENTIAL = (FIELD_KINDS[k] for k in ("uniform", "comoving", "linear", "exponential"))
+
+FIELD_DTYPE = np.dtype([("alpha", np.float64),   # relative gradient L |grad eta| / eta0
+                        ("dx", np.float64),      # unit gradient direction, x
+                        ("dy", np.float64),      # unit gradient direction, y
+                        ("floor", np.float64)],  # lowest eta / eta0 of the linear field
+                       align=True)
+"""One swimmer's field parameters (a numpy record; the kernels read them by name)."""
+
+
+class Field(NamedTuple):
+    """The viscosity field of a batch: ``kind`` (FIELD_KINDS) and ``params`` (B,) of FIELD_DTYPE."""
+    kind: int
+    params: np.ndarray
+
+
+def field_params(batch: int, alpha: float, direction: float, floor: float) -> np.ndarray:
+    """(batch,) FIELD_DTYPE records, all with the gradient ``alpha`` along ``direction`` (rad from +x)."""
+    out = np.zeros(batch, dtype=FIELD_DTYPE)
+    out["alpha"] = alpha
+    out["dx"] = math.cos(direction)
+    out["dy"] = math.sin(direction)
+    out["floor"] = floor
+    return out
+
+
+class Steps(NamedTuple):
+    """One kernel call: n_samples samples, each after steps_per_sample steps of dt (tau)."""
+    dt: float
+    n_samples: int
+    steps_per_sample: int
+
+
+class State(NamedTuple):
+    """The state of B swimmers of N beads (arrays, changed in place by the kernels)."""
+    pos: np.ndarray        # (B, N, 2) bead positions r_n, L
+    vel: np.ndarray        # (B, N, 2) verlet: velocities; implicit: (r_n - r_{n-1}) / dt
+    vel_prev: np.ndarray   # (B, N, 2) implicit: (r_{n-1} - r_{n-2}) / dt (Newton's first guess)
+    t: np.ndarray          # (B,) time, tau
+    c0: np.ndarray         # (B,) mean spontaneous curvature C0, 1 / L
+    theta: np.ndarray      # (B,) last polarity angle, unwrapped, rad
+
+
+class Record(NamedTuple):
+    """What one kernel call writes (samples) and accumulates (health counters)."""
+    theta: np.ndarray          # (B, n_samples) polarity angle at each sample, rad
+    com: np.ndarray            # (B, n_samples, 2) centre of mass at each sample, L
+    max_strain: np.ndarray     # (B,) largest |l - b| / b seen at any sample
+    status: np.ndarray         # (B,) int64 sampling status code (OK while running)
+    newton_iters: np.ndarray   # (B,) int64 Newton iterations (implicit)
+    substeps: np.ndarray       # (B,) int64 backward-Euler substeps of failed steps (implicit)

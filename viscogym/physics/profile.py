@@ -1,0 +1,68 @@
+"""Timing loops over the pieces of one Newton iteration of the implicit integrator (numba).
+
+Each function repeats one piece ``reps`` times on a given configuration, so that ``viscogym bench``
+can time it from Python: the conservative forces, the Jacobian assembly, assembly plus banded
+factorisation, and the triangular solves. They compute nothing the simulation uses.
+"""
+import numpy as np
+from numba import njit
+
+from viscogym.physics.banded import band_factor, band_lu_solve, band_storage
+from viscogym.physics.forces import bend_rotations, conservative_forces
+from viscogym.physics.friction import friction_blocks
+from viscogym.physics.implicit import assemble_jacobian
+
+
+@njit(cache=True)
+def newton_inputs(chain, pos, t, c0):
+    """The bond rotations and the friction blocks (eta = eta0) of one configuration at time t."""
+    n = chain.n
+    rot = np.empty((n - 2, 2))
+    bend_rotations(chain, t, c0, rot)
+    xi = np.empty((n, 3))
+    friction_blocks(chain, pos, np.ones(n), xi)
+    return rot, xi
+
+
+@njit(cache=True)
+def repeat_forces(chain, pos, rot, xi, c, reps):
+    f = np.empty((chain.n, 2))
+    acc = 0.0
+    for _ in range(reps):
+        acc += conservative_forces(chain, pos, 0.3, 0.0, rot, f)
+    return acc
+
+
+@njit(cache=True)
+def repeat_assembly(chain, pos, rot, xi, c, reps):
+    band, rhs = band_storage(chain.n)
+    for _ in range(reps):
+        assemble_jacobian(chain, pos, rot, xi, c, band)
+    return band[0, 0]
+
+
+@njit(cache=True)
+def repeat_factor(chain, pos, rot, xi, c, reps):
+    band, rhs = band_storage(chain.n)
+    ok = True
+    for _ in range(reps):
+        assemble_jacobian(chain, pos, rot, xi, c, band)
+        ok &= band_factor(band, 2 * chain.n)
+    return ok
+
+
+@njit(cache=True)
+def repeat_solve(chain, pos, rot, xi, c, reps):
+    n = chain.n
+    band, rhs = band_storage(n)
+    assemble_jacobian(chain, pos, rot, xi, c, band)
+    band_factor(band, 2 * n)
+    for _ in range(reps):
+        rhs[: 2 * n] = 1.0
+        band_lu_solve(band, rhs, 2 * n)
+    return rhs[0]
+
+
+PIECES = (("forces", repeat_forces), ("assembly", repeat_assembly), ("assembly+factor", repeat_factor),
+          ("triangular solves", repeat_solve))
+"""(name, timing loop) of each piece, in the order ``viscogym bench`` prints them."""

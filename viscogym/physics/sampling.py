@@ -1,0 +1,85 @@
+"""What the integrators record while they step (numba): polarity angle, centre of mass, health.
+
+Status codes (``Record.status``): OK while running, NON_FINITE (a NaN or inf position),
+BOND_STRAIN (a bond strained beyond STRAIN_LIMIT: the chain tore), NEWTON_FAILED (the implicit
+step failed even in substeps). The reasons users read are in :mod:`viscogym.simulation.errors`.
+"""
+import math
+
+from numba import njit
+
+from viscogym.physics.fields import centre_of_mass, log_viscosity_at
+
+OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED = 0, 1, 2, 3
+SKIPPED = -1
+"""Status of a swimmer masked out of one kernel call (the kernels step only status OK)."""
+STRAIN_LIMIT = 0.25
+"""|l - b| / b beyond which the chain is considered torn."""
+
+
+@njit(cache=True, inline="always")
+def polarity_angle(pos, theta_prev):
+    """Angle of P = r_0 - r_{N-1} from +x, unwrapped to the branch nearest theta_prev (radians)."""
+    n = pos.shape[0]
+    a = math.atan2(pos[0, 1] - pos[n - 1, 1], pos[0, 0] - pos[n - 1, 0])
+    return a + 2.0 * math.pi * round((theta_prev - a) / (2.0 * math.pi))
+
+
+@njit(cache=True)
+def chain_status(pos, b):
+    """(OK, NON_FINITE or BOND_STRAIN, largest |l - b| / b) for one flagellum."""
+    worst = 0.0
+    for i in range(pos.shape[0] - 1):
+        dx = pos[i + 1, 0] - pos[i, 0]
+        dy = pos[i + 1, 1] - pos[i, 1]
+        ln = math.sqrt(dx * dx + dy * dy)
+        if not math.isfinite(ln):
+            return NON_FINITE, math.inf
+        worst = max(worst, abs(ln - b) / b)
+    return (BOND_STRAIN if worst > STRAIN_LIMIT else OK), worst
+
+
+@njit(cache=True)
+def take_sample(chain, pos, state, rec, bi, si):
+    """Record sample si of swimmer bi (angle, centre of mass, running maximum strain) and keep its
+    unwrapped angle in ``state.theta``; False (and ``rec.status`` set) if the swimmer failed."""
+    st, worst = chain_status(pos, chain.b)
+    rec.max_strain[bi] = max(rec.max_strain[bi], worst)
+    if st != OK:
+        rec.status[bi] = st
+        return False
+    th = polarity_angle(pos, state.theta[bi])
+    xc, yc = centre_of_mass(pos)
+    rec.theta[bi, si] = th
+    rec.com[bi, si, 0] = xc
+    rec.com[bi, si, 1] = yc
+    state.theta[bi] = th
+    return True
+
+
+@njit(cache=True)
+def beat_summary(field, theta_s, com_s, status, idx, out):
+    """The beat just sampled, per swimmer i = idx[j]: out[j] = (mean theta over the beat's samples,
+    cos and sin of it, x and y of the last centre of mass, ln eta / eta0 there, ok), ok = 1 when
+    the swimmer is running and every value is finite (then the rest is meaningful)."""
+    n_s = theta_s.shape[1]
+    for j in range(idx.shape[0]):
+        i = idx[j]
+        acc = 0.0
+        for k in range(n_s):
+            acc += theta_s[i, k]
+        th = acc / n_s
+        cx = com_s[i, n_s - 1, 0]
+        cy = com_s[i, n_s - 1, 1]
+        ok = status[i] == OK and math.isfinite(th + cx + cy)
+        out[j, 0] = th
+        out[j, 1] = math.cos(th)
+        out[j, 2] = math.sin(th)
+        out[j, 3] = cx
+        out[j, 4] = cy
+        out[j, 5] = log_viscosity_at(field.kind, field.params[i], cx, cy) if ok else 0.0
+        out[j, 6] = 1.0 if ok else 0.0
+
+
+SUMMARY_COLUMNS = ("theta", "cos", "sin", "x", "y", "log_eta", "ok")
+"""The columns of :func:`beat_summary`'s output, in order."""

@@ -1,0 +1,71 @@
+"""The paper's integrator: inertial beads, velocity-Verlet for the conservative forces and an
+exact anisotropic friction step (Strang splitting O(dt/2) B A B O(dt/2)), stable for any m/xi.
+
+The friction step (:func:`~viscogym.physics.friction.exact_friction_step`) multiplies each bead
+velocity's tangential and normal components by exp(-eta xi dt / m): the conservative part stays
+symplectic, the dissipative part exact. Units: L, tau; masses in xi_perp L tau.
+"""
+import numpy as np
+from numba import njit, prange
+
+from viscogym.physics.fields import fill_viscosity
+from viscogym.physics.forces import conservative_forces
+from viscogym.physics.friction import exact_friction_step, friction_decays
+from viscogym.physics.params import UNIFORM
+from viscogym.physics.sampling import OK, take_sample
+
+
+@njit(cache=True)
+def _advance_swimmer(chain, field, steps, state, rec, bi):
+    """Swimmer bi's share of :func:`verlet_advance` (serial: keeps parallel lowering out of the
+    hot loop)."""
+    n = chain.n
+    dt = steps.dt
+    hm = dt / chain.mass
+    kind = field.kind
+    fp = field.params[bi]
+    p = state.pos[bi]
+    v = state.vel[bi]
+    c0 = state.c0[bi]
+    f = np.empty((n, 2))
+    rot = np.empty((max(n - 2, 1), 2))
+    eta = np.empty(n)
+    dec = np.empty((n, 2))
+    tb = state.t[bi]
+    conservative_forces(chain, p, tb, c0, rot, f)
+    fill_viscosity(kind, fp, p, eta)
+    friction_decays(chain, eta, 0.5 * dt, dec)
+    exact_friction_step(p, v, dec)
+    friction_decays(chain, eta, dt, dec)  # a uniform field keeps these for the whole call
+    step = 0
+    total = steps.n_samples * steps.steps_per_sample
+    for si in range(steps.n_samples):
+        for _ in range(steps.steps_per_sample):
+            step += 1
+            for i in range(n):
+                v[i, 0] += 0.5 * hm * f[i, 0]
+                v[i, 1] += 0.5 * hm * f[i, 1]
+                p[i, 0] += dt * v[i, 0]
+                p[i, 1] += dt * v[i, 1]
+            conservative_forces(chain, p, tb + step * dt, c0, rot, f)
+            for i in range(n):
+                v[i, 0] += 0.5 * hm * f[i, 0]
+                v[i, 1] += 0.5 * hm * f[i, 1]
+            last = step == total
+            if kind != UNIFORM or last:
+                fill_viscosity(kind, fp, p, eta)
+                friction_decays(chain, eta, (0.5 if last else 1.0) * dt, dec)
+            exact_friction_step(p, v, dec)
+        if not take_sample(chain, p, state, rec, bi, si):
+            break
+    state.t[bi] = tb + step * dt
+
+
+@njit(cache=True, parallel=True)
+def verlet_advance(chain, field, steps, state, rec):
+    """Advance every swimmer whose ``rec.status`` is OK by steps.n_samples * steps.steps_per_sample
+    steps of steps.dt, in place, recording a sample after every steps_per_sample steps. A swimmer
+    that fails is left where it stopped, its status set. Parallel over the batch."""
+    for bi in prange(state.pos.shape[0]):
+        if rec.status[bi] == OK:
+            _advance_swimmer(chain, field, steps, state, rec, bi)

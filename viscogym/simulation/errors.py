@@ -1,0 +1,30 @@
+"""How a simulation reports failure: the exception, the warning, and the reason of each status."""
+from __future__ import annotations
+
+from viscogym.physics.sampling import BOND_STRAIN, NEWTON_FAILED, NON_FINITE, OK, STRAIN_LIMIT
+
+STATUS_REASONS = {
+    OK: "running",
+    NON_FINITE: "non-finite bead position (NaN or inf)",
+    BOND_STRAIN: f"bond strain above the limit ({STRAIN_LIMIT:.0%} of b)",
+    NEWTON_FAILED: "the implicit step's Newton iteration did not converge to an unstretched chain, "
+                   "even in 64 substeps (raise integrator.steps_per_beat)",
+}
+"""Sampling status code -> the reason users read."""
+
+
+def status_reason(code: int) -> str:
+    """The reason of a status code (see :data:`STATUS_REASONS`)."""
+    return STATUS_REASONS.get(int(code), f"status {int(code)}")
+
+
+class SubdividedStepWarning(RuntimeWarning):
+    """The implicit integrator retook some steps as substeps (it says how many)."""
+
+
+class SimulationDiverged(RuntimeError):
+    """The integration failed; ``beat`` and ``reason`` say when and why, ``swimmers`` which ones."""
+
+    def __init__(self, beat: float, reason: str, swimmers):
+        self.beat, self.reason, self.swimmers = beat, reason, list(swimmers)
+        super().__init__(f"simulation diverged in beat {beat:.0f} (swimmers {self.swimmers}): {reason}")

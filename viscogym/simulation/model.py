@@ -1,0 +1,44 @@
+"""From a scene to the kernels' parameter bundles (units: L = 1, tau = 1, xi_perp = 1 per length at eta0).
+
+Each scene value reaches the kernels as one named value: the flagellum section becomes a
+:class:`~viscogym.physics.params.Chain`, the field section a
+:class:`~viscogym.physics.params.Field` with one record per swimmer.
+"""
+from __future__ import annotations
+
+import math
+
+from viscogym.physics.params import FIELD_KINDS, Chain, Field, field_params
+from viscogym.simulation.scene import Scene
+
+
+def chain_from_scene(scene: Scene, omega: float = 2.0 * math.pi, kappa: float | None = None,
+                     xi_scale: float = 1.0) -> Chain:
+    """The flagellum of ``scene``. By default tau = 1 (omega = 2 pi) and kappa from Sp^4 =
+    L^4 xi_perp omega / kappa; ``omega``, ``kappa`` and ``xi_scale`` (friction multiplier) give
+    the same flagellum in other physical units (the bond spring follows kappa through
+    ``flagellum.stiffness``: kappa / L = stiffness k b^2)."""
+    f = scene.flagellum
+    b = 1.0 / (f.beads - 1)
+    if kappa is None:
+        kappa = omega / f.sp4
+    xi_perp = b
+    return Chain(n=f.beads, b=b, omega=omega, q=2.0 * math.pi / f.wavelength, ac=f.amplitude,
+                 k=kappa / (f.stiffness * b * b), kappa=kappa, kb3=kappa / b**3,
+                 xi_perp=xi_perp * xi_scale, xi_par=xi_perp / f.friction_ratio * xi_scale,
+                 mass=f.mass * xi_perp)
+
+
+def field_from_scene(scene: Scene, batch: int) -> Field:
+    """The viscosity field of ``scene`` for ``batch`` swimmers (each with its own record)."""
+    fld = scene.field
+    return Field(FIELD_KINDS[fld.kind], field_params(batch, fld.alpha, fld.direction, fld.floor))
+
+
+def verlet_dt_bound(chain: Chain) -> float:
+    """Largest stable explicit step, tau: 1/omega_max of the stiffest mode (half the linear limit).
+
+    omega_max^2 <= (4 k + 16 kappa / b^3) / m bounds the bond and bending spectrum of the chain.
+    The exact friction step has no bound of its own.
+    """
+    return math.sqrt(chain.mass / (4.0 * chain.k + 16.0 * chain.kappa / chain.b**3))
