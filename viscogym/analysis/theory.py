@@ -1,12 +1,12 @@
 """Analytic results from the viscotaxis paper (Anand, Elgeti, Gompper) and its classical references.
 
 Everything here is pure numpy (``scipy.special.j0`` is imported lazily by :func:`sine_generated_speed`
-only). Units follow ``CONVENTIONS.md``: lengths in the contour length L, times in the beat period tau,
+only). Units follow docs/conventions.md: lengths in the contour length L, times in the beat period tau,
 angles in radians, unless a parameter name says otherwise (``*_l`` means "in units of 1/L or L" as the
 symbol requires). ``friction_ratio`` is always xi_perp / xi_par (1.81 by default in the project, 2 for the
 slender-rod limit), so g = friction_ratio - 1 and xi_par / xi_perp = 1 / friction_ratio.
 
-Sign conventions (CONVENTIONS.md): the gradient points along +y, theta is the angle of the polarity P from
+Sign conventions (docs/conventions.md): the gradient points along +y, theta is the angle of the polarity P from
 +x, Omega > 0 is an anticlockwise rotation. For the self-propelled-particle (SPP) model
 ``dtheta/dt = Omega0 + Omega1 alpha cos(theta)`` the drift per cycle is along x, perpendicular to the
 gradient.
@@ -28,6 +28,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+PAPER_OMEGA1_TAU = 0.02196
+"""The paper's Omega1 tau: symmetric beat, Sp^4 = 100, N about 50 (its figure "Quantifying
+viscotactic behaviour"); Omega = Omega1 alpha cos theta."""
 
 __all__ = [
     "gray_hancock_speed",

@@ -1,6 +1,6 @@
 """Throughput of the environments in env steps (beats) per second, and their Python overhead.
 
-    viscogym bench env [--env Viscotaxis-v0] [--episodes 64] [--beats 100] [--json]
+    viscogym bench env [--env Viscotaxis-v0] [--episodes 64] [--beats 100] [--beads N] [--quick] [--json]
 
 Configurations: one env (``gym.make``, default wrappers); gymnasium's SyncVectorEnv of 16; the
 native vector env of 16 and of 64. Every configuration computes the same workload: ``episodes``
@@ -14,13 +14,13 @@ for SyncVectorEnv); the Python overhead is (step wall time - physics time) / phy
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
-import sys
 import time
 
 import numpy as np
+
+from viscogym.utils.tables import format_table
 
 CONFIGS = (("single env", "single", 1), ("SyncVectorEnv x16", "sync", 16),
            ("native vector x16", "native", 16), ("native vector x64", "native", 64))
@@ -81,51 +81,40 @@ def run_bench(env_id: str = "Viscotaxis-v0", episodes: int = 64, beats: int = 10
     return results
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--env", default="Viscotaxis-v0", help="registered env id (default Viscotaxis-v0)")
-    p.add_argument("--episodes", type=int, default=64, help="episodes per configuration, a multiple of 64 "
-                                                              "(default 64)")
-    p.add_argument("--beats", type=int, default=100, help="timed steps (beats) per episode (default 100)")
-    p.add_argument("--beads", type=int, default=None, help="override N")
-    p.add_argument("--json", action="store_true", help="print the results as one JSON list")
+QUICK_CONFIGS = (("single env", "single", 1), ("native vector x16", "native", 16))
 
 
-def run(args: argparse.Namespace) -> int:
+def run(env_id: str = "Viscotaxis-v0", episodes: int | None = None, beats: int | None = None,
+        beads: int | None = None, quick: bool = False, as_json: bool = False) -> int:
+    """Print the table (or JSON) of :func:`run_bench`; ``quick``: 16 episodes x 20 beats, two configurations."""
     import numba
 
     from viscogym.envs.registration import ENVIRONMENTS
-    from viscogym.simulation.scene import load_scene
+    from viscogym.simulation import load_scene
 
-    kwargs = {} if args.beads is None else {"beads": args.beads}
+    episodes = episodes or (16 if quick else 64)
+    beats = beats or (20 if quick else 100)
+    configs = QUICK_CONFIGS if quick else CONFIGS
+    kwargs = {} if beads is None else {"beads": beads}
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    results = run_bench(args.env, args.episodes, args.beats, **kwargs)
-    if args.json:
+    results = run_bench(env_id, episodes, beats, configs, **kwargs)
+    if as_json:
         print(json.dumps(results))
         return 0
-    scene = load_scene(ENVIRONMENTS.get(args.env, args.env))
-    n = args.beads or scene.flagellum.beads
-    print(f"{args.env}: N = {n}, integrator {scene.integrator.kind}; {args.episodes} episodes x {args.beats} "
+    scene = load_scene(ENVIRONMENTS.get(env_id, env_id))
+    n = beads or scene.flagellum.beads
+    print(f"{env_id}: N = {n}, integrator {scene.integrator.kind}; {episodes} episodes x {beats} "
           f"beats per configuration; numba threads {numba.get_num_threads()}, {os.cpu_count()} CPUs, "
           f"load average {load:.2f} before the run (other processes on the cores slow the parallel "
           f"configurations most)")
-    print(f"  {'configuration':<20} {'beats/s':>9} {'vs single':>9} {'Python overhead':>16}")
     single = results[0]["beats_per_s"]
     for r in results:
-        over = "-" if r["overhead"] is None else f"{100 * r['overhead']:.2f} %"
-        print(f"  {r['label']:<20} {r['beats_per_s']:>9.0f} {r['beats_per_s'] / single:>8.2f}x {over:>16}")
-    native64 = next(r for r in results if r["config"] == "native" and r["num_envs"] == 64)
-    speedup = native64["beats_per_s"] / single
+        r["vs_single"] = r["beats_per_s"] / single
+        r["overhead_pct"] = None if r["overhead"] is None else 100 * r["overhead"]
+    print(format_table(results, [("label", "configuration", None), ("beats_per_s", "beats/s", ".0f"),
+                                 ("vs_single", "vs single", ".2f"), ("overhead_pct", "Python overhead %", ".2f")]))
+    widest = max(results, key=lambda r: r["num_envs"])
     worst = max(r["overhead"] for r in results if r["config"] != "sync")
-    print(f"  goals: native x64 >= {SPEEDUP_GOAL}x single on 2 cores: {speedup:.2f}x; "
+    print(f"goals: {widest['label']} >= {SPEEDUP_GOAL}x single on 2 cores: {widest['vs_single']:.2f}x; "
           f"Python overhead < {OVERHEAD_GOAL:.0%} (single and native): {100 * worst:.2f} %")
     return 0
-
-
-def main_env_bench(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="viscogym bench env", description=__doc__.split("\n\n")[0])
-    add_arguments(parser)
-    return run(parser.parse_args(argv))
-
-
-if __name__ == "__main__":
-    sys.exit(main_env_bench())

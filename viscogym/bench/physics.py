@@ -12,7 +12,6 @@ with the same overdamped reference; the verlet's remaining difference is its fin
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import time
@@ -194,28 +193,25 @@ def headline(rows: list[dict], ns=(30, 50)) -> list[dict]:
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="viscogym bench", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
-    ap.add_argument("--quick", action="store_true", help="N = 20 and 30 only, fewer steps (a smoke run)")
-    args = ap.parse_args(argv)
-    quiet = (lambda *a, **k: None) if args.json else print
+def run(quick: bool = False, as_json: bool = False) -> int:
+    """Print the tables (or one JSON object); ``quick``: N = 20 and 30 only, fewer steps (a smoke run)."""
+    quiet = (lambda *a, **k: None) if as_json else print
     numba.set_num_threads(1)
     comp = compile_times()
     quiet(f"kernel first call (compile or cache load): implicit {comp['implicit']:.2f} s, "
           f"verlet {comp['verlet']:.2f} s -- excluded from every figure below")
-    ns = (20, 30) if args.quick else SWEEP_N
-    rows, refs = sweep(ns, IMPLICIT_STEPS[:4] if args.quick else IMPLICIT_STEPS,
-                       (1,) if args.quick else VERLET_FACTORS, progress=quiet)
-    conv = n_convergence((20, 30, 50) if args.quick else CONVERGENCE_N)
-    batch = batch_throughput(batches=(1, 16) if args.quick else BATCHES)
-    head = headline(rows, ns=(30,) if args.quick else (30, 50))
+    ns = (20, 30) if quick else SWEEP_N
+    rows, refs = sweep(ns, IMPLICIT_STEPS[:4] if quick else IMPLICIT_STEPS,
+                       (1,) if quick else VERLET_FACTORS, progress=quiet)
+    conv = n_convergence((20, 30, 50) if quick else CONVERGENCE_N)
+    batch = batch_throughput(batches=(1, 16) if quick else BATCHES)
+    head = headline(rows, ns=(30,) if quick else (30, 50))
     prof = profile(30, head[0]["implicit_steps"] if head else None)
     result = {"profile": prof, "compile_s": comp, "reference": {str(k): v for k, v in refs.items()}, "sweep": rows,
               "n_convergence": conv, "batch": batch, "headline": head,
               "settings": {"beats": BEATS, "transient": TRANSIENT, "reference_steps": REFERENCE_STEPS,
                            "scene": SCENE, "threads_for_sweep": 1}}
-    if args.json:
+    if as_json:
         print(json.dumps(result, indent=1))
         return 0
     print()

@@ -34,15 +34,19 @@ class ViscotaxisEnv(gym.Env):
     `Box(-1, 1, (1,), float32)`: the mean spontaneous curvature C0 L = `c0_max` * clip(action, -1, 1),
     held for the whole beat. C0 < 0 turns the swimmer anticlockwise.
 
+    | Num | Action                              | Min | Max | Type    | Unit              |
+    |-----|-------------------------------------|-----|-----|---------|-------------------|
+    | 0   | mean spontaneous curvature C0 / c0_max | -1 | 1   | float32 | (C0 L = c0_max a) |
+
     ## Observation Space
 
     `Box(float32)` of shape `(3,)`:
 
-    | Num | Observation                                   | Min  | Max | Unit   |
-    |-----|-----------------------------------------------|------|-----|--------|
-    | 0   | cos theta                                     | -1   | 1   |        |
-    | 1   | sin theta                                     | -1   | 1   |        |
-    | 2   | ln(eta(r_cm) / eta0), with optional noise     | -20  | 20  |        |
+    | Num | Observation                                   | Min  | Max | Type    | Unit       |
+    |-----|-----------------------------------------------|------|-----|---------|------------|
+    | 0   | cos theta                                     | -1   | 1   | float32 |            |
+    | 1   | sin theta                                     | -1   | 1   | float32 |            |
+    | 2   | ln(eta(r_cm) / eta0), with optional noise     | -20  | 20  | float32 | (ln eta0)  |
 
     theta is the polarity angle (from bead N-1 to bead 0, anticlockwise from +x) averaged over the
     beat just finished; r_cm is the centre of mass at the end of that beat. With
@@ -69,7 +73,9 @@ class ViscotaxisEnv(gym.Env):
     ## Episode End
 
     1. Termination: `target_eta` is set and eta(r_cm) >= `target_eta`.
-    2. Truncation: `max_beats` beats (200 by default) have been stepped.
+    2. Truncation: `max_beats` beats (200 by default) have been stepped. The registered spec
+       carries the same number as `max_episode_steps` (so tools that read the spec see it, and the
+       TimeLimit of `gym.make` coincides with it); change the length with `max_beats=K`.
     3. Truncation: the simulation failed (Newton failure, torn bond, non-finite numbers). The
        observation is then the last valid one, the reward 0, and `info["diverged"]` is True with
        the cause in `info["reason"]`. No observation is ever NaN.
@@ -115,6 +121,15 @@ class ViscotaxisEnv(gym.Env):
     `gym.make_vec(id, num_envs=n)` returns the native :class:`viscogym.envs.vector_env.ViscotaxisVectorEnv`,
     which steps all n swimmers in one compiled call; `reset(seed=s)` seeds env i with s + i, so
     env i reproduces `gym.make(id).reset(seed=s + i)` bit for bit.
+
+    ## Ids in subprocesses
+
+    A process that never ran `import viscogym` (SB3 `SubprocVecEnv`, gymnasium `AsyncVectorEnv`,
+    RLlib env runners) needs the id with its module, `"viscogym:Viscotaxis-v0"`.
+
+    ## Version History
+
+    - v0: initial release (the bead chain of the paper, implicit overdamped integrator by default).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS}

@@ -13,19 +13,18 @@ Omega1 tau = 0.02196. Units: tau = 1 (rad per beat), L = 1.
 """
 from __future__ import annotations
 
-import argparse
 import math
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-PAPER_OMEGA1 = 0.02196
-"""Omega1 tau of the paper (symmetric beat, Sp^4 = 100, N about 50)."""
+from viscogym.analysis.theory import PAPER_OMEGA1_TAU
+from viscogym.utils.angles import wrap
+from viscogym.utils.tables import format_table
 
 TOLERANCE = 0.03
-"""Relative agreement with :data:`PAPER_OMEGA1` the benchmark requires."""
+"""Relative agreement with :data:`PAPER_OMEGA1_TAU` the benchmark requires."""
 
 ENV_ID = "ViscotaxisPaper-v0"
 
@@ -80,21 +79,19 @@ def run_passive(angles: int | np.ndarray = 8, alphas=(0.2, 0.4), beats: int = 12
     x = np.array([r["x"] for r in rows])
     om = np.array([r["omega"] for r in rows])
     omega1 = float((x * om).sum() / (x * x).sum())
-    rel = omega1 / PAPER_OMEGA1 - 1.0
+    rel = omega1 / PAPER_OMEGA1_TAU - 1.0
     return {"rows": rows, "omega1": omega1, "rel_error": rel, "passed": abs(rel) <= TOLERANCE,
             "beats": beats, "transient": transient, "beads": beads, "wall_s": wall}
 
 
-def format_table(result: dict) -> str:
-    lines = [f"{'alpha':>6} {'theta0':>8} {'theta_mid':>10} {'Omega tau':>12} {'alpha cos':>10} {'Omega1 tau':>11}"]
-    for r in result["rows"]:
-        o1 = "-" if r["omega1"] is None else f"{r['omega1']:.5f}"
-        lines.append(f"{r['alpha']:>6.2f} {r['theta0']:>8.3f} {r['theta_mid']:>10.3f} {r['omega']:>12.6f} "
-                     f"{r['x']:>10.4f} {o1:>11}")
-    lines.append(f"Omega1 tau = {result['omega1']:.5f} (least squares of Omega on alpha cos theta); "
-                 f"paper {PAPER_OMEGA1}: {100 * result['rel_error']:+.2f}% "
-                 f"({'within' if result['passed'] else 'OUTSIDE'} {TOLERANCE:.0%})")
-    return "\n".join(lines)
+def report(result: dict) -> str:
+    """The benchmark's table and its verdict line."""
+    table = format_table(result["rows"], [("alpha", "alpha", ".2f"), ("theta0", "theta0", ".3f"),
+                                          ("theta_mid", "theta_mid", ".3f"), ("omega", "Omega tau", ".6f"),
+                                          ("x", "alpha cos", ".4f"), ("omega1", "Omega1 tau", ".5f")])
+    return (table + f"\nOmega1 tau = {result['omega1']:.5f} (least squares of Omega on alpha cos theta); "
+            f"paper {PAPER_OMEGA1_TAU}: {100 * result['rel_error']:+.2f}% "
+            f"({'within' if result['passed'] else 'OUTSIDE'} {TOLERANCE:.0%})")
 
 
 def plot(result: dict, path: str | Path) -> Path:
@@ -114,7 +111,7 @@ def plot(result: dict, path: str | Path) -> Path:
     for k, alpha in enumerate(alphas):
         colour = f"C{k}"
         rows = [r for r in result["rows"] if r["alpha"] == alpha]
-        tm = np.array([(r["theta_mid"] + math.pi) % (2 * math.pi) - math.pi for r in rows])
+        tm = wrap([r["theta_mid"] for r in rows])
         om = np.array([r["omega"] for r in rows])
         ax.plot(tm, om, "o", color=colour, label=f"simulation, alpha = {alpha:g}")
         ax.plot(grid, o1 * alpha * np.cos(grid), "-", color=colour, lw=1,
@@ -128,39 +125,9 @@ def plot(result: dict, path: str | Path) -> Path:
     ax.legend(fontsize=8)
     bx.set_xlabel("Omega1 alpha cos theta  (rad per beat)")
     bx.set_ylabel("rotation rate Omega tau (rad per beat)")
-    bx.set_title(f"Omega1 tau = {o1:.5f} (paper {PAPER_OMEGA1}, {100 * result['rel_error']:+.1f}%)")
+    bx.set_title(f"Omega1 tau = {o1:.5f} (paper {PAPER_OMEGA1_TAU}, {100 * result['rel_error']:+.1f}%)")
     bx.legend(fontsize=8)
     bx.xaxis.set_major_locator(MaxNLocator(5))
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--angles", type=int, default=8, help="start angles, evenly over [-pi, pi) (default 8)")
-    p.add_argument("--alphas", type=float, nargs="+", default=[0.2, 0.4], help="field gradients (default 0.2 0.4)")
-    p.add_argument("--beats", type=int, default=12, help="beats per episode after the warm-up beat (default 12)")
-    p.add_argument("--transient", type=int, default=2, help="beats left out of the fit, warm-up included (default 2)")
-    p.add_argument("--beads", type=int, default=None, help="override N (default: the scene's 50)")
-    p.add_argument("--plot", default="out/passive-omega.png", help="PNG path (default out/passive-omega.png)")
-
-
-def run(args: argparse.Namespace) -> int:
-    """Print the table and Omega1, save the plot; exit status 0 if within 3% of the paper, else 1."""
-    kwargs = {} if args.beads is None else {"beads": args.beads}
-    result = run_passive(args.angles, args.alphas, args.beats, args.transient, **kwargs)
-    print(f"{ENV_ID}: N = {result['beads']}, C0 = 0, {args.angles} start angles x alpha in {args.alphas}, "
-          f"{args.beats} beats, fit after {args.transient}; {result['wall_s']:.1f} s")
-    print(format_table(result))
-    print(f"plot: {plot(result, args.plot)}")
-    return 0 if result["passed"] else 1
-
-
-def main_passive(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="viscogym passive", description=__doc__.split("\n\n")[0])
-    add_arguments(parser)
-    return run(parser.parse_args(argv))
-
-
-if __name__ == "__main__":
-    sys.exit(main_passive())

@@ -1,12 +1,20 @@
 """Gymnasium registration of the viscogym environments: each id is defined by one scene file.
 
-``import viscogym`` registers them, so ``gym.make("Viscotaxis-v0")`` and
-``gym.make("viscogym:Viscotaxis-v0")`` both work; ``gym.make_vec(id, num_envs=n)`` returns the
-native :class:`viscogym.envs.vector_env.ViscotaxisVectorEnv`.
+``import viscogym`` registers them, so ``gym.make("Viscotaxis-v0")`` works after it. A process
+that never ran ``import viscogym`` (SB3's SubprocVecEnv workers, gymnasium's AsyncVectorEnv,
+RLlib env runners) must name the module in the id, ``gym.make("viscogym:Viscotaxis-v0")``:
+gymnasium then imports viscogym first, which registers the ids. ``gym.make_vec(id, num_envs=n)``
+returns the native :class:`viscogym.envs.vector_env.ViscotaxisVectorEnv`.
+
+Each spec carries ``max_episode_steps`` = the scene's ``env.max_beats``, the limit at which the
+environment truncates by itself; the TimeLimit that ``gym.make`` adds from it has the same limit,
+so it never ends an episode on its own. Change the episode length with ``max_beats=K``.
 """
 from __future__ import annotations
 
 import gymnasium
+
+from viscogym.simulation import load_scene
 
 ENVIRONMENTS: dict[str, str] = {
     "Viscotaxis-v0": "viscotaxis",
@@ -25,7 +33,7 @@ def register_envs() -> None:
         if env_id in gymnasium.registry:
             continue
         gymnasium.register(env_id, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT,
-                           kwargs={"scene": scene})
+                           max_episode_steps=load_scene(scene).env.max_beats, kwargs={"scene": scene})
 
 
 register_envs()

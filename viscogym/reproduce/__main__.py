@@ -1,6 +1,7 @@
+"""``python -m viscogym.reproduce ...`` is ``viscogym reproduce ...``."""
 import sys
 
-from . import main
+from viscogym.cli import main
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(["reproduce", *sys.argv[1:]]))

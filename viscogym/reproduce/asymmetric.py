@@ -12,9 +12,10 @@ from pathlib import Path
 import numpy as np
 
 from viscogym.analysis import theory
+from viscogym.utils.angles import wrap
 from .common import (ALPHA, C0_STRAIGHT, C0_TROCHOID, PAPER_STYLE, THEORY_STYLE, TRANSIENT, Check, Config, Figure,
                      angles_point, colors, comoving, crossings, fit_cosine, fit_offset_cosine, interp, long_point,
-                     omega0_point, periodic_roots, pyplot, save, wrap, write_csv)
+                     omega0_point, periodic_roots, pyplot, save, write_csv)
 
 K_OMEGA0 = 0.3215      # Omega0 tau per unit (-C0 L), measured at N = 50; only places grid points
 OMEGA1_GUESS = 0.022   # Omega1 tau, only places grid points

@@ -3,13 +3,14 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-PAPER_OMEGA1 = 0.02196          # the paper's Omega1 tau (Fig. "Quantifying viscotactic behaviour")
+from viscogym.utils.angles import wrap
+
 ALPHA = 0.4                     # the paper's gradient for Omega(theta), C0 and Sp^4 studies
 FRICTION_RATIO = 1.81           # xi_perp / xi_par
 AC_L = 6.28                     # curvature amplitude Ac L
@@ -92,11 +93,6 @@ def fit_offset_cosine(theta, omega) -> tuple[float, float, float]:
     m = np.stack([np.ones_like(th), np.cos(th), np.sin(th)], axis=1)
     coef, *_ = np.linalg.lstsq(m, np.asarray(omega, dtype=float), rcond=None)
     return float(coef[0]), float(coef[1]), float(coef[2])
-
-
-def wrap(theta):
-    """Angle(s) wrapped to (-pi, pi]."""
-    return -((np.pi - np.asarray(theta, dtype=float)) % (2.0 * np.pi) - np.pi)
 
 
 def periodic_roots(theta, omega) -> list[tuple[float, float]]:
@@ -213,11 +209,3 @@ def colors(k: int):
     cmap = plt.get_cmap("viridis")
     return [cmap(0.1 + 0.8 * i / max(1, k - 1)) for i in range(k)]
 
-
-@dataclass
-class Registry:
-    figures: dict[str, Figure] = field(default_factory=dict)
-
-    def add(self, fig: Figure) -> Figure:
-        self.figures[fig.name] = fig
-        return fig

@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from viscogym.analysis import theory
-from .common import (ALPHA, FRICTION_RATIO, PAPER_OMEGA1, PAPER_STYLE, THEORY_STYLE, TRANSIENT, Check, Config,
+from viscogym.analysis.theory import PAPER_OMEGA1_TAU
+from .common import (ALPHA, FRICTION_RATIO, PAPER_STYLE, THEORY_STYLE, TRANSIENT, Check, Config,
                      Figure, angles_point, colors, comoving, fit_cosine, long_point, pyplot, rel, save, uniform,
                      write_csv)
 
@@ -23,7 +24,7 @@ def theta_t_points(cfg: Config):
     return [long_point(cfg, th0, beats, comoving(a)) for a, th0 in runs]
 
 
-def spp_theta(theta_start: float, alpha: float, t_end: float, omega1: float = PAPER_OMEGA1, omega0: float = 0.0):
+def spp_theta(theta_start: float, alpha: float, t_end: float, omega1: float = PAPER_OMEGA1_TAU, omega0: float = 0.0):
     """theta(t) of dtheta/dt = Omega0 + Omega1 alpha cos(theta) from theta_start (the SPP model)."""
     t, _, _, th = theory.spp_trajectory(omega0, omega1, alpha, 0.0, theta_start, t_end, 0.25)
     return t, th
@@ -51,7 +52,7 @@ def theta_t_make(cfg, points, results, out: Path):
         for i in range(len(th)):
             rows.append({"alpha": alpha, "theta0": th0, "t_tau": float(t[i]), "theta_sim": float(th[i]),
                          "theta_spp_paper_omega1": float(np.interp(t[i], ts, thp)) if i >= TRANSIENT else None})
-    ax.plot([], [], "k--", lw=1.2, label=f"SPP theory, Omega1 tau = {PAPER_OMEGA1} (paper)")
+    ax.plot([], [], "k--", lw=1.2, label=f"SPP theory, Omega1 tau = {PAPER_OMEGA1_TAU} (paper)")
     ax.axhline(math.pi / 2, color="0.5", lw=0.8, ls=":")
     ax.text(1, math.pi / 2 + 0.04, "theta = pi/2 (up the gradient)", fontsize=8, color="0.4")
     ax.set_xlabel("t / tau")
@@ -101,7 +102,7 @@ def omega_alpha_make(cfg, points, results, out: Path):
     a = np.linspace(alphas.min(), alphas.max(), 50)
     ax.plot(alphas, om, "o", color="tab:red", label="simulation (theta0 = 0, slope over beats 2..11)")
     ax.plot(a, omega1 * a, color="tab:red", ls="--", label=f"linear fit: Omega1 tau = {omega1:.5f}")
-    ax.plot(a, PAPER_OMEGA1 * a, **PAPER_STYLE, label=f"paper: Omega1 tau = {PAPER_OMEGA1}")
+    ax.plot(a, PAPER_OMEGA1_TAU * a, **PAPER_STYLE, label=f"paper: Omega1 tau = {PAPER_OMEGA1_TAU}")
     ax.axhline(0, color="0.8", lw=0.6)
     ax.axvline(0, color="0.8", lw=0.6)
     ax.set_xlabel("alpha = L |grad eta| / eta0")
@@ -111,13 +112,13 @@ def omega_alpha_make(cfg, points, results, out: Path):
     save(fig, out / "omega-alpha.png", cfg)
     write_csv(out / "omega-alpha.csv", [
         {"alpha": float(al), "omega_tau": float(w), "theta_mid": float(t), "omega1_tau_point": (float(w / (al * math.cos(t))) if al else None),
-         "fit_omega_tau": float(omega1 * al * math.cos(t)), "paper_omega_tau": float(PAPER_OMEGA1 * al)}
+         "fit_omega_tau": float(omega1 * al * math.cos(t)), "paper_omega_tau": float(PAPER_OMEGA1_TAU * al)}
         for al, w, t in zip(alphas, om, thm)])
     return [
-        Check("omega-alpha", "Omega1 tau from the linear fit of Omega against alpha", f"{PAPER_OMEGA1}",
-              f"{omega1:.5f}", "2 %", rel(omega1, PAPER_OMEGA1) < 0.02, cfg.label),
-        Check("omega-alpha", f"Omega1 tau = Omega / (alpha cos theta) at alpha = {ALPHA}, theta0 = 0", f"{PAPER_OMEGA1}",
-              f"{at_paper:.5f}", "2 %", rel(at_paper, PAPER_OMEGA1) < 0.02, cfg.label),
+        Check("omega-alpha", "Omega1 tau from the linear fit of Omega against alpha", f"{PAPER_OMEGA1_TAU}",
+              f"{omega1:.5f}", "2 %", rel(omega1, PAPER_OMEGA1_TAU) < 0.02, cfg.label),
+        Check("omega-alpha", f"Omega1 tau = Omega / (alpha cos theta) at alpha = {ALPHA}, theta0 = 0", f"{PAPER_OMEGA1_TAU}",
+              f"{at_paper:.5f}", "2 %", rel(at_paper, PAPER_OMEGA1_TAU) < 0.02, cfg.label),
         Check("omega-alpha", "Omega linear in alpha (Omega / (alpha cos theta) over the grid)", "Omega ~ Omega1 alpha",
               f"max deviation {lin_dev:.1%} (|alpha| <= {abs(alphas).max():g})", "5 %", lin_dev < 0.05),
         Check("omega-alpha", "Omega at alpha = 0 (symmetric beat)", "0", f"{zero:.1e}", "< 1e-6", zero < 1e-6),
@@ -152,14 +153,14 @@ def omega_theta_make(cfg, points, results, out: Path):
         order = np.argsort(np.mod(t + math.pi, 2 * math.pi))
         ax.plot(np.mod(t + math.pi, 2 * math.pi)[order] - math.pi, w[order], "o", color=col, label=f"alpha = {a:g}")
         ax.plot(grid, omega1 * a * np.cos(grid), color=col, ls="--", lw=1.2)
-        ax.plot(grid, PAPER_OMEGA1 * a * np.cos(grid), **{**PAPER_STYLE, "lw": 1.0})
+        ax.plot(grid, PAPER_OMEGA1_TAU * a * np.cos(grid), **{**PAPER_STYLE, "lw": 1.0})
         a1 = fit_cosine(t, w, a)
         for t0, ti, wi in zip(r["theta0"], t, w):
             rows.append({"alpha": a, "theta0": t0, "theta_mid": float(ti), "omega_tau": float(wi),
-                         "fit_omega_tau": float(omega1 * a * math.cos(ti)), "paper_omega_tau": float(PAPER_OMEGA1 * a * math.cos(ti)),
+                         "fit_omega_tau": float(omega1 * a * math.cos(ti)), "paper_omega_tau": float(PAPER_OMEGA1_TAU * a * math.cos(ti)),
                          "omega1_tau_this_alpha": a1})
     ax.plot([], [], "k--", lw=1.2, label=f"fit Omega1 alpha cos(theta), Omega1 tau = {omega1:.5f}")
-    ax.plot([], [], **PAPER_STYLE, label=f"paper, Omega1 tau = {PAPER_OMEGA1}")
+    ax.plot([], [], **PAPER_STYLE, label=f"paper, Omega1 tau = {PAPER_OMEGA1_TAU}")
     ax.set_xlabel("theta (rad), mid-window beat average")
     ax.set_ylabel("Omega tau (rad per beat)")
     ax.set_xlim(-math.pi, math.pi)
@@ -168,8 +169,8 @@ def omega_theta_make(cfg, points, results, out: Path):
     save(fig, out / "omega-theta.png", cfg)
     write_csv(out / "omega-theta.csv", rows)
     return [
-        Check("omega-theta", "Omega1 tau, one-parameter cosine fit of Omega(theta) over all alpha", f"{PAPER_OMEGA1}",
-              f"{omega1:.5f}", "2 %", rel(omega1, PAPER_OMEGA1) < 0.02,
+        Check("omega-theta", "Omega1 tau, one-parameter cosine fit of Omega(theta) over all alpha", f"{PAPER_OMEGA1_TAU}",
+              f"{omega1:.5f}", "2 %", rel(omega1, PAPER_OMEGA1_TAU) < 0.02,
               f"{cfg.label}, {len(om)} points; per alpha: " + ", ".join(f"{a:g}: {w:.5f}" for a, w in per_alpha.items())),
         Check("omega-theta", "cosine form: rms residual / (Omega1 alpha)", "Omega = Omega1 alpha cos(theta)",
               f"{rms:.1%}", "10 %", rms < 0.10),

@@ -1,0 +1,37 @@
+"""``viscogym bench [physics|env]``: the integrators' speed-accuracy trade (:mod:`viscogym.bench.physics`)
+or the environments' throughput (:mod:`viscogym.bench.envs`)."""
+from __future__ import annotations
+
+import argparse
+
+HELP = "benchmark: integrators side by side (default), or the environments (bench env)"
+ENV_ONLY = ("env", "episodes", "beats", "beads")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("target", nargs="?", default="physics", choices=["physics", "env"],
+                   help="physics: the integrators' speed-accuracy trade (default); env: environment steps/s")
+    p.add_argument("--json", action="store_true", help="print the same rows as one JSON object")
+    p.add_argument("--quick", action="store_true", help="a reduced run (smoke test)")
+    env = p.add_argument_group("bench env only")
+    env.add_argument("--env", default=None, help="environment id (default Viscotaxis-v0)")
+    env.add_argument("--episodes", type=int, default=None,
+                     help="episodes per configuration, a multiple of 64 (default 64; --quick 16 with x16 only)")
+    env.add_argument("--beats", type=int, default=None, help="timed steps (beats) per episode (default 100; --quick 20)")
+    env.add_argument("--beads", type=int, default=None, help="override N")
+
+
+def run(args: argparse.Namespace) -> int:
+    from viscogym.cli import UsageError
+
+    if args.target == "physics":
+        given = [f"--{k}" for k in ENV_ONLY if getattr(args, k) is not None]
+        if given:
+            raise UsageError(f"{', '.join(given)}: options of `viscogym bench env`, not of the physics bench")
+        from viscogym.bench.physics import run as run_physics
+
+        return run_physics(quick=args.quick, as_json=args.json)
+    from viscogym.bench.envs import run as run_envs
+
+    return run_envs(env_id=args.env or "Viscotaxis-v0", episodes=args.episodes, beats=args.beats,
+                    beads=args.beads, quick=args.quick, as_json=args.json)

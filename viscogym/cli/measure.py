@@ -1,0 +1,43 @@
+"""``viscogym measure SCENE``: run a scene and report Omega, Omega1, speed and amplitude."""
+from __future__ import annotations
+
+import argparse
+import json
+
+HELP = "run a scene and report rotation rate, Omega1, speed and amplitude"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scene", help="scene file, or the name of a shipped scene (see `viscogym scenes`)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a scene value, e.g. --set run.beats=20 (repeatable; TOML values)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object with the keys omega_tau, omega1_tau, speed, amplitude, "
+                        "beats, wall_s (null where undefined)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from viscogym.analysis.measure import KEYS, measure
+    from viscogym.simulation import load_scene
+
+    scene = load_scene(args.scene, args.overrides)
+    result = measure(scene)
+    if args.json:
+        print(json.dumps({k: result[k] for k in KEYS}))
+        return 0
+    f, fld = scene.flagellum, scene.field
+    field = "uniform" if fld.kind == "uniform" else f"{fld.kind}, alpha = {fld.alpha:g}"
+    print(f"scene {args.scene}: N = {f.beads}, C0 L = {f.c0:g}, Sp^4 = {f.sp4:g}, field {field}, "
+          f"integrator {scene.integrator.kind}")
+    rows = [
+        ("Omega tau", result["omega_tau"], f"rotation rate, fitted after {scene.run.transient} transient beats"),
+        ("Omega1 tau", result["omega1_tau"], "Omega / (alpha cos theta)"),
+        ("speed", result["speed"], "L / tau"),
+        ("amplitude", result["amplitude"], "A_b / L"),
+        ("beats", result["beats"], "simulated"),
+        ("wall", result["wall_s"], "seconds of simulation, compile excluded"),
+    ]
+    for name, value, note in rows:
+        text = "-" if value is None else (f"{value:d}" if isinstance(value, int) else f"{value:.6g}")
+        print(f"  {name:<11} {text:>12}   {note}")
+    return 0
