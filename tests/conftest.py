@@ -8,14 +8,24 @@
 - ``@pytest.mark.slow`` marks the tests that take more than a few seconds; the README's test
   command runs them all, ``-m "not slow"`` skips them while editing.
 """
+import importlib.util
 import os
 from pathlib import Path
 
-from viscogym.utils.fingerprint import source_fingerprint
-
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def _source_fingerprint() -> str:
+    """viscogym.utils.fingerprint.source_fingerprint, loaded by path: importing viscogym would
+    import numba before its cache folder is set."""
+    spec = importlib.util.spec_from_file_location("_fingerprint", ROOT / "viscogym" / "utils" / "fingerprint.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.source_fingerprint()
+
+
 if "NUMBA_CACHE_DIR" not in os.environ:
-    os.environ["NUMBA_CACHE_DIR"] = str(ROOT / ".numba-cache" / source_fingerprint())
+    os.environ["NUMBA_CACHE_DIR"] = str(ROOT / ".numba-cache" / _source_fingerprint())
 
 import numba  # noqa: E402  (after NUMBA_CACHE_DIR is set)
 

@@ -1,7 +1,7 @@
 """Passive measurements of a scene: the numbers ``viscogym measure`` reports.
 
 A scene is run as a batch of straight rods (one per start angle), beat-averaged, and reduced to
-rotation rate, Omega1, speed and beat amplitude (CONVENTIONS.md, "Measured quantities"). Units:
+rotation rate, Omega1, speed and beat amplitude (docs/conventions.md, "Measured quantities"). Units:
 L = 1, tau = 1, angles in radians.
 """
 from __future__ import annotations

@@ -181,7 +181,7 @@ def omega_theta_make(cfg, points, results, out: Path):
 # The amplitude on the x axis is the paper's: the linear-theory amplitude of the curvature wave,
 # A_b = (qL)^2 Ac L / sqrt((qL)^8 + Sp^8) L (= lambda^2 Ac / (4 pi^2) for the stiff beat). The measured
 # amplitudes are drawn against it in panel (b): the project's A_b (half the peak-to-peak lateral
-# excursion, CONVENTIONS.md) includes the rocking of the free flagellum and is about 40 % larger at
+# excursion, docs/conventions.md) includes the rocking of the free flagellum and is about 40 % larger at
 # small amplitude; the travelling-wave fit (tasks.shape_measures) follows the linear theory there.
 def _acs(cfg):
     return cfg.pick((1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.28, 7.0, 8.0), (2.0, 4.0, 6.28, 8.0))
@@ -228,7 +228,7 @@ def amplitude_make(cfg, points, results, out: Path):
     ax.set_ylabel("Omega1 tau")
     ax.set_title(f"(a) viscotactic response against beat amplitude (alpha = {ALPHA})", fontsize=10)
     ax.legend(fontsize=7)
-    bx.plot(nom, amp, "o-", color="tab:orange", label="measured: half peak-to-peak (CONVENTIONS.md)")
+    bx.plot(nom, amp, "o-", color="tab:orange", label="measured: half peak-to-peak (docs/conventions.md)")
     bx.plot(nom, wave, "s-", color="tab:green", label="measured: travelling-wave fit (rocking removed)")
     bx.plot([0, nom.max()], [0, nom.max()], **THEORY_STYLE, label="linear theory")
     bx.set_xlabel("A_b / L  (linear theory)")

@@ -1,6 +1,6 @@
 """Scene files: a validated description of one simulation (TOML in ``envs/``).
 
-Every quantity is dimensionless in the units of CONVENTIONS.md: lengths in L, times in tau,
+Every quantity is dimensionless in the units of docs/conventions.md: lengths in L, times in tau,
 viscosity in eta0, friction per length in xi_perp(eta0). Unknown keys and out-of-range values
 raise :class:`SceneError` naming the key, the value and the allowed range.
 """

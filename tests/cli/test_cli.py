@@ -1,0 +1,70 @@
+"""The command line: one protocol for every command, every documented option reachable, exit statuses."""
+import argparse
+import json
+
+import pytest
+
+from viscogym import cli
+from viscogym.simulation import shipped_scenes
+
+
+@pytest.mark.parametrize("name", cli.COMMANDS)
+def test_every_command_has_the_protocol(name):
+    mod = cli.command(name)
+    assert isinstance(mod.HELP, str) and mod.HELP and "\n" not in mod.HELP
+    parser = argparse.ArgumentParser()
+    mod.add_arguments(parser)
+    assert callable(mod.run)
+
+
+def test_help_lists_every_command(capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    for name in cli.COMMANDS:
+        assert name in out
+
+
+def test_bench_options_are_reachable():
+    parser = cli.build_parser()
+    args = parser.parse_args(["bench", "env", "--env", "ViscotaxisPaper-v0", "--episodes", "16", "--beats", "3",
+                              "--beads", "10", "--quick", "--json"])
+    assert (args.target, args.env, args.episodes, args.beats, args.beads, args.quick, args.json) == (
+        "env", "ViscotaxisPaper-v0", 16, 3, 10, True, True)
+    args = parser.parse_args(["bench"])
+    assert args.target == "physics"
+
+
+def test_env_options_of_the_physics_bench_are_one_line_errors(capsys):
+    assert cli.main(["bench", "--episodes", "3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "--episodes" in err and "bench env" in err
+
+
+def test_bench_env_quick_runs(capsys):
+    assert cli.main(["bench", "env", "--quick", "--episodes", "16", "--beats", "2", "--beads", "10", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["num_envs"] for r in rows] == [1, 16]
+    assert all(r["beats"] == 32 and r["beats_per_s"] > 0 for r in rows)
+
+
+def test_passive_writes_into_out(tmp_path, capsys):
+    status = cli.main(["passive", "--out", str(tmp_path), "--angles", "2", "--alphas", "0.4", "--beats", "4",
+                       "--beads", "10"])
+    assert status in (0, 1)           # the verdict at N = 10 is tested in tests/envs; here: the files
+    assert (tmp_path / "passive-omega.png").stat().st_size > 1000
+    lines = (tmp_path / "passive.csv").read_text().splitlines()
+    assert lines[0].startswith("alpha,theta0") and len(lines) == 3
+
+
+def test_scenes_lists_every_shipped_scene(capsys):
+    assert cli.main(["scenes"]) == 0
+    out = capsys.readouterr().out
+    assert [line.split()[0] for line in out.splitlines()] == shipped_scenes()
+
+
+def test_unknown_scene_is_a_one_line_error(capsys):
+    assert cli.main(["measure", "no-such-scene"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no-such-scene" in err and "shipped:" in err
