@@ -30,13 +30,8 @@ def collect() -> dict:
     import gymnasium as gym
 
     import viscogym  # noqa: F401  (registers the ids)
-    try:
-        from viscogym.analysis.measure import measure
-        from viscogym.simulation import Swimmers, load_scene
-    except ImportError:  # TEMPORARY: the layout before the redesign
-        from viscogym.measure import measure
-        from viscogym.scene import load_scene
-        from viscogym.simulate import Swimmers
+    from viscogym.analysis.measure import measure
+    from viscogym.simulation import Swimmers, load_scene
 
     out: dict = {"scenes": {}, "envs": {}, "vector_envs": {}, "measure": {}}
     for name in SCENES:
