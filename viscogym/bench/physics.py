@@ -18,7 +18,6 @@ import time
 import warnings
 
 import numba
-import numpy as np
 
 from viscogym.analysis.measure import measure_angles
 from viscogym.physics import profile as pieces

@@ -13,8 +13,8 @@ import numpy as np
 
 from viscogym.analysis import theory
 from viscogym.utils.angles import wrap
-from .common import (ALPHA, C0_STRAIGHT, C0_TROCHOID, PAPER_STYLE, THEORY_STYLE, TRANSIENT, Check, Config, Figure,
-                     angles_point, colors, comoving, crossings, fit_cosine, fit_offset_cosine, interp, long_point,
+from .common import (ALPHA, C0_STRAIGHT, C0_TROCHOID, THEORY_STYLE, TRANSIENT, Check, Config, Figure,
+                     angles_point, colors, comoving, crossings, fit_cosine, fit_offset_cosine, interp, label_omega_theta, long_point,
                      omega0_point, periodic_roots, pyplot, save, write_csv)
 
 K_OMEGA0 = 0.3215      # Omega0 tau per unit (-C0 L), measured at N = 50; only places grid points
@@ -64,12 +64,8 @@ def c0_make(cfg, points, results, out: Path):
             rows.append({"c0_l": c, "theta_mid": float(ti), "omega_tau": wi, "omega0_tau_uniform": w0,
                          "theory_omega_tau": float(theory.omega_theta(ti, w0, omega1, ALPHA)),
                          "fit_omega0": f0, "fit_omega1_alpha": a, "fit_sin": b})
-    ax.plot([], [], "k--", lw=1.1, label="Omega0 (alpha = 0) + Omega1 alpha cos(theta)")
-    ax.set_xlabel("theta (rad), mid-window beat average")
-    ax.set_ylabel("Omega tau (rad per beat)")
-    ax.set_xlim(-math.pi, math.pi)
-    ax.set_title(f"Rotation rate with spontaneous curvature (alpha = {ALPHA})")
-    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    label_omega_theta(ax, "Omega0 (alpha = 0) + Omega1 alpha cos(theta)",
+                      f"Rotation rate with spontaneous curvature (alpha = {ALPHA})")
     save(fig, out / "omega-theta-c0.png", cfg)
     write_csv(out / "omega-theta-c0.csv", rows)
     neg = [w for c, w in zip(c0s, w0s) if c < 0]

@@ -209,3 +209,12 @@ def colors(k: int):
     cmap = plt.get_cmap("viridis")
     return [cmap(0.1 + 0.8 * i / max(1, k - 1)) for i in range(k)]
 
+
+def label_omega_theta(ax, fit_label: str, title: str) -> None:
+    """Axes, limits, title and legend of an Omega(theta) figure (the fit drawn dashed in black)."""
+    ax.plot([], [], "k--", lw=1.1, label=fit_label)
+    ax.set_xlabel("theta (rad), mid-window beat average")
+    ax.set_ylabel("Omega tau (rad per beat)")
+    ax.set_xlim(-math.pi, math.pi)
+    ax.set_title(title)
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))

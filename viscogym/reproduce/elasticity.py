@@ -19,7 +19,9 @@ import numpy as np
 
 from viscogym.analysis import theory
 from .common import (AC_L, ALPHA, FRICTION_RATIO, SP4_BEATS, SP4_TRANSIENT, THEORY_STYLE, Check, Config, Figure,
-                     angles_point, colors, comoving, fit_offset_cosine, pyplot, save, uniform, wrap, write_csv)
+                     angles_point, colors, comoving, fit_offset_cosine, label_omega_theta, pyplot, save, uniform,
+                     write_csv)
+from viscogym.utils.angles import wrap
 
 MARKERS = {"kappa": ("o", "tab:red", "vary kappa (omega, xi_perp fixed)"),
            "omega": ("s", "tab:blue", "vary omega (kappa, xi_perp fixed)"),
@@ -243,12 +245,8 @@ def theta_sp4_make(cfg, points, results, out: Path):
         for ti, wi in zip(t, r["omega"]):
             rows.append({"sp4": s, "theta_mid": float(ti), "omega_tau": wi, "fit_omega0": w0, "fit_omega1_alpha": a,
                          "omega1_tau": a / ALPHA})
-    ax.plot([], [], "k--", lw=1.1, label="fit Omega0 + Omega1 alpha cos(theta)")
-    ax.set_xlabel("theta (rad), mid-window beat average")
-    ax.set_ylabel("Omega tau (rad per beat)")
-    ax.set_xlim(-math.pi, math.pi)
-    ax.set_title(f"Rotation rate against orientation at several Sp^4 (C0 = 0, alpha = {ALPHA})")
-    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    label_omega_theta(ax, "fit Omega0 + Omega1 alpha cos(theta)",
+                      f"Rotation rate against orientation at several Sp^4 (C0 = 0, alpha = {ALPHA})")
     save(fig, out / "omega-theta-sp4.png", cfg)
     write_csv(out / "omega-theta-sp4.csv", rows)
     shrinking = all(b < a for a, b in zip(amps, amps[1:]))
