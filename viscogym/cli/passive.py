@@ -20,8 +20,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Print the table and Omega1, write the plot and the CSV; 0 if within 3 % of the paper, else 1."""
     import csv
+    import math
 
+    from viscogym.cli import UsageError
     from viscogym.envs.passive import plot, report, run_passive
+
+    if args.angles < 1:
+        raise UsageError(f"--angles = {args.angles}: allowed >= 1")
+    if args.transient < 0 or args.beats < args.transient + 2:
+        raise UsageError(f"--beats = {args.beats}, --transient = {args.transient}: allowed transient >= 0 and "
+                         f"beats >= transient + 2 (a slope needs two beats after the transient)")
+    if not all(math.isfinite(a) and a != 0.0 for a in args.alphas):
+        raise UsageError(f"--alphas = {args.alphas}: allowed finite, non-zero gradients")
 
     kwargs = {} if args.beads is None else {"beads": args.beads}
     result = run_passive(args.angles, args.alphas, args.beats, args.transient, **kwargs)

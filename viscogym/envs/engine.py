@@ -19,10 +19,13 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 
 from viscogym.simulation import Samples, Scene, Swimmers, load_scene
+from viscogym.simulation.scene import LOG_ETA_LIMIT, POSITION_LIMIT, start_log_eta_error
 from viscogym.simulation.scene import Env as EnvSection
 
-LOG_ETA_BOUND = 20.0
+LOG_ETA_BOUND = LOG_ETA_LIMIT
 """The observed ln(eta / eta0) is clipped to [-LOG_ETA_BOUND, LOG_ETA_BOUND] (finite Box bounds)."""
+OPTION_LIMITS = {"theta": 100.0, "direction": 100.0, "position": POSITION_LIMIT}
+"""Largest |value| of each reset option (rad, rad, L)."""
 
 SHORTCUTS: dict[str, str] = {
     "beads": "flagellum.beads",
@@ -71,14 +74,22 @@ def option_rows(options: dict | None, num: int) -> list[dict]:
     for key, value in options.items():
         if value is None:
             continue
-        arr = np.asarray(value, dtype=float)
-        per_env = arr.ndim == (2 if key == "position" else 1)
-        if per_env and arr.shape[0] != num:
-            raise ValueError(f"reset option {key!r}: {arr.shape[0]} values for {num} environments")
-        if key == "position" and arr.shape[-1] != 2:
-            raise ValueError(f"reset option 'position' = {value!r}: expected (x, y)")
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"reset option {key!r} = {value!r}: must be finite")
+        try:
+            arr = np.asarray(value)
+            if np.iscomplexobj(arr) or arr.dtype == object:
+                raise TypeError
+            arr = arr.astype(float)
+        except (TypeError, ValueError):
+            raise ValueError(f"reset option {key!r} = {value!r}: expected real numbers") from None
+        single = (2,) if key == "position" else ()
+        per_env = arr.shape == (num, *single)
+        if arr.shape != single and not per_env:
+            what = "(x, y)" if key == "position" else "a number"
+            raise ValueError(f"reset option {key!r} = {value!r}: expected {what}, or one per environment "
+                             f"(shape {(num, *single)})")
+        limit = OPTION_LIMITS[key]
+        if not np.all(np.isfinite(arr)) or np.any(np.abs(arr) > limit):
+            raise ValueError(f"reset option {key!r} = {value!r}: must be finite, within [-{limit:g}, {limit:g}]")
         for i in range(num):
             rows[i][key] = arr[i] if per_env else arr
     return rows
@@ -164,6 +175,14 @@ class EpisodeEngine:
     # -- reset --------------------------------------------------------------------------------
     def _begin_reset(self, idx: np.ndarray, options: list[dict]) -> None:
         scene = self.scene
+        for j, i in enumerate(idx):
+            if "position" in options[j] or "direction" in options[j]:
+                direction = options[j].get("direction", self.direction[i])
+                field = scene.field.model_copy(update={"direction": float(direction)})
+                x, y = options[j].get("position", (scene.initial.x, scene.initial.y))
+                error = start_log_eta_error(field, float(x), float(y))
+                if error:
+                    raise ValueError(f"reset options: {error}")
         thetas = np.empty(len(idx))
         xys = np.empty((len(idx), 2))
         for j, i in enumerate(idx):
@@ -216,6 +235,8 @@ class EpisodeEngine:
     def _set_actions(self, idx: np.ndarray, actions) -> None:
         """C0 L = c0_max * clip(action, -1, 1) for the envs idx (actions: one per env)."""
         c0 = self.swimmers.c0
+        if np.iscomplexobj(actions):
+            raise ValueError(f"actions must be real numbers, got {actions}")
         if self.num == 1 and isinstance(actions, np.ndarray) and actions.size == 1:
             a = float(actions.flat[0])      # the same IEEE operations as below, without the arrays
             if not math.isfinite(a):

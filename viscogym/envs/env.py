@@ -152,6 +152,8 @@ class ViscotaxisEnv(gym.Env):
         return self.engine.swimmers
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        if isinstance(seed, np.integer):        # numpy integers seed as the vector env's do
+            seed = int(seed)
         super().reset(seed=seed)
         engine = self.engine
         engine.rngs[0] = self.np_random

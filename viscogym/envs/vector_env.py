@@ -96,7 +96,10 @@ class ViscotaxisVectorEnv(VectorEnv):
     def step(self, actions):
         engine = self.engine
         engine.require_seeded("ViscotaxisVectorEnv")
-        actions = np.asarray(actions, dtype=float).reshape(self.num_envs)
+        actions = np.asarray(actions)
+        if np.iscomplexobj(actions):
+            raise ValueError(f"actions must be real numbers, got {actions}")
+        actions = actions.astype(float).reshape(self.num_envs)
         stepping = ~self._autoreset
         rewards, terminated, truncated = engine.step(self._all[stepping], actions[stepping],
                                                      reset_idx=self._all[self._autoreset])

@@ -20,7 +20,13 @@ class SceneError(ValueError):
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    """Strict: a string is not a number, 1 or "yes" is not a boolean, 30.0 is not a count; NaN and
+    infinities are refused as such."""
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, strict=True, allow_inf_nan=False)
+
+
+MIN_BONDS_PER_WAVELENGTH = 4
+"""The shortest wave the chain resolves: lambda >= 4 b."""
 
 
 class Flagellum(_Section):
@@ -33,6 +39,15 @@ class Flagellum(_Section):
     mass: float = Field(1e-3, gt=0.0, le=0.1, description="bead mass m / (xi_perp b), in tau (verlet only)")
     stiffness: float = Field(3.18e-4, gt=0.0, le=1.0,
                              description="bending-to-bond stiffness kappa / (L k b^2)")
+
+    @model_validator(mode="after")
+    def _wave_resolved(self):
+        b = 1.0 / (self.beads - 1)
+        if self.wavelength < MIN_BONDS_PER_WAVELENGTH * b:
+            raise ValueError(f"flagellum.wavelength = {self.wavelength}: the chain of {self.beads} beads (b = "
+                             f"{b:.3g} L) does not resolve it; allowed: >= {MIN_BONDS_PER_WAVELENGTH} b = "
+                             f"{MIN_BONDS_PER_WAVELENGTH * b:.3g} (or more beads)")
+        return self
 
 
 class ViscosityField(_Section):
@@ -57,10 +72,29 @@ class Integrator(_Section):
                                                    "rounded up to a multiple of run.samples_per_beat")
 
 
+POSITION_LIMIT = 1e6
+"""|x|, |y| of a start position at most this (L): beyond it the bead spacing nears round-off."""
+
+LOG_ETA_LIMIT = 20.0
+"""|ln(eta / eta0)| at a start position at most this (eta from 2e-9 to 5e8 eta0): the range the
+environments observe, and far more than any swimmer climbs in an episode."""
+
+
 class Initial(_Section):
     theta: float = Field(0.0, ge=-100.0, le=100.0, description="initial polarity angle, radians")
-    x: float = Field(0.0, ge=-1e6, le=1e6, description="initial centre of mass x, L")
-    y: float = Field(0.0, ge=-1e6, le=1e6, description="initial centre of mass y, L")
+    x: float = Field(0.0, ge=-POSITION_LIMIT, le=POSITION_LIMIT, description="initial centre of mass x, L")
+    y: float = Field(0.0, ge=-POSITION_LIMIT, le=POSITION_LIMIT, description="initial centre of mass y, L")
+
+
+def start_log_eta_error(field: "ViscosityField", x: float, y: float) -> str | None:
+    """Why (x, y) cannot be a start in ``field`` (|ln eta| above LOG_ETA_LIMIT), or None."""
+    if field.kind != "exponential":   # uniform and comoving: eta0 at the centre; linear: floor .. 1 + 1e8
+        return None
+    log_eta = field.alpha * (x * math.cos(field.direction) + y * math.sin(field.direction))
+    if abs(log_eta) <= LOG_ETA_LIMIT:
+        return None
+    return (f"start (x, y) = ({x:g}, {y:g}): ln(eta/eta0) = {log_eta:.4g} there, outside the supported "
+            f"range [-{LOG_ETA_LIMIT:g}, {LOG_ETA_LIMIT:g}] (start nearer the origin, or a smaller field.alpha)")
 
 
 class Run(_Section):
@@ -94,6 +128,13 @@ class Scene(_Section):
     run: Run = Field(default_factory=Run)
     env: Env = Field(default_factory=Env)
 
+    @model_validator(mode="after")
+    def _start_in_range(self):
+        error = start_log_eta_error(self.field, self.initial.x, self.initial.y)
+        if error:
+            raise ValueError(f"initial.x, initial.y: {error}")
+        return self
+
     def with_overrides(self, overrides: dict[str, Any] | list[str] | None) -> "Scene":
         """Return a copy with ``section.key`` overrides (dict, or ``section.key=value`` strings)."""
         data = self.model_dump()
@@ -107,10 +148,15 @@ class Scene(_Section):
 
 
 def _parse_overrides(overrides) -> dict[str, Any]:
+    """A dict as it is; ``section.key=value`` strings (one string, or a list) parsed as TOML values."""
     if not overrides:
         return {}
     if isinstance(overrides, dict):
         return dict(overrides)
+    if isinstance(overrides, str):
+        overrides = [overrides]
+    if not all(isinstance(item, str) for item in overrides):
+        raise SceneError(f"overrides = {overrides!r}: expected a dict or 'section.key=value' strings")
     parsed = {}
     for item in overrides:
         key, sep, raw = item.partition("=")
@@ -135,15 +181,24 @@ def _format_error(err: ValidationError) -> str:
         bounds = {"ge": ">=", "gt": ">", "le": "<=", "lt": "<"}
         allowed = " and ".join(f"{op} {ctx[name]}" for name, op in bounds.items() if name in ctx)
         msg = e["msg"].removeprefix("Value error, ")
-        where = f"{loc} = {e['input']!r}" if loc else ""
-        lines.append(f"{where}: {msg}" + (f" (allowed: {allowed})" if allowed and allowed not in msg else ""))
+        where = f"{loc} = {e['input']!r}" if loc and not isinstance(e["input"], dict) else ""
+        lines.append((f"{where}: {msg}" if where else msg) + (f" (allowed: {allowed})" if allowed and allowed not in msg else ""))
     return "invalid scene: " + "; ".join(lines)
+
+
+def _plain(value):
+    """numpy scalars as Python numbers (strict validation refuses np.int64 as an int)."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if hasattr(value, "item") and getattr(value, "shape", None) == ():
+        return value.item()
+    return value
 
 
 def validate_scene(data: dict[str, Any]) -> Scene:
     """Validate a plain dict (as read from TOML) into a :class:`Scene`."""
     try:
-        return Scene.model_validate(data)
+        return Scene.model_validate(_plain(data))
     except ValidationError as err:
         raise SceneError(_format_error(err)) from None
 

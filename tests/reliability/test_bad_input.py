@@ -1,0 +1,103 @@
+"""Bad input gets one clear line naming the parameter and the allowed range (findings of the
+reliability review, each pinned here)."""
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import viscogym  # noqa: F401  (registers the ids)
+from viscogym import cli
+from viscogym.simulation import SceneError, load_scene
+from viscogym.simulation.scene import LOG_ETA_LIMIT
+
+SMALL = {"beads": 10, "max_beats": 3}
+
+
+@pytest.mark.parametrize("override, words", [
+    ({"flagellum.beads": "30"}, ["flagellum.beads", "valid integer"]),          # no silent str -> int
+    ({"flagellum.beads": 30.0}, ["flagellum.beads", "valid integer"]),
+    ({"env.random_theta": "yes"}, ["env.random_theta", "valid boolean"]),       # no "yes" -> True
+    ({"env.random_theta": 1}, ["env.random_theta", "valid boolean"]),
+    ({"flagellum.amplitude": float("nan")}, ["flagellum.amplitude", "finite"]),  # not "<= 40"
+    ({"field.alpha": float("inf")}, ["field.alpha", "finite"]),
+    ({"flagellum.wavelength": 0.01}, ["flagellum.wavelength", "does not resolve", ">= 4 b"]),
+    ({"field.kind": "exponential", "field.alpha": 1.0, "initial.y": 600.0}, ["ln(eta/eta0) = 600", "[-20, 20]"]),
+])
+def test_bad_scene_values_are_one_line_errors(override, words):
+    with pytest.raises(SceneError) as exc:
+        load_scene("viscotaxis", override)
+    message = str(exc.value)
+    assert "\n" not in message
+    for word in words:
+        assert word in message
+
+
+def test_numpy_scalars_are_numbers_and_a_string_override_is_one_override():
+    assert load_scene("viscotaxis", {"flagellum.beads": np.int64(12)}).flagellum.beads == 12
+    assert load_scene("viscotaxis", "flagellum.beads=12").flagellum.beads == 12
+    with pytest.raises(SceneError, match="expected a dict"):
+        load_scene("viscotaxis", [3])
+
+
+def test_measure_refuses_a_start_beyond_the_viscosity_range(capsys):
+    status = cli.main(["measure", "viscotaxis", "--set", "field.kind='exponential'", "--set", "field.alpha=1.0",
+                       "--set", "initial.y=600.0"])
+    assert status == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "initial.x, initial.y" in err
+
+
+@pytest.mark.parametrize("options, words", [
+    ({"position": 1.0}, ["'position'", "(x, y)"]),                  # was an IndexError
+    ({"position": (1e20, 0.0)}, ["'position'", "1e+06"]),           # was a misleading Newton failure
+    ({"theta": "north"}, ["'theta'", "real numbers"]),
+    ({"theta": float("nan")}, ["'theta'", "finite"]),
+    ({"speed": 1.0}, ["unknown", "theta, position, direction"]),
+])
+def test_bad_reset_options_are_one_line_errors(options, words):
+    env = gym.make("Viscotaxis-v0", **SMALL)
+    with pytest.raises(ValueError) as exc:
+        env.reset(seed=0, options=options)
+    for word in words:
+        assert word in str(exc.value)
+
+
+def test_a_start_beyond_the_viscosity_range_is_refused_at_reset():
+    env = gym.make("Viscotaxis-v0", overrides={"field.kind": "exponential", "field.alpha": 1.0}, **SMALL)
+    with pytest.raises(ValueError, match=r"ln\(eta/eta0\) = 1000"):
+        env.reset(seed=0, options={"position": (0.0, 1000.0)})
+    obs, info = env.reset(seed=0, options={"position": (0.0, LOG_ETA_LIMIT - 1.0)})   # inside: fine
+    assert np.all(np.isfinite(obs)) and np.isfinite(info["eta"])
+
+
+def test_complex_actions_are_refused_not_truncated():
+    env = gym.make("Viscotaxis-v0", **SMALL)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="real numbers"):
+        env.unwrapped.step(np.array([0.5 + 1j]))
+    venv = gym.make_vec("Viscotaxis-v0", num_envs=2, **SMALL)
+    venv.reset(seed=0)
+    with pytest.raises(ValueError, match="real numbers"):
+        venv.step(np.array([[0.5 + 1j], [0.0]]))
+
+
+def test_numpy_integer_seeds_work_in_the_single_env_as_in_the_vector_env():
+    single = gym.make("Viscotaxis-v0", **SMALL)
+    a, _ = single.reset(seed=np.int64(5))
+    b, _ = single.reset(seed=5)
+    venv = gym.make_vec("Viscotaxis-v0", num_envs=1, **SMALL)
+    c, _ = venv.reset(seed=np.int64(5))
+    assert np.array_equal(a, b) and np.array_equal(a, c[0])
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["passive", "--angles", "0"], ["--angles = 0", ">= 1"]),                          # was ZeroDivisionError
+    (["passive", "--beats", "0", "--transient", "50"], ["--beats = 0", "transient + 2"]),  # was ValueError
+    (["passive", "--alphas", "0"], ["--alphas", "non-zero"]),
+    (["bench", "--beats", "5"], ["--beats", "bench env"]),
+])
+def test_bad_command_options_are_one_line_errors_with_status_2(argv, words, capsys):
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    for word in words:
+        assert word in err
