@@ -101,3 +101,34 @@ def test_bad_command_options_are_one_line_errors_with_status_2(argv, words, caps
     assert err.count("\n") == 1
     for word in words:
         assert word in err
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_a_long_measure_within_seconds_with_status_130():
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "viscogym.cli", "measure", "viscotaxis", "--set",
+                             "run.beats=1000000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(8.0)                      # past the imports and the kernel load, well inside the run
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signal.SIGINT)
+    t0 = time.monotonic()
+    out, err = proc.communicate(timeout=60)
+    # the run advances in chunks of about half a second of one core; 15 s allows a loaded machine
+    assert time.monotonic() - t0 < 15.0
+    assert proc.returncode == 130 and err.strip().splitlines()[-1] == "viscogym measure: interrupted"
+
+
+def test_a_measurement_beyond_the_memory_limit_is_refused_with_the_estimate():
+    from viscogym.analysis.measure import MEMORY_LIMIT, measure
+
+    beats = MEMORY_LIMIT // 24 + 1
+    if beats <= 10_000_000:                   # within the schema's range: the memory check decides
+        with pytest.raises(SceneError, match=r"GiB of beat series, above the limit"):
+            measure(load_scene("viscotaxis", {"run.beats": int(beats)}))
+    else:
+        with pytest.raises(SceneError, match="run.beats"):
+            load_scene("viscotaxis", {"run.beats": int(beats)})

@@ -34,8 +34,13 @@ def beat_end_values(values: np.ndarray, samples_per_beat: int) -> np.ndarray:
 
 def swimming_speed(com: np.ndarray, samples_per_beat: int, transient: int) -> np.ndarray:
     """Mean centre-of-mass displacement per beat (L / tau) over the beats after the transient."""
-    ends = beat_end_values(com, samples_per_beat)[..., transient:, :]
-    step = np.linalg.norm(np.diff(ends, axis=-2), axis=-1)
+    return speed_from_beat_ends(beat_end_values(com, samples_per_beat), transient)
+
+
+def speed_from_beat_ends(ends: np.ndarray, transient: int) -> np.ndarray:
+    """Mean displacement per beat (L / tau) of the beat-end centres of mass (..., beats, 2) after
+    the transient."""
+    step = np.linalg.norm(np.diff(ends[..., transient:, :], axis=-2), axis=-1)
     return step.mean(axis=-1)
 
 

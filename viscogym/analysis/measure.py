@@ -13,6 +13,7 @@ import numpy as np
 
 from viscogym.analysis import fits as analysis
 from viscogym.simulation.scene import Scene
+from viscogym.simulation import SceneError
 from viscogym.simulation.swimmers import Samples, Swimmers
 
 KEYS = ("omega_tau", "omega1_tau", "speed", "amplitude", "beats", "wall_s")
@@ -70,30 +71,83 @@ def measure_angles(scene: Scene, thetas, xy=None, series: bool = False) -> list[
     if xy is None:
         xy = np.tile([scene.initial.x, scene.initial.y], (batch, 1))
     xy = np.asarray(xy, dtype=float).reshape(batch, 2)
+    check_memory(scene.run.beats, batch)
     swimmers = Swimmers(scene, batch=batch)
     swimmers.warm_up()
     swimmers.reset(thetas, xy)
-    start = time.perf_counter()
-    samples = swimmers.advance(scene.run.beats, scene.run.samples_per_beat)
-    wall = time.perf_counter() - start
+    theta_beats, ends, wall = run_beats(swimmers, scene.run.beats, scene.run.samples_per_beat)
     n_shapes = AMPLITUDE_SAMPLES
     if swimmers.steps_per_beat % n_shapes:        # snapshots must fall on steps, over exactly one beat
         n_shapes = scene.run.samples_per_beat
     shapes = swimmers.shapes(n_shapes)
-    return summarise(scene, samples, shapes, wall, series=series)
+    return summarise_beats(scene, theta_beats, ends, shapes, wall, series=series)
+
+
+MEMORY_LIMIT = 2 * 2**30
+"""Bytes a measurement may keep (24 per swimmer and beat: the beat-averaged angle and the
+centre of mass at each beat's end)."""
+
+CALL_WORK = {"implicit": 2e6, "verlet": 3e7}
+"""Bead-steps per compiled call (about half a second of one core), so that a long run advances in
+chunks: Ctrl-C stops it within about a second and a progress bar moves. The chunk depends on the
+scene only, so a rerun splits the run identically (bit for bit)."""
+
+
+def check_memory(beats: int, batch: int) -> None:
+    """Refuse a measurement whose beat series would exceed :data:`MEMORY_LIMIT`."""
+    need = 24 * beats * batch
+    if need > MEMORY_LIMIT:
+        raise SceneError(f"run.beats = {beats}: {batch} swimmer(s) x {beats} beats keep {need / 2**30:.2f} GiB of "
+                         f"beat series, above the limit of {MEMORY_LIMIT / 2**30:.0f} GiB; allowed: run.beats <= "
+                         f"{MEMORY_LIMIT // (24 * batch)}")
+
+
+def chunk_beats(swimmers: Swimmers) -> int:
+    """Beats per compiled call of a long run (see :data:`CALL_WORK`)."""
+    work = swimmers.steps_per_beat * swimmers.chain.n * swimmers.batch
+    return max(1, int(CALL_WORK[swimmers.integrator] // work))
+
+
+def run_beats(swimmers: Swimmers, beats: int, samples_per_beat: int):
+    """Advance ``beats`` beats in chunks of :func:`chunk_beats`, keeping only the beat-averaged
+    angle (B, beats) and the centre of mass at each beat's end (B, beats, 2); returns them with
+    the wall seconds. A progress bar shows on a terminal for runs of more than one chunk."""
+    from tqdm.auto import tqdm
+
+    chunk = chunk_beats(swimmers)
+    theta_beats = np.empty((swimmers.batch, beats))
+    ends = np.empty((swimmers.batch, beats, 2))
+    done, wall = 0, 0.0
+    with tqdm(total=beats, unit="beat", disable=None if beats > chunk else True, leave=False) as bar:
+        while done < beats:
+            n = min(chunk, beats - done)
+            t0 = time.perf_counter()
+            samples = swimmers.advance(n, samples_per_beat)
+            wall += time.perf_counter() - t0
+            theta_beats[:, done:done + n] = analysis.beat_average(samples.theta, samples_per_beat)
+            ends[:, done:done + n] = analysis.beat_end_values(samples.com, samples_per_beat)
+            done += n
+            bar.update(n)
+    return theta_beats, ends, wall
 
 
 def summarise(scene: Scene, samples: Samples, shapes: np.ndarray | None, wall_s: float,
               series: bool = False) -> list[dict]:
     """Reduce recorded ``samples`` (and one beat of ``shapes`` (S, B, N, 2)) to measurement dicts."""
     spb = samples.samples_per_beat
+    return summarise_beats(scene, analysis.beat_average(samples.theta, spb), analysis.beat_end_values(samples.com, spb),
+                           shapes, wall_s, series)
+
+
+def summarise_beats(scene: Scene, theta_beats: np.ndarray, ends: np.ndarray, shapes: np.ndarray | None,
+                    wall_s: float, series: bool = False) -> list[dict]:
+    """Measurement dicts from the beat-averaged angles (B, beats), the centres of mass at the beat
+    ends (B, beats, 2) and one beat of ``shapes`` (S, B, N, 2)."""
     transient = scene.run.transient
-    theta_beats = analysis.beat_average(samples.theta, spb)          # (B, beats)
-    ends = analysis.beat_end_values(samples.com, spb)                # (B, beats, 2)
     batch, nbeats = theta_beats.shape
     if nbeats - transient >= 2:
         omega, theta_mid = analysis.rotation_rate(theta_beats, transient)
-        speed = analysis.swimming_speed(samples.com, spb, transient)
+        speed = analysis.speed_from_beat_ends(ends, transient)
     else:
         omega = np.full(batch, np.nan)
         theta_mid = theta_beats[:, transient:].mean(axis=-1)

@@ -3,7 +3,8 @@
 Every module ``viscogym.cli.<name>`` of :data:`COMMANDS` defines ``HELP`` (one line),
 ``add_arguments(parser)`` and ``run(args) -> int`` (the exit status), and imports its heavy
 dependencies inside ``run`` only, so ``viscogym --help`` stays fast. Bad input (scenes, options)
-and diverged simulations print one line to stderr and exit with status 2.
+and diverged simulations print one line to stderr and exit with status 2; Ctrl-C prints one line
+and exits with status 130.
 
     viscogym measure SCENE [--set section.key=value ...] [--json]
     viscogym scenes
@@ -18,6 +19,9 @@ import importlib
 import sys
 
 from viscogym import __version__
+
+INTERRUPTED = 130
+"""Exit status after Ctrl-C (128 + SIGINT), as shells report it."""
 
 COMMANDS = ("measure", "scenes", "passive", "reproduce", "bench")
 """The command modules, in the order ``viscogym --help`` lists them."""
@@ -53,6 +57,9 @@ def main(argv: list[str] | None = None) -> int:
         message = " ".join(str(err).split())
         print(f"viscogym {args.command}: error: {message}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"viscogym {args.command}: interrupted", file=sys.stderr)
+        return INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -1,0 +1,6 @@
+"""``python -m viscogym.cli ...`` is ``viscogym ...``."""
+import sys
+
+from viscogym.cli import main
+
+sys.exit(main())
