@@ -8,7 +8,7 @@ import numpy as np
 
 from viscogym.envs.engine import EpisodeEngine, action_space, build_scene, observation_space, option_rows
 from viscogym.envs.render import RENDER_FPS, Renderer
-from viscogym.simulation import Scene, Swimmers
+from viscogym.simulation import Scene, Swimmers, load_scene
 
 class ViscotaxisEnv(gym.Env):
     r"""A beating flagellum that steers through a viscosity gradient by its mean curvature.
@@ -75,7 +75,8 @@ class ViscotaxisEnv(gym.Env):
     1. Termination: `target_eta` is set and eta(r_cm) >= `target_eta`.
     2. Truncation: `max_beats` beats (200 by default) have been stepped. The registered spec
        carries the same number as `max_episode_steps` (so tools that read the spec see it, and the
-       TimeLimit of `gym.make` coincides with it); change the length with `max_beats=K`.
+       TimeLimit of `gym.make` coincides with it). Shorter episodes: `max_beats=K`; longer ones:
+       `gym.make(id, max_beats=K, max_episode_steps=K)` (the TimeLimit would end them at 200).
     3. Truncation: the simulation failed (Newton failure, torn bond, non-finite numbers). The
        observation is then the last valid one, the reward 0, and `info["diverged"]` is True with
        the cause in `info["reason"]`. No observation is ever NaN.
@@ -139,6 +140,11 @@ class ViscotaxisEnv(gym.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode = {render_mode!r}: allowed {self.metadata['render_modes']} or None")
         self.scene = build_scene(scene, overrides, **kwargs)
+        registered = load_scene(scene).env.max_beats if isinstance(scene, str) else None
+        if registered is not None and self.scene.env.max_beats > registered:
+            gym.logger.warn(f"max_beats = {self.scene.env.max_beats} is above the registered max_episode_steps = "
+                            f"{registered}: the TimeLimit of gym.make ends episodes there first; pass "
+                            f"max_episode_steps={self.scene.env.max_beats} to gym.make as well")
         self.render_mode = render_mode
         self.action_space = action_space()
         self.observation_space = observation_space()

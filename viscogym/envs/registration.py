@@ -8,7 +8,8 @@ returns the native :class:`viscogym.envs.vector_env.ViscotaxisVectorEnv`.
 
 Each spec carries ``max_episode_steps`` = the scene's ``env.max_beats``, the limit at which the
 environment truncates by itself; the TimeLimit that ``gym.make`` adds from it has the same limit,
-so it never ends an episode on its own. Change the episode length with ``max_beats=K``.
+so it never ends an episode on its own. Shorter episodes: ``max_beats=K``; longer ones need the
+TimeLimit raised too: ``gym.make(id, max_beats=K, max_episode_steps=K)``.
 """
 from __future__ import annotations
 
