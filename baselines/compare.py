@@ -1,7 +1,7 @@
 """Compare every policy on the same seeded episodes: tables (stdout, CSV) and plots (PNG).
 
     python -m baselines.compare --budget     # train PPO from scratch (small budget), then compare
-    python -m baselines.compare --shipped    # the shipped policies (baselines/policies/): reproduces
+    python -m baselines.compare --shipped    # the shipped agents (baselines/trained/): reproduces
                                              # baselines/results/comparison.csv bit for bit
     python -m baselines.compare --runs runs  # the models of python -m baselines.train (runs/<env-id>/seed<k>)
 
@@ -10,7 +10,10 @@ reset with seed 1000000, so episode i has reset seed 1000000 + i for every polic
 passive (action 0), the +y steering heuristic (Viscotaxis-v0), the sensing heuristic (both envs),
 the oracle steering (ViscotaxisRandomGradient-v0 only: privileged, it reads the true gradient
 direction from info) and every PPO seed (deterministic actions), plus a pooled PPO row (the
-per-episode mean over the seeds). Columns:
+per-episode mean over the seeds). The hand-made policies act on the native vector env; a PPO seed
+acts on its training wrapper stack (:func:`baselines.wrappers.make_vec_env` of the config recorded
+next to its model) over the same native vector env, seeded the same way, so every policy plays the
+same episodes (:mod:`baselines.evaluation`). Columns:
 
 - return: mean episode return ln(eta_end / eta_start) with its 95 % confidence interval over the
   episodes (Student's t);
@@ -20,6 +23,11 @@ per-episode mean over the seeds). Columns:
   for N = 30). Printed with the passive episodes' own mean speed over their first 10 beats as a check;
 - beats to 30 deg: beats until the heading is first within 30 degrees of the gradient (0: already at
   the reset observation), mean over the episodes that get there, and how many do.
+
+With ``--shipped`` in the reference setting (100 episodes, the default seed and beats, both envs)
+the table is checked field by field against ``baselines/results/comparison.csv`` (found next to
+this module); ``--reference FILE`` checks against FILE instead, in any setting. The exit status is
+1 on any difference.
 
 Outputs in ``--out``: ``comparison.csv`` (one row per env and policy, floats as repr, exact),
 ``episodes.csv`` (per-episode return and climb), ``learning_curves.png``, ``trajectories_<env>.png``
@@ -31,7 +39,6 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import os
 import sys
 import time
 from pathlib import Path
@@ -44,8 +51,10 @@ from .evaluation import EVAL_SEED, Episodes, mean_ci, rollout
 ENVS = ("Viscotaxis-v0", "ViscotaxisRandomGradient-v0")
 HAND_MADE = {"Viscotaxis-v0": ("passive", "heuristic", "sensing"),
              "ViscotaxisRandomGradient-v0": ("passive", "sensing", "oracle")}
-SHIPPED_DIR = Path(__file__).with_name("policies")
-RESULTS_DIR = Path(__file__).with_name("results")
+SHIPPED_DIR = Path(__file__).parent / "trained"
+"""The shipped agents, ``<env-id>/seed<k>.{zip,json,csv}`` (package data)."""
+RESULTS_DIR = Path(__file__).parent / "results"
+"""The reference table ``comparison.csv``, ``episodes.csv`` and the plots (package data)."""
 BUDGET_SEEDS = (0, 1)
 TABLE_FIELDS = ("env_id", "policy", "episodes", "beats", "return_mean", "return_ci95", "return_lo", "return_hi",
                 "climb_mean", "climb_ci95", "efficiency", "beats_to_30deg_mean", "reached_30deg", "diverged",
@@ -137,7 +146,7 @@ def check_against(reference: Path, path: Path, episodes_path: Path | None = None
         with open(p, newline="") as fh:
             return {(r["env_id"], r["policy"]): r for r in csv.DictReader(fh)}
     ref, new = rows(reference), rows(path)
-    diffs = []
+    diffs = [f"{key}: not in the reference" for key in new if key not in ref]
     for key, r in ref.items():
         if key not in new:
             diffs.append(f"{key}: missing")
@@ -164,9 +173,10 @@ def ppo_models(env_id: str, mode: str, root: Path) -> list[tuple[str, Path, Path
     return out
 
 
-def load_ppo(name: str, path: Path) -> P.Policy:
-    """A PPO model (shipped seed<k>.zip + .json, or a run directory's model.zip + model.json)."""
-    return P.SB3Policy.load(path, name=name)
+def load_ppo(name: str, path: Path) -> P.SB3Agent:
+    """A PPO model (shipped seed<k>.zip + .json, or a run directory's model.zip + model.json) with
+    the config it was trained with (its wrapper stack)."""
+    return P.SB3Agent.load(path, name=name)
 
 
 # ------------------------------------------------------------------------------------------- plots
@@ -325,7 +335,9 @@ def compare_env(env_id: str, models: list[tuple[str, Path, Path]], episodes: int
 
 
 def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path, root: Path,
-        train_seeds=BUDGET_SEEDS, progress: bool = True) -> int:
+        train_seeds=BUDGET_SEEDS, progress: bool = True, reference: Path | None = None) -> int:
+    """Evaluate, print and write the tables and plots; 1 if the table differs from the reference
+    (``reference``, or with ``mode == "shipped"`` in the reference setting ``results/comparison.csv``)."""
     from .train import set_torch_threads
 
     set_torch_threads(1)
@@ -372,10 +384,13 @@ def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path,
     print("\nwall time: " + ", ".join(f"{k} {v:.0f} s" for k, v in timings.items()) + f"; total {total:.0f} s")
     print(f"wrote {out}/comparison.csv, episodes.csv and the PNG plots")
     status = 0
-    reference = RESULTS_DIR / "comparison.csv"
-    if mode == "shipped" and reference.exists() and out.resolve() != RESULTS_DIR.resolve():
+    if reference is not None:
+        ok, msg = check_against(Path(reference), out / "comparison.csv")
+        print(("OK: " if ok else "MISMATCH:\n") + msg)
+        status = 0 if ok else 1
+    elif mode == "shipped" and (RESULTS_DIR / "comparison.csv").exists() and out.resolve() != RESULTS_DIR.resolve():
         if episodes == 100 and seed == EVAL_SEED and beats is None and set(envs) == set(ENVS):
-            ok, msg = check_against(reference, out / "comparison.csv")
+            ok, msg = check_against(RESULTS_DIR / "comparison.csv", out / "comparison.csv")
             print(("OK: " if ok else "MISMATCH:\n") + msg)
             status = 0 if ok else 1
         else:
@@ -386,7 +401,7 @@ def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path,
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m baselines.compare", description=__doc__.split("\n\n")[0])
     mode = ap.add_mutually_exclusive_group()
-    mode.add_argument("--shipped", action="store_true", help="the shipped policies (default)")
+    mode.add_argument("--shipped", action="store_true", help="the shipped agents of baselines/trained (default)")
     mode.add_argument("--budget", action="store_true", help="train PPO from scratch (budget) first")
     mode.add_argument("--runs", metavar="DIR", help="the models of DIR/<env-id>/seed<k>/model.zip")
     ap.add_argument("--env", action="append", choices=ENVS, help="environment(s) (default both)")
@@ -395,13 +410,16 @@ def main(argv=None) -> int:
     ap.add_argument("--beats", type=int, help="episode length (default: the env's, 200)")
     ap.add_argument("--train-seeds", type=int, nargs="+", default=list(BUDGET_SEEDS), help="--budget: PPO seeds")
     ap.add_argument("--out", help="output directory (default out/compare-<mode>)")
+    ap.add_argument("--reference", metavar="CSV", help="check the table against this one, field by field "
+                                                        "(default with --shipped in the reference setting: "
+                                                        "baselines/results/comparison.csv)")
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
     kind = "budget" if args.budget else "runs" if args.runs else "shipped"
     root = Path(args.runs) if args.runs else SHIPPED_DIR
     out = Path(args.out) if args.out else Path("out") / f"compare-{kind}"
     return run(kind, args.env or list(ENVS), args.episodes, args.seed, args.beats, out, root,
-               tuple(args.train_seeds), progress=not args.no_progress)
+               tuple(args.train_seeds), progress=not args.no_progress, reference=args.reference)
 
 
 if __name__ == "__main__":

@@ -1,8 +1,19 @@
-"""Seeded evaluation episodes of a policy on the native vector env, and their metrics.
+"""Seeded evaluation episodes of a policy or a trained agent, and their metrics.
 
-One call runs ``episodes`` episodes at once: ``gym.make_vec(env_id, num_envs=episodes)`` reset with
-``seed``, so episode i has reset seed ``seed + i`` (the vector env's convention) for every policy,
-and reproduces ``gym.make(env_id).reset(seed=seed + i)`` with the same actions bit for bit.
+One call of :func:`rollout` runs ``episodes`` episodes at once, episode i with reset seed
+``seed + i`` for every policy and agent:
+
+- a hand-made :class:`~baselines.policies.Policy` acts on the native vector env,
+  ``gym.make_vec(env_id, num_envs=episodes)`` reset with ``seed`` (sub-environment i: ``seed + i``,
+  the vector env's convention), which reproduces ``gym.make(env_id).reset(seed=seed + i)`` with the
+  same actions bit for bit;
+- a trained :class:`~baselines.policies.SB3Agent` acts on the VecEnv of its training wrapper stack
+  (:func:`baselines.wrappers.make_vec_env`: SB3VecEnv over the same native vector env, VecMonitor,
+  the features, VecFrameStack), seeded with ``seed`` (sub-environment i: ``seed + i`` again).
+
+Both run every episode for the env's ``max_beats`` beats (or until it ends) on the same engine, so
+the episodes are the same; the metrics are recorded from the engine's infos and its float64
+rewards (the SB3 adapter hands SB3 float32 rewards).
 """
 from __future__ import annotations
 
@@ -14,7 +25,7 @@ import numpy as np
 
 import viscogym  # noqa: F401  (registers the environments)
 
-from .policies import Policy, wrap
+from .policies import SB3Agent, wrap
 
 EVAL_SEED = 1_000_000
 """Reset seed of the first evaluation episode (episode i: EVAL_SEED + i); far from training seeds."""
@@ -74,43 +85,115 @@ class Episodes:
         return wrap(self.theta - self.direction[:, None])
 
 
-def rollout(policy: Policy, env_id: str, episodes: int = 100, seed: int = EVAL_SEED, beats: int | None = None,
+class _Recorder:
+    """The arrays of :class:`Episodes`, filled beat by beat while the episodes are alive."""
+
+    def __init__(self, episodes: int, T: int, com0, theta0, direction):
+        self.T = T
+        self.com = np.full((episodes, T + 1, 2), np.nan)
+        self.theta = np.full((episodes, T + 1), np.nan)
+        self.action = np.zeros((episodes, T))
+        self.reward = np.zeros((episodes, T))
+        self.length = np.full(episodes, T, dtype=np.int64)
+        self.diverged = np.zeros(episodes, dtype=bool)
+        self.com[:, 0], self.theta[:, 0] = com0, theta0
+        self.direction = np.asarray(direction, dtype=float).copy()
+        self.alive = np.ones(episodes, dtype=bool)
+
+    def beat(self, t: int, action, reward, com, theta, diverged, ended) -> bool:
+        """Record beat t (the action taken, the env's reward, the infos after it); False once every
+        episode has ended."""
+        alive = self.alive
+        self.action[alive, t] = np.asarray(action)[alive, 0]
+        self.reward[alive, t] = np.asarray(reward)[alive]
+        self.com[alive, t + 1] = np.asarray(com)[alive]
+        self.theta[alive, t + 1] = np.asarray(theta)[alive]
+        self.diverged[alive] |= np.asarray(diverged)[alive]
+        ended = alive & ended
+        self.length[ended] = t + 1
+        alive &= ~ended
+        return bool(alive.any())
+
+    def episodes(self, name: str, env_id: str, seed: int, wall: float) -> Episodes:
+        return Episodes(name, env_id, seed, self.com, self.theta, self.action, self.reward, self.direction,
+                        self.length, self.diverged, wall)
+
+
+def rollout(policy, env_id: str, episodes: int = 100, seed: int = EVAL_SEED, beats: int | None = None,
             **env_kwargs) -> Episodes:
-    """Run ``episodes`` seeded episodes of ``policy`` in one native vector env (see the module doc)."""
+    """Run ``episodes`` seeded episodes of a :class:`~baselines.policies.Policy` in one native vector
+    env, or of a :class:`~baselines.policies.SB3Agent` in its training wrapper stack (see the module
+    doc)."""
     import time
 
     if beats is not None:
         env_kwargs["max_beats"] = beats
+    if isinstance(policy, SB3Agent):
+        return _rollout_agent(policy, env_id, episodes, seed, **env_kwargs)
     env = gym.make_vec(env_id, num_envs=episodes, vectorization_mode="vector_entry_point", **env_kwargs)
     T = env.unwrapped.engine.max_beats
     obs, info = env.reset(seed=seed)
-    com = np.full((episodes, T + 1, 2), np.nan)
-    theta = np.full((episodes, T + 1), np.nan)
-    action = np.zeros((episodes, T))
-    reward = np.zeros((episodes, T))
-    length = np.full(episodes, T, dtype=np.int64)
-    diverged = np.zeros(episodes, dtype=bool)
-    com[:, 0], theta[:, 0] = info["com"], info["theta"]
-    direction = np.asarray(info["direction"], dtype=float).copy()
-    alive = np.ones(episodes, dtype=bool)
+    rec = _Recorder(episodes, T, info["com"], info["theta"], info["direction"])
     policy.reset(episodes)
     t0 = time.perf_counter()
     for t in range(T):
         a = policy.act_batch(obs, info)
         obs, r, term, trunc, info = env.step(a)
-        action[alive, t] = a[alive, 0]
-        reward[alive, t] = r[alive]
-        com[alive, t + 1] = info["com"][alive]
-        theta[alive, t + 1] = info["theta"][alive]
-        diverged[alive] |= info["diverged"][alive]
-        ended = alive & (term | trunc)
-        length[ended] = t + 1
-        alive &= ~ended
-        if not alive.any():
+        if not rec.beat(t, a, r, info["com"], info["theta"], info["diverged"], term | trunc):
             break
     wall = time.perf_counter() - t0
     env.close()
-    return Episodes(policy.name, env_id, seed, com, theta, action, reward, direction, length, diverged, wall)
+    return rec.episodes(policy.name, env_id, seed, wall)
+
+
+class _RewardTap:
+    """Keeps the float64 rewards of the engine's last step. The SB3 adapter returns them to SB3 as
+    float32 (SB3's convention); the evaluation sums the env's own float64 rewards, as the native
+    vector env returns them to the hand-made policies. It only reads: the step runs unchanged."""
+
+    def __init__(self, engine):
+        self._step = engine.step
+        self.rewards = None
+        engine.step = self
+
+    def __call__(self, *args, **kwargs):
+        out = self._step(*args, **kwargs)
+        self.rewards = np.array(out[0], dtype=np.float64)
+        return out
+
+
+def _rollout_agent(agent: SB3Agent, env_id: str, episodes: int, seed: int, **env_kwargs) -> Episodes:
+    """The episodes of a trained agent, through :meth:`SB3Agent.make_env` (the training wrapper stack).
+
+    The VecEnv's ``step`` returns, for an episode that ended, the infos of its last beat and the
+    first observation of the next episode (SB3's auto-reset); the next episodes are not recorded.
+    """
+    import time
+
+    venv = agent.make_env(env_id, episodes, seed=seed, **env_kwargs)
+    adapter = venv.unwrapped
+    engine = adapter.engine
+    tap = _RewardTap(engine)
+    T = engine.max_beats
+    obs = venv.reset()
+    start = engine.infos()
+    rec = _Recorder(episodes, T, start["com"], start["theta"], start["direction"])
+    agent.reset()
+    episode_start = np.ones(episodes, dtype=bool)
+    t0 = time.perf_counter()
+    for t in range(T):
+        a = agent.predict(obs, episode_start)
+        a = np.clip(np.asarray(a, dtype=np.float64).reshape(-1, 1), -1.0, 1.0).astype(np.float32)
+        obs, _, dones, infos = venv.step(a)
+        episode_start = dones
+        com = np.array([info["com"] for info in infos])
+        theta = np.array([info["theta"] for info in infos])
+        diverged = np.array([info["diverged"] for info in infos])
+        if not rec.beat(t, a, tap.rewards, com, theta, diverged, dones):
+            break
+    wall = time.perf_counter() - t0
+    venv.close()
+    return rec.episodes(agent.name, env_id, seed, wall)
 
 
 def t_quantile_975(df: int) -> float:

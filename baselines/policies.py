@@ -12,6 +12,9 @@ The first call after a reset must be on the reset observation. ``info`` (the env
 the vector env's infos) may be passed to every call; only the privileged :class:`OracleSteering`
 reads it (the true gradient direction), every other policy uses the observations alone.
 
+A trained stable-baselines3 model is a :class:`SB3Agent` instead: it acts on the observations of
+its training wrapper stack (:func:`baselines.wrappers.make_vec_env`), not on the raw ones.
+
 Observation: (cos theta, sin theta, ln(eta / eta0)), theta the beat-averaged heading of the beat
 just finished. Action: C0 L = c0_max * action for the next beat; C0 < 0 turns anticlockwise, about
 0.097 rad per beat at |action| = 1 with c0_max = 0.3 (``viscogym measure`` of the viscotaxis
@@ -221,38 +224,33 @@ class SensingSteering(Policy):
         return np.where(self.trusted, steer(theta, target, self.gain), explore)
 
 
-class SB3Policy(Policy):
-    """A trained stable-baselines3 (or sb3-contrib RecurrentPPO) model, deterministic actions.
+class SB3Agent:
+    """A trained stable-baselines3 (or sb3-contrib RecurrentPPO) model with the hyperparameters it
+    was trained with; deterministic actions.
 
-    ``eta_rate`` (a scale) and ``egocentric`` rebuild the features of
-    :class:`baselines.wrappers.VecSensedFeatures` (the rate of change of the sensed viscosity) as in
-    training; ``frame_stack`` k > 1 rebuilds
-    SB3's ``VecFrameStack`` observation (the last k observations concatenated, oldest first, zeros
-    before the episode's first one), so a model trained on VecFrameStack(adapter, k) sees exactly
-    what it saw in training; a recurrent model keeps its LSTM state per environment and restarts it
-    at each episode start.
+    Not a :class:`Policy`: it does not act on the env's raw observations but on those of the
+    wrapper stack of its hyperparameter section (``config``), which :meth:`make_env` builds with
+    :func:`baselines.wrappers.make_vec_env`, the function training builds its env with
+    (features of :class:`~baselines.wrappers.VecSensedFeatures`, SB3's ``VecFrameStack``).
+    :func:`baselines.evaluation.rollout` drives that VecEnv, on the same seeded episodes as the
+    hand-made policies. A recurrent model keeps its LSTM state per environment and restarts it at
+    each episode start (``episode_start``).
     """
 
-    name = "ppo"
-
-    def __init__(self, model, frame_stack: int = 1, name: str | None = None, eta_rate: float | None = None,
-                 egocentric: bool = False):
-        super().__init__()
+    def __init__(self, model, config: dict | None = None, name: str = "ppo"):
         self.model = model
-        self.frame_stack = int(frame_stack)
-        self.eta_rate = float(eta_rate) if eta_rate else None
-        self.egocentric = bool(egocentric)
-        self.width = 3 if self.eta_rate is None else (3 if self.egocentric else 4)
+        self.config = dict(config or {})
+        self.name = name
         self.recurrent = hasattr(model.policy, "lstm_actor")
-        if name:
-            self.name = name
+        self.state = None
 
     @classmethod
     def load(cls, path: str | Path, name: str | None = None, meta_path: str | Path | None = None,
-             device: str = "cpu") -> "SB3Policy":
+             device: str = "cpu") -> "SB3Agent":
         """Load the model ``path`` (.zip) with the training metadata ``meta_path`` (default: the .json
-        next to it, as shipped; a run directory's ``model.json`` otherwise), written by
-        :mod:`baselines.train`: its config says the algorithm and the observation features."""
+        next to it, as in ``baselines/trained/<env-id>/seed<k>.{zip,json}``; a run directory's
+        ``model.json`` otherwise), written by :mod:`baselines.train`: its ``config`` says the
+        algorithm and the wrapper stack."""
         path = Path(path).with_suffix(".zip")
         if meta_path is None:
             meta_path = path.with_suffix(".json")
@@ -260,45 +258,30 @@ class SB3Policy(Policy):
                 meta_path = path.parent / "model.json"
         meta_path = Path(meta_path)
         cfg = json.loads(meta_path.read_text()).get("config", {}) if meta_path.exists() else {}
-        if cfg.get("algo", "ppo") == "recurrent_ppo":
-            from sb3_contrib import RecurrentPPO as Algo
-        else:
-            from stable_baselines3 import PPO as Algo
-        model = Algo.load(str(path), device=device)
-        return cls(model, frame_stack=int(cfg.get("frame_stack", 1) or 1), name=name or path.stem,
-                   eta_rate=cfg.get("eta_rate"), egocentric=bool(cfg.get("egocentric", False)))
+        from .train import algo_class
 
-    def reset(self, num_envs: int = 1) -> None:
-        super().reset(num_envs)
-        n = self.num_envs
-        self.stack = np.zeros((n, self.width * self.frame_stack), dtype=np.float32)
-        if self.eta_rate is not None:
-            from .wrappers import SensedFeatures
-            self.features = SensedFeatures(n, self.eta_rate, self.egocentric)
+        model = algo_class(cfg.get("algo", "ppo")).load(str(path), device=device)
+        return cls(model, cfg, name=name or path.stem)
+
+    def make_env(self, env_id: str, num_envs: int, seed: int | None = None, **env_kwargs):
+        """The agent's VecEnv: the training wrapper stack of its config with ``num_envs``
+        sub-environments (sub-environment i reset with ``seed + i``)."""
+        from .wrappers import make_vec_env
+
+        return make_vec_env(env_id, self.config, n_envs=num_envs, seed=seed, **env_kwargs)
+
+    def reset(self) -> None:
+        """Forget the recurrent state (new episodes everywhere)."""
         self.state = None
-        self.start = np.ones(n, dtype=bool)
 
-    def reset_envs(self, mask) -> None:
-        m = np.asarray(mask, dtype=bool)
-        self.stack[m] = 0.0
-        self.start[m] = True
-
-    def _act(self, obs, info):
-        if self.eta_rate is not None:
-            obs = self.features(obs, self.start)
-        if self.frame_stack > 1:
-            self.stack[self.start] = 0.0
-            self.stack = np.roll(self.stack, -self.width, axis=1)
-            self.stack[:, -self.width:] = obs
-            x = self.stack
-        else:
-            x = obs
+    def predict(self, obs, episode_start) -> np.ndarray:
+        """Deterministic actions for the wrapped observations ``obs``; ``episode_start`` marks the
+        environments whose observation is the first of an episode."""
         if self.recurrent:
-            action, self.state = self.model.predict(x, state=self.state, episode_start=self.start,
+            action, self.state = self.model.predict(obs, state=self.state, episode_start=episode_start,
                                                     deterministic=True)
         else:
-            action, _ = self.model.predict(x, deterministic=True)
-        self.start = np.zeros(self.num_envs, dtype=bool)
+            action, _ = self.model.predict(obs, deterministic=True)
         return action
 
 

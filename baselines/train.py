@@ -1,12 +1,16 @@
 """Train PPO (stable-baselines3, or sb3-contrib's RecurrentPPO) on the native vector env.
 
-    python -m baselines.train --env Viscotaxis-v0 --seed 0                 # full budget of the config
-    python -m baselines.train --env Viscotaxis-v0 --seed 0 --budget        # the config's small budget
-    python -m baselines.train --env Viscotaxis-v0 --seed 0 --ship baselines/policies
+    python -m baselines.train --env Viscotaxis-v0 --seed 0                 # full budget of the section
+    python -m baselines.train --env Viscotaxis-v0 --seed 0 --budget        # the section's small budget
+    python -m baselines.train --env Viscotaxis-v0 --seed 0 --ship baselines/trained
 
-The hyperparameters come from ``baselines/configs/<env-id>.yml`` (RL-Zoo-like keys; ``--set
-key=value`` overrides one, YAML syntax). The run directory (``runs/<env-id>/seed<k>`` unless
-``--run-dir``) holds:
+The hyperparameters come from the section ``<env-id>`` of ``baselines/hyperparams/<algo>.yml``
+(``--algo ppo``, the default; RL Zoo's layout and keys, plus a few of this project's own that the
+file documents at its top; ``--set key=value`` overrides one, YAML syntax; ``--config FILE`` reads
+another file). The file is found next to this module, so the installed package trains from any
+directory. The env is the wrapper stack of :func:`baselines.wrappers.make_vec_env` (the one the
+evaluation of the trained agents uses). The run directory (``runs/<env-id>/seed<k>`` under the
+current directory unless ``--run-dir``) holds:
 
 - ``checkpoints/ckpt_<timesteps>.zip`` (+ ``.json``: wall time and episodes so far), saved every
   ``checkpoint_every`` timesteps at a rollout boundary, after the update (the last 2 kept);
@@ -19,7 +23,9 @@ Running the same command again after an interruption (Ctrl-C, kill, a tool timeo
 the last checkpoint: the timestep count, the learning curve and the wall time continue. A resumed
 run is not bit-identical to an uninterrupted one (its environments start new episodes, seeded
 from the seed and the timestep of the checkpoint). A finished run is not retrained; ``--fresh``
-starts over. ``--ship DIR`` copies the result to ``DIR/<env-id>/seed<k>.{zip,csv,json}``.
+starts over. ``--ship DIR`` copies the result to ``DIR/<env-id>/seed<k>.{zip,csv,json}`` (the shipped
+agents are in ``baselines/trained``). A second process started on a run directory that a live
+process is training in refuses to start (``train.lock``).
 """
 from __future__ import annotations
 
@@ -39,31 +45,40 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-CONFIG_DIR = Path(__file__).with_name("configs")
+HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
+"""``<algo>.yml`` per algorithm, one section per env id (RL Zoo's layout); shipped with the package."""
 RUNS_DIR = Path("runs")
+"""Default parent of the run directories, relative to the current directory (outputs only)."""
+ALGOS = ("ppo", "recurrent_ppo")
+"""Algorithms: stable-baselines3's PPO, sb3-contrib's RecurrentPPO (RL Zoo calls it ppo_lstm)."""
 CSV_FIELDS = ("timesteps", "episodes", "mean_return", "std_return", "wall_s", "beats_per_s")
-META_KEYS = ("algo", "n_envs", "n_timesteps", "frame_stack", "eta_rate", "egocentric", "action_bias", "torch_threads", "checkpoint_every", "env_kwargs",
-             "budget", "policy", "normalize")
-"""Config keys that are not arguments of the algorithm's constructor."""
+UNSUPPORTED = ("normalize", "env_wrapper", "vec_env_wrapper", "callback", "monitor_kwargs")
+"""RL Zoo keys train.py does not implement: a section that sets one (to anything but false / null) is
+refused rather than trained without it. The features of baselines/wrappers.py are set by ``eta_rate``."""
+META_KEYS = ("algo", "n_envs", "n_timesteps", "frame_stack", "policy", "eta_rate", "egocentric", "action_bias",
+             "torch_threads", "checkpoint_every", "env_kwargs", "budget") + UNSUPPORTED
+"""Config keys that are not arguments of the algorithm's constructor (RL Zoo's and this project's own)."""
 KEEP_CHECKPOINTS = 2
 EXTENSIBLE = ("n_timesteps", "checkpoint_every")
 """Config keys a resumed or finished run may change (training longer, checkpointing more often)."""
 
 
 # ------------------------------------------------------------------------------------------ config
-def config_path(env_id: str) -> Path:
-    return CONFIG_DIR / f"{env_id}.yml"
+def config_path(algo: str = "ppo") -> Path:
+    """The hyperparameter file of ``algo``: ``baselines/hyperparams/<algo>.yml`` in the package."""
+    return HYPERPARAMS_DIR / f"{algo}.yml"
 
 
 def load_config(env_id: str, path: str | Path | None = None, budget: bool = False,
-                overrides: list[str] | None = None) -> dict:
-    """The hyperparameters of ``env_id`` (the section named after it in its YAML file), with the
-    ``budget`` sub-section applied when ``budget`` and then the ``key=value`` overrides."""
-    path = Path(path) if path else config_path(env_id)
+                overrides: list[str] | None = None, algo: str = "ppo") -> dict:
+    """The hyperparameters of ``env_id``: its section in ``path`` (default: the file of ``algo``,
+    :func:`config_path`), with the ``budget`` sub-section applied when ``budget`` and then the
+    ``key=value`` overrides; ``algo`` is recorded in the result (key ``algo``)."""
+    path = Path(path) if path else config_path(algo)
     with open(path) as fh:
-        data = yaml.safe_load(fh)
+        data = yaml.safe_load(fh) or {}
     if env_id not in data:
-        raise SystemExit(f"{path}: no section {env_id!r}")
+        raise SystemExit(f"{path}: no section {env_id!r} (sections: {', '.join(map(str, data)) or 'none'})")
     cfg = dict(data[env_id])
     small = cfg.pop("budget", None) or {}
     if budget:
@@ -73,7 +88,10 @@ def load_config(env_id: str, path: str | Path | None = None, budget: bool = Fals
         if not sep:
             raise SystemExit(f"--set {item!r}: expected key=value")
         cfg[key.strip()] = yaml.safe_load(value)
-    cfg.setdefault("algo", "ppo")
+    unsupported = [k for k in UNSUPPORTED if cfg.get(k)]
+    if unsupported:
+        raise SystemExit(f"{path} [{env_id}]: {', '.join(unsupported)}: not supported by baselines.train")
+    cfg.setdefault("algo", algo)
     cfg.setdefault("frame_stack", 1)
     cfg.setdefault("torch_threads", 1)
     cfg.setdefault("checkpoint_every", 20_000)
@@ -111,14 +129,16 @@ def algo_kwargs(cfg: dict) -> dict:
     return kw
 
 
-def algo_class(cfg: dict):
-    if cfg["algo"] == "ppo":
+def algo_class(algo: str | dict):
+    """The class of ``algo`` (a name of :data:`ALGOS`, or a config with key ``algo``)."""
+    name = algo.get("algo", "ppo") if isinstance(algo, dict) else algo
+    if name == "ppo":
         from stable_baselines3 import PPO
         return PPO
-    if cfg["algo"] == "recurrent_ppo":
+    if name == "recurrent_ppo":
         from sb3_contrib import RecurrentPPO
         return RecurrentPPO
-    raise SystemExit(f"algo {cfg['algo']!r}: expected ppo or recurrent_ppo")
+    raise SystemExit(f"algo {name!r}: expected one of {', '.join(ALGOS)}")
 
 
 # ----------------------------------------------------------------------------------------- versions
@@ -147,21 +167,13 @@ def versions() -> dict:
 
 # -------------------------------------------------------------------------------------------- env
 def make_env(env_id: str, cfg: dict, seed: int):
-    """The training VecEnv: the native vector env through the SB3 adapter, VecMonitor, the features
-    of :mod:`baselines.wrappers` when ``eta_rate`` (the scale of the viscosity's rate of change) is set
-    (``egocentric``: turn, rate, ln eta), and VecFrameStack when ``frame_stack`` > 1. Sub-environment i is seeded with ``seed + i``."""
-    from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor
+    """The training VecEnv: :func:`baselines.wrappers.make_vec_env` of the config with its
+    ``n_envs`` (the native vector env through the SB3 adapter, VecMonitor, the features of
+    :mod:`baselines.wrappers` when ``eta_rate`` is set, VecFrameStack when ``frame_stack`` > 1).
+    Sub-environment i is seeded with ``seed + i``."""
+    from .wrappers import make_vec_env
 
-    from viscogym.envs.sb3_adapter import SB3VecEnv
-
-    venv = VecMonitor(SB3VecEnv(env_id, num_envs=int(cfg["n_envs"]), **(cfg.get("env_kwargs") or {})))
-    if cfg.get("eta_rate"):
-        from .wrappers import VecSensedFeatures
-        venv = VecSensedFeatures(venv, float(cfg["eta_rate"]), bool(cfg.get("egocentric", False)))
-    if int(cfg["frame_stack"]) > 1:
-        venv = VecFrameStack(venv, n_stack=int(cfg["frame_stack"]))
-    venv.seed(seed)
-    return venv
+    return make_vec_env(env_id, cfg, seed=seed)
 
 
 def env_seed(seed: int, timesteps: int) -> int:
@@ -419,22 +431,26 @@ def _sigterm(signum, frame):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m baselines.train", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--algo", default="ppo", choices=ALGOS, help="algorithm (default ppo): its hyperparameters "
+                                                                  "are baselines/hyperparams/<algo>.yml")
     ap.add_argument("--env", default="Viscotaxis-v0", help="environment id (default Viscotaxis-v0)")
     ap.add_argument("--seed", type=int, nargs="+", default=[0], help="training seed(s), run one after another")
-    ap.add_argument("--config", help="YAML file (default baselines/configs/<env-id>.yml)")
-    ap.add_argument("--budget", action="store_true", help="apply the config's budget section (small, fast)")
+    ap.add_argument("--config", help="YAML file with a section per env id (default: "
+                                     "baselines/hyperparams/<algo>.yml of the package)")
+    ap.add_argument("--budget", action="store_true", help="apply the section's budget sub-section (small, fast)")
     ap.add_argument("--timesteps", type=float, help="override n_timesteps")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
     ap.add_argument("--run-dir", help="run directory (default runs/<env-id>/seed<k>; with several seeds: "
                                       "<run-dir>/seed<k>)")
-    ap.add_argument("--ship", metavar="DIR", help="copy the trained policy to DIR/<env-id>/seed<k>.*")
+    ap.add_argument("--ship", metavar="DIR", help="copy the trained agent to DIR/<env-id>/seed<k>.* "
+                                                  "(the shipped ones: baselines/trained)")
     ap.add_argument("--fresh", action="store_true", help="delete the run directory and start over")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     overrides = list(args.set)
     if args.timesteps is not None:
         overrides.append(f"n_timesteps={int(args.timesteps)}")
-    cfg = load_config(args.env, args.config, args.budget, overrides)
+    cfg = load_config(args.env, args.config, args.budget, overrides, algo=args.algo)
     signal.signal(signal.SIGTERM, _sigterm)
     signal.signal(signal.SIGINT, signal.default_int_handler)   # also when started in the background
     command = "python -m baselines.train " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))

@@ -1,4 +1,5 @@
-"""Observation features for PPO on ViscotaxisRandomGradient-v0, computed from the observations only.
+"""The VecEnv wrapper stack of the PPO baselines, and the observation features for PPO on
+ViscotaxisRandomGradient-v0, computed from the observations only.
 
 The field is linear in position, so between two beats the sensed eta changes by
 eta_t - eta_{t-1} ~ alpha v cos(heading - gradient direction): about 0.059 per beat straight up
@@ -16,9 +17,17 @@ much harder to learn for an MLP on stacked frames (baselines/README.md has the m
   headings a known turn apart);
 
 with rate = ``scale`` * (eta_t - eta_{t-1}); turn and rate are 0 at an episode's first observation.
-:class:`VecSensedFeatures` applies it to a stable-baselines3 VecEnv during training and
-:class:`baselines.policies.SB3Policy` applies the same object at evaluation, so both see the same
-numbers.
+:class:`VecSensedFeatures` applies it to a stable-baselines3 VecEnv.
+
+:func:`make_vec_env` builds the whole wrapper stack of a hyperparameter section
+(``baselines/hyperparams/<algo>.yml``)::
+
+    SB3VecEnv(env id, n_envs) -> VecMonitor -> VecSensedFeatures (if eta_rate) -> VecFrameStack (if frame_stack > 1)
+
+the order of RL Zoo (its ``vec_env_wrapper`` before its ``frame_stack``). Training
+(:mod:`baselines.train`) and the evaluation of trained agents (:func:`baselines.evaluation.rollout`
+of a :class:`baselines.policies.SB3Agent`) both build their env with it, so an agent is evaluated
+on exactly the observations it was trained on.
 """
 from __future__ import annotations
 
@@ -92,3 +101,24 @@ class VecSensedFeatures(VecEnvWrapper):
                 infos[i]["terminal_observation"] = f.compute(np.asarray(term)[None], np.zeros(1, dtype=bool),
                                                              f.prev_eta[i:i + 1], f.prev_theta[i:i + 1])[0][0]
         return f(obs, dones), rewards, dones, infos
+
+
+def make_vec_env(env_id: str, cfg: dict, n_envs: int | None = None, seed: int | None = None, **env_kwargs) -> VecEnv:
+    """The VecEnv of the hyperparameter section ``cfg`` (see the module docstring): ``n_envs``
+    sub-environments (default ``cfg["n_envs"]``) of the native vector env of ``env_id`` through
+    :class:`~viscogym.envs.sb3_adapter.SB3VecEnv`, with ``cfg["env_kwargs"]`` updated by
+    ``env_kwargs`` (e.g. ``max_beats``). ``seed``: sub-environment i is reset with ``seed + i`` at
+    the next ``reset()`` (SB3's ``VecEnv.seed``)."""
+    from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor
+
+    from viscogym.envs.sb3_adapter import SB3VecEnv
+
+    kwargs = {**(cfg.get("env_kwargs") or {}), **env_kwargs}
+    venv = VecMonitor(SB3VecEnv(env_id, num_envs=int(n_envs or cfg["n_envs"]), **kwargs))
+    if cfg.get("eta_rate"):
+        venv = VecSensedFeatures(venv, float(cfg["eta_rate"]), bool(cfg.get("egocentric", False)))
+    if int(cfg.get("frame_stack", 1) or 1) > 1:
+        venv = VecFrameStack(venv, n_stack=int(cfg["frame_stack"]))
+    if seed is not None:
+        venv.seed(seed)
+    return venv

@@ -1,28 +1,36 @@
-"""The baselines: heuristics against passive, checkpoint resume, the shipped policies, the comparison."""
+"""The baselines: heuristics against passive, the hyperparameter file, the shared wrapper stack,
+checkpoint resume and the training lock, the shipped agents, the comparison and its check.
+
+``baselines`` is imported as the installed package (``pip install -e .`` or ``pip install .``),
+never from the repository root on ``sys.path``.
+"""
 import csv
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3")
-
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:          # baselines/ is run from the repository root, not installed
-    sys.path.insert(0, str(ROOT))
+pytest.importorskip("yaml")
 
 from baselines import compare  # noqa: E402
 from baselines import policies as P  # noqa: E402
+from baselines import train as T  # noqa: E402
 from baselines.evaluation import EVAL_SEED, mean_ci, rollout  # noqa: E402
 
-SHIPPED = ROOT / "baselines" / "policies"
-RESULTS = ROOT / "baselines" / "results"
+SHIPPED = compare.SHIPPED_DIR
+RESULTS = compare.RESULTS_DIR
+
+
+def _env_without_pythonpath():
+    """The environment for a subprocess that must find ``baselines`` as an installed package."""
+    return {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
 
 
 def test_policies_share_the_interface_single_and_batch():
@@ -74,28 +82,209 @@ def test_sensing_heuristic_beats_passive_on_random_gradient():
     assert s.mean() > p.mean() + 0.5
     assert mean_ci(s)[0] - mean_ci(s)[1] > p.mean()
     assert np.all(np.isfinite(sensing.beats_to_heading()))
-    # it found the gradient without reading it: the estimated direction is close to the true one
+
+
+@pytest.mark.slow
+def test_sensing_heuristic_finds_the_gradient_direction():
+    """It finds the gradient without reading it: after 40 beats the estimated direction is close to
+    the true one, as a statement about the population of episodes, not about particular seeds.
+
+    The error of an episode is a deterministic function of its start (no sensing noise): a few
+    starts (swimmers already heading up, whose path stays nearly straight, so the fit sees little
+    across it) still carry ~20 degrees at 40 beats. Measured on 100 episodes at reset seeds
+    1000000.. and 2000000..: median 0.6 and 0.8 degrees, mean 3.9 and 4.2, maximum 22 and 22;
+    so a bound on every episode (the former "all < 15 degrees" on 8 episodes) held only for those
+    8 seeds (the 8 from 2000000 reach 17 degrees). Asserted instead, on 100 episodes:
+
+    - the mean error is below 10 degrees (a direction 10 degrees off still climbs at cos 10 = 98.5 %
+      of the rate) by at least 4 standard errors of the mean (one-sided, > 99.99 % for the
+      near-normal mean of 100 bounded errors; measured: 3.9 +- 0.75, i.e. 8 standard errors away);
+    - the median error is below 3 degrees by a sign test: if the median were 3 degrees or more,
+      at least 66 of 100 episodes below 3 degrees would happen with probability < 0.001.
+    """
+    env_id = "ViscotaxisRandomGradient-v0"
+    n = 100
     pol = P.SensingSteering()
-    rollout(pol, env_id, episodes=8, seed=EVAL_SEED, beats=40)
+    ep = rollout(pol, env_id, episodes=n, seed=EVAL_SEED, beats=40)
     est = np.arctan2(pol.gradient[:, 1], pol.gradient[:, 0])
-    err = np.abs(P.wrap(est - sensing.direction))
-    assert np.all(err < np.radians(15)) and np.median(err) < np.radians(3)
+    err = np.degrees(np.abs(P.wrap(est - ep.direction)))
+    mean, se = err.mean(), err.std(ddof=1) / np.sqrt(n)
+    assert mean + 4 * se < 10.0, (mean, se)
+    assert np.sum(err < 3.0) >= 66, np.sort(err)
 
 
-def _train(run_dir, timesteps, env=None):
+# ------------------------------------------------------------------------- hyperparameters, package
+def test_hyperparameter_file_has_a_section_per_env_and_matches_the_shipped_agents():
+    """hyperparams/ppo.yml (RL Zoo's layout: top-level keys are env ids) is what the shipped agents
+    were trained with: their seed<k>.json records the section as train.py read it."""
+    import yaml
+
+    assert T.config_path("ppo") == T.HYPERPARAMS_DIR / "ppo.yml"
+    data = yaml.safe_load(T.config_path("ppo").read_text())
+    assert set(compare.ENVS) <= set(data)
+    for env_id in compare.ENVS:
+        cfg = T.load_config(env_id)
+        assert cfg["algo"] == "ppo" and "budget" not in cfg
+        metas = sorted((SHIPPED / env_id).glob("seed*.json"))
+        assert len(metas) == 3
+        for meta in metas:
+            assert json.loads(meta.read_text())["config"] == cfg, meta
+        small = T.load_config(env_id, budget=True)
+        assert small["n_timesteps"] < cfg["n_timesteps"]
+    with pytest.raises(SystemExit, match="no section"):
+        T.load_config("NoSuchEnv-v0")
+    with pytest.raises(SystemExit, match="normalize"):
+        T.load_config("Viscotaxis-v0", overrides=["normalize=true"])
+
+
+def test_installed_package_finds_its_data_from_another_directory(tmp_path):
+    """From a directory that is not the repository (cwd = tmp_path, no PYTHONPATH), the package
+    finds its hyperparameter file, its trained agents and its reference table."""
+    script = r"""
+import json, sys
+from pathlib import Path
+import baselines
+from baselines import compare, train
+from baselines.policies import SB3Agent
+
+pkg = Path(baselines.__file__).resolve().parent
+assert Path.cwd().resolve() != pkg.parent.resolve()
+assert not any(Path(p or ".").resolve() == pkg.parent.resolve() for p in sys.path[1:]), sys.path
+out = {"hyperparams": str(train.config_path("ppo")), "sections": {}, "agents": {}}
+for env_id in compare.ENVS:
+    out["sections"][env_id] = train.load_config(env_id)["n_envs"]
+    models = compare.ppo_models(env_id, "shipped", compare.SHIPPED_DIR)
+    out["agents"][env_id] = [str(z) for _, z, _ in models]
+    agent = SB3Agent.load(models[0][1])
+    assert agent.config == train.load_config(env_id)
+out["table"] = (compare.RESULTS_DIR / "comparison.csv").is_file()
+out["pkg"] = str(pkg)
+print(json.dumps(out))
+"""
+    res = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=_env_without_pythonpath(),
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    pkg = out["pkg"]
+    assert out["hyperparams"] == os.path.join(pkg, "hyperparams", "ppo.yml")
+    assert out["sections"] == {"Viscotaxis-v0": 64, "ViscotaxisRandomGradient-v0": 64}
+    for env_id, zips in out["agents"].items():
+        assert [os.path.basename(z) for z in zips] == ["seed0.zip", "seed1.zip", "seed2.zip"]
+        assert all(z.startswith(os.path.join(pkg, "trained", env_id)) for z in zips)
+    assert out["table"]
+    # the command line too: --help of both entry points from that directory
+    for module in ("baselines.train", "baselines.compare"):
+        res = subprocess.run([sys.executable, "-m", module, "--help"], cwd=tmp_path, env=_env_without_pythonpath(),
+                             capture_output=True, text=True, timeout=120)
+        assert res.returncode == 0 and "usage" in res.stdout, res.stderr
+
+
+# --------------------------------------------------------------------------------- wrapper stack
+def test_evaluation_and_training_build_the_same_wrapper_stack():
+    """The agent's evaluation VecEnv (SB3Agent.make_env) and the training VecEnv (train.make_env)
+    are the same stack, SB3VecEnv -> VecMonitor -> VecSensedFeatures -> VecFrameStack, and give the
+    same observations for the same seeded episodes (episode boundaries included), on which the
+    model acts the same; the stack holds the features of the raw observations, the last k of them,
+    oldest first, zeros before an episode's first one."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecEnvWrapper, VecFrameStack, VecMonitor
+
+    from baselines.wrappers import SensedFeatures, VecSensedFeatures
+    from viscogym.envs.sb3_adapter import SB3VecEnv
+
+    env_id, n, k, beats = "ViscotaxisRandomGradient-v0", 3, 3, 4
+    for egocentric in (False, True):
+        cfg = {**T.load_config(env_id), "n_envs": n, "frame_stack": k, "eta_rate": 10.0, "egocentric": egocentric,
+               "env_kwargs": {"max_beats": beats}}
+        train_env = T.make_env(env_id, cfg, seed=11)
+        layers, v = [], train_env
+        while isinstance(v, VecEnvWrapper):
+            layers.append(type(v))
+            v = v.venv
+        assert layers == [VecFrameStack, VecSensedFeatures, VecMonitor] and isinstance(v, SB3VecEnv)
+        model = PPO("MlpPolicy", train_env, n_steps=8, batch_size=8, seed=0, device="cpu")
+        agent = P.SB3Agent(model, cfg)
+        eval_env = agent.make_env(env_id, n, seed=11)
+        train_env.seed(11)
+        assert eval_env.observation_space == train_env.observation_space == model.observation_space
+        obs_t, obs_e = train_env.reset(), eval_env.reset()
+        raw = train_env.unwrapped.engine.obs.copy()
+        features = SensedFeatures(n, 10.0, egocentric)
+        stack = np.zeros((n, k, features.width), dtype=np.float32)
+        start = np.ones(n, dtype=bool)
+        rng = np.random.default_rng(1)
+        boundaries = 0
+        for step in range(11):
+            np.testing.assert_array_equal(obs_e, obs_t)
+            # the stack, rebuilt independently from the raw observations of the adapter
+            stack[start] = 0.0
+            stack = np.roll(stack, -1, axis=1)
+            stack[:, -1] = features(raw, start)
+            np.testing.assert_array_equal(obs_t, stack.reshape(n, -1))
+            expected, _ = model.predict(obs_t, deterministic=True)
+            got = agent.predict(obs_e, start)
+            np.testing.assert_array_equal(got, np.clip(expected, -1, 1))
+            actions = rng.uniform(-1, 1, (n, 1)).astype(np.float32)
+            obs_t, _, dones_t, _ = train_env.step(actions)
+            obs_e, _, dones_e, _ = eval_env.step(actions)
+            np.testing.assert_array_equal(dones_e, dones_t)
+            raw = train_env.unwrapped.engine.obs.copy()
+            start = dones_t
+            assert not start.any() or (step + 1) % beats == 0
+            boundaries += bool(start.all())
+        assert boundaries == 2                           # two episode boundaries crossed (beats 4 and 8)
+        train_env.close()
+        eval_env.close()
+    # every shipped agent: the stack built from its recorded config is the one its model was trained on
+    for env_id, z in _shipped_models():
+        agent = compare.load_ppo(z.stem, z)
+        venv = agent.make_env(env_id, 1)
+        assert venv.observation_space == agent.model.observation_space, z
+        assert venv.observation_space.shape == ((16 * 3,) if env_id == "ViscotaxisRandomGradient-v0" else (3,))
+        venv.close()
+
+
+def test_agents_play_the_same_episodes_as_the_hand_made_policies():
+    """An SB3Agent is evaluated on its own VecEnv (the training stack), a hand-made policy on the
+    native vector env: with the same seed the episodes are the same. A stand-in model that acts as
+    a hand-made policy on the raw observations (a config without features and frame stack) records
+    exactly the episodes of that policy: starts, gradient directions, paths, actions, lengths and the
+    env's float64 rewards (the adapter hands SB3 float32 ones; the returns must not see them)."""
+    class AsModel:
+        def __init__(self, policy):
+            self.policy, self.hand_made = type("NoLSTM", (), {})(), policy
+
+        def predict(self, obs, deterministic=True):
+            if self.hand_made.num_envs != len(obs):
+                self.hand_made.reset(len(obs))
+            return self.hand_made.act_batch(obs), None
+
+    for env_id, make in (("Viscotaxis-v0", P.HeadingSteering), ("ViscotaxisRandomGradient-v0", P.SensingSteering)):
+        agent = P.SB3Agent(AsModel(make()), {"n_envs": 64}, name=make.name)
+        got = rollout(agent, env_id, episodes=4, seed=EVAL_SEED, beats=30)
+        ref = rollout(make(), env_id, episodes=4, seed=EVAL_SEED, beats=30)
+        for field in ("com", "theta", "action", "reward", "direction", "length", "diverged"):
+            np.testing.assert_array_equal(getattr(got, field), getattr(ref, field), err_msg=f"{env_id} {field}")
+        assert got.reward.dtype == np.float64 and np.any(got.reward != got.reward.astype(np.float32))
+        assert got.policy == ref.policy and np.array_equal(got.returns(), ref.returns())
+
+
+# -------------------------------------------------------------------------------- training runs
+def _train(run_dir, timesteps, cwd):
     cmd = [sys.executable, "-m", "baselines.train", "--env", "Viscotaxis-v0", "--seed", "3", "--no-progress",
            "--run-dir", str(run_dir), "--timesteps", str(timesteps), "--set", "n_envs=4", "--set", "n_steps=16",
            "--set", "batch_size=32", "--set", "n_epochs=1", "--set", "checkpoint_every=64",
            "--set", "env_kwargs={max_beats: 20}"]
-    return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return subprocess.Popen(cmd, cwd=cwd, env=_env_without_pythonpath(), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
 
 
+@pytest.mark.slow
 def test_training_resumes_from_the_last_checkpoint(tmp_path):
     run_dir = tmp_path / "run"
-    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    proc = _train(run_dir, 100_000, env)              # far more than we let it do
+    proc = _train(run_dir, 100_000, tmp_path)              # far more than we let it do
     ckpts = run_dir / "checkpoints"
-    deadline = time.time() + 90
+    deadline = time.time() + 180
     def saved():
         return [int(p.stem.split("_")[1]) for p in ckpts.glob("ckpt_*.zip") if p.stem.split("_")[1].isdigit()]
 
@@ -108,8 +297,8 @@ def test_training_resumes_from_the_last_checkpoint(tmp_path):
     assert steps >= 128
     before = list(csv.DictReader(open(run_dir / "progress.csv")))
     target = steps + 128
-    proc = _train(run_dir, target, env)
-    out, _ = proc.communicate(timeout=120)
+    proc = _train(run_dir, target, tmp_path)
+    out, _ = proc.communicate(timeout=300)
     assert proc.returncode == 0, out
     assert f"resuming from ckpt_{steps}.zip at {steps} timesteps" in out
     meta = json.loads((run_dir / "model.json").read_text())
@@ -125,6 +314,29 @@ def test_training_resumes_from_the_last_checkpoint(tmp_path):
     assert rows[:len(kept)] == kept                    # the curve up to the checkpoint is kept as it was
 
 
+@pytest.mark.slow
+def test_training_lock_refuses_a_second_trainer(tmp_path):
+    run_dir = tmp_path / "run"
+    first = _train(run_dir, 100_000, tmp_path)
+    lock = run_dir / "train.lock"
+    try:
+        deadline = time.time() + 180
+        while time.time() < deadline and not (lock.exists() and lock.read_text().strip()):
+            assert first.poll() is None, first.stdout.read()
+            time.sleep(0.1)
+        assert lock.read_text().strip() == str(first.pid)
+        second = _train(run_dir, 100_000, tmp_path)
+        out, _ = second.communicate(timeout=180)
+        assert second.returncode != 0, out
+        assert f"process {first.pid} is training here" in out
+        assert first.poll() is None                    # the first one trains on
+        assert lock.read_text().strip() == str(first.pid)
+    finally:
+        first.kill()
+        first.wait()
+
+
+# ------------------------------------------------------------------------------ shipped agents
 def _shipped_models():
     return [(env_id, z) for env_id in compare.ENVS for z in sorted((SHIPPED / env_id).glob("seed*.zip"))]
 
@@ -162,37 +374,47 @@ def test_comparison_writes_its_table_and_plots(tmp_path):
         assert (tmp_path / "learning_curves.png").stat().st_size > 0
 
 
-def test_sb3_policy_rebuilds_the_training_observations():
-    """SB3Policy on the raw observations acts exactly as the model on the training VecEnv stack
-    (rate feature, frame stack, episode boundaries included)."""
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecEnvWrapper, VecFrameStack
+def _change_one_field(src, dst, row=3, field="return_mean"):
+    """Copy the table src to dst with the last digit of one float field changed; returns the row key."""
+    with open(src, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+        fields = list(rows[0])
+    value = rows[row][field]
+    rows[row][field] = value[:-1] + ("1" if value[-1] != "1" else "2")
+    with open(dst, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=fields)
+        w.writeheader()
+        w.writerows(rows)
+    return rows[row]["env_id"], rows[row]["policy"]
 
-    from baselines.wrappers import VecSensedFeatures
-    from viscogym.envs.sb3_adapter import SB3VecEnv
 
-    class Tap(VecEnvWrapper):
-        def reset(self):
-            self.obs = self.venv.reset()
-            self.dones = np.ones(self.num_envs, dtype=bool)
-            return self.obs
+def test_the_check_finds_one_changed_field_of_the_shipped_table(tmp_path):
+    reference = RESULTS / "comparison.csv"
+    same = tmp_path / "same.csv"
+    shutil.copyfile(reference, same)
+    ok, msg = compare.check_against(reference, same)
+    assert ok, msg
+    changed = tmp_path / "changed.csv"
+    key = _change_one_field(reference, changed)
+    ok, msg = compare.check_against(reference, changed)
+    assert not ok
+    assert msg.splitlines() == [msg.splitlines()[0]] and f"{key} return_mean:" in msg
 
-        def step_wait(self):
-            self.obs, r, self.dones, infos = self.venv.step_wait()
-            return self.obs, r, self.dones, infos
 
-    for egocentric in (False, True):
-        tap = Tap(SB3VecEnv("ViscotaxisRandomGradient-v0", num_envs=3, max_beats=4))
-        venv = VecFrameStack(VecSensedFeatures(tap, 10.0, egocentric), n_stack=3)
-        model = PPO("MlpPolicy", venv, n_steps=8, batch_size=8, seed=0, device="cpu")
-        venv.seed(11)
-        policy = P.SB3Policy(model, frame_stack=3, eta_rate=10.0, egocentric=egocentric)
-        policy.reset(3)
-        obs = venv.reset()
-        rng = np.random.default_rng(1)
-        for _ in range(11):
-            policy.reset_envs(tap.dones)
-            expected, _ = model.predict(obs, deterministic=True)
-            got = policy.act_batch(tap.obs)
-            np.testing.assert_array_equal(got, np.clip(expected, -1, 1))
-            obs, _, _, _ = venv.step(rng.uniform(-1, 1, (3, 1)).astype(np.float32))
+@pytest.mark.slow
+def test_compare_shipped_exits_nonzero_when_the_reference_differs(tmp_path):
+    """python -m baselines.compare --shipped exits with status 1 when a field of the table it checks
+    against differs (here a small setting and --reference; the shipped table itself is checked the
+    same way by the full run, which takes minutes), and with 0 when it matches."""
+    small = ["--shipped", "--env", "Viscotaxis-v0", "--episodes", "2", "--beats", "6", "--no-progress"]
+    assert compare.main(small + ["--out", str(tmp_path / "first")]) == 0
+    table = tmp_path / "first" / "comparison.csv"
+    changed = tmp_path / "changed.csv"
+    _change_one_field(table, changed, row=3)           # ppo seed0
+    res = subprocess.run([sys.executable, "-m", "baselines.compare", *small, "--out", str(tmp_path / "second"),
+                          "--reference", str(changed)], cwd=tmp_path, env=_env_without_pythonpath(),
+                         capture_output=True, text=True, timeout=600)
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert "MISMATCH" in res.stdout and "('Viscotaxis-v0', 'ppo seed0') return_mean:" in res.stdout
+    # the second run reproduced the first one: the unchanged table passes
+    assert compare.main(small + ["--out", str(tmp_path / "third"), "--reference", str(table)]) == 0

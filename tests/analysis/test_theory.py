@@ -1,4 +1,5 @@
-"""Tests for viscogym.theory against independent references (limits, quadrature, direct sums, ODE solutions)."""
+"""viscogym.analysis.theory against independent references: limits, quadrature, direct sums, the
+linear filament equation solved directly, and exact ODE solutions."""
 
 import math
 
@@ -9,7 +10,7 @@ from scipy.integrate import quad
 from viscogym.analysis import theory as th
 
 TWO_PI = 2.0 * math.pi
-FR = 1.81  # xi_perp / xi_par, CONVENTIONS.md default
+FR = 1.81  # xi_perp / xi_par, docs/conventions.md default
 
 
 # ------------------------------------------------------------------------------------------ swimming speed
@@ -249,3 +250,8 @@ def test_pitch_exact_matches_integrated_spp_and_quadrature(eps):
         assert abs(dy) < 1e-6 * abs(dx)
     # the paper's interpolation under-estimates the magnitude, by 2 / (1 + sqrt(1 - eps^2)) exactly
     assert ref / th.pitch(v, w0, w1, alpha) == pytest.approx(2.0 / (1.0 + math.sqrt(1.0 - eps * eps)), rel=1e-9)
+
+
+def test_published_omega1_constant():
+    """The paper's Omega1 tau (Anand, Elgeti, Gompper, symmetric beat at Sp^4 = 100, N about 50)."""
+    assert th.PAPER_OMEGA1_TAU == 0.02196

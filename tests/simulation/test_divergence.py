@@ -1,0 +1,170 @@
+"""Failures are reported, never returned as NaN: the status of each swimmer, SimulationDiverged with
+the beat and the reason, the SubdividedStepWarning of the implicit fallback, and exit status 2 with
+one line on stderr from ``viscogym measure``. Every failure here is made to happen deterministically
+(a corrupted state, a step past the stability bound, a chain whose energy minimum is torn, a Newton
+first guess that cannot work), not found by chance."""
+from __future__ import annotations
+
+import math
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+from viscogym.cli import main
+from viscogym.physics.sampling import BOND_STRAIN, NEWTON_FAILED, NON_FINITE, OK, STRAIN_LIMIT
+from viscogym.simulation.errors import STATUS_REASONS, status_reason
+from viscogym.simulation.model import verlet_dt_bound
+from viscogym.simulation.scene import load_scene
+from viscogym.simulation.swimmers import SimulationDiverged, SubdividedStepWarning, Swimmers
+
+TORN = {"flagellum.beads": 5, "flagellum.stiffness": 1.0, "flagellum.amplitude": 40.0, "run.beats": 3}
+"""A chain that tears whatever the step: N = 5 with soft bonds (kappa / L = k b^2) and b Ac = 10 rad
+per bond. The bending term kb3 |R_{i+1} - Rot R_i|^2 weighs kb3 b^2 = 4 kappa against the bonds'
+k b^2 = kappa, and for a rotation by a large angle it is smallest at R -> 0: the bonds collapse by
+more than 25 % within the first sample (1/32 beat; the same strain, 0.71 .. 0.72, at 1x, 4x and 16x
+the verlet default step)."""
+
+
+def _scene(**over):
+    base = {"flagellum.beads": 12, "integrator.kind": "implicit", "run.beats": 4, "run.transient": 1}
+    return load_scene("paper-symmetric", {**base, **over})
+
+
+def test_status_reasons():
+    assert (OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED) == (0, 1, 2, 3) and STRAIN_LIMIT == 0.25
+    assert "non-finite" in status_reason(NON_FINITE)
+    assert "bond strain" in status_reason(BOND_STRAIN) and "25%" in status_reason(BOND_STRAIN)
+    assert "Newton" in status_reason(NEWTON_FAILED) and "steps_per_beat" in status_reason(NEWTON_FAILED)
+    assert set(STATUS_REASONS) == {OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED}
+    assert status_reason(7) == "status 7"
+    err = SimulationDiverged(3.0, "why", [1, 4])
+    assert (err.beat, err.reason, err.swimmers) == (3.0, "why", [1, 4])
+    assert "beat 3" in str(err) and "why" in str(err)
+
+
+@pytest.mark.parametrize("kind", ["verlet", "implicit"])
+def test_nan_is_reported_not_returned(kind):
+    sw = Swimmers(_scene(**{"integrator.kind": kind}), 2)
+    sw.advance(1)
+    sw.pos[0, 3, 0] = np.nan
+    with pytest.raises(SimulationDiverged, match=r"beat 1 .*(non-finite|Newton)") as err, \
+            warnings.catch_warnings():
+        warnings.simplefilter("ignore", SubdividedStepWarning)  # NaN fails Newton, then the substeps
+        sw.advance(1)
+    assert err.value.beat == 1 and err.value.swimmers == [0]
+    assert sw.status[0] == (NON_FINITE if kind == "verlet" else NEWTON_FAILED)
+    assert sw.status[1] == OK and np.isfinite(sw.pos[1]).all() and sw.t[1] == pytest.approx(2.0)  # the other ran on
+    assert sw.failure_reason(0) == status_reason(sw.status[0])
+
+
+def test_unstable_step_tears_bonds_and_is_reported():
+    """A verlet step forced past its stability bound (bypassing validation) blows up the springs."""
+    sw = Swimmers(_scene(**{"integrator.kind": "verlet"}))
+    bound_steps = 1.0 / verlet_dt_bound(sw.chain)
+    sw.steps_per_beat = 32 * math.ceil(0.4 * bound_steps / 32)
+    with pytest.raises(SimulationDiverged, match=r"beat 0 .*(bond strain|non-finite)"):
+        sw.advance(2)
+    assert not np.isfinite(sw.pos).all() or sw.max_strain[0] > STRAIN_LIMIT
+
+
+def test_torn_chain_is_reported_with_its_strain():
+    sw = Swimmers(load_scene("paper-symmetric", {**TORN, "integrator.kind": "verlet"}))
+    with pytest.raises(SimulationDiverged, match=r"beat 0 .*bond strain above the limit \(25% of b\)"):
+        sw.advance(1)
+    assert sw.status[0] == BOND_STRAIN and sw.max_strain[0] > 0.6
+    assert np.isfinite(sw.pos).all()                   # stopped where it failed, not NaN
+
+
+def test_failed_first_guess_is_subdivided_and_said_so():
+    """Newton's first guess 3 r_n - 3 r_{n-1} + r_{n-2} is built from vel_prev alone; NaN there makes
+    the first step's Newton iteration fail by construction, so exactly that step is retaken as 2
+    backward-Euler substeps (vel_prev is then rebuilt from the finite history). The same run without
+    the NaN takes no substeps."""
+    scene = _scene(**{"flagellum.beads": 20})
+    control = Swimmers(scene)
+    control.advance(1)
+    assert control.substeps[0] == 0
+    sw = Swimmers(scene)
+    sw.vel_prev[:] = np.nan
+    with pytest.warns(SubdividedStepWarning, match=r"2 backward-Euler substeps .*steps_per_beat"):
+        s = sw.advance(1)
+    assert sw.substeps[0] == 2 and sw.status[0] == OK
+    assert np.isfinite(s.theta).all() and np.isfinite(sw.pos).all() and np.isfinite(sw.vel_prev).all()
+    # the same physics: a backward-Euler first step instead of BDF2 shifts the beat by O(dt) ~ 2e-3 L
+    np.testing.assert_allclose(sw.pos, control.pos, rtol=0, atol=1e-2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SubdividedStepWarning)
+        sw.advance(1)                                   # and the next beat runs without substeps
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SubdividedStepWarning)
+        sw.vel_prev[:] = np.nan
+        sw.advance(1, warn_substeps=False)              # counted, not warned
+    assert sw.substeps[0] == 4
+
+
+# ------------------------------------------------------------------------------------- the CLI
+def test_cli_errors_exit_2(capsys):
+    assert main(["measure", "paper-symmetric", "--set", "flagellum.beads=2"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("viscogym measure: error:") and "flagellum.beads" in err[0]
+    assert main(["measure", "paper-symmetric", "--set", "integrator.steps_per_beat=10"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "stability bound" in err[0]
+    assert main(["scenes"]) == 0
+    assert "paper-symmetric" in capsys.readouterr().out
+
+
+@pytest.mark.filterwarnings("ignore::viscogym.simulation.errors.SubdividedStepWarning")   # implicit: 64 substeps
+@pytest.mark.parametrize("integrator, reason", [
+    ("verlet", "bond strain above the limit (25% of b)"),
+    ("implicit", "the implicit step's Newton iteration did not converge to an unstretched chain"),
+])
+def test_cli_measure_diverged_exits_2_with_one_line(capsys, integrator, reason):
+    """SimulationDiverged -> exit status 2 and one line on stderr naming the beat and the reason.
+    The torn chain fails both integrators: verlet samples the strain, implicit refuses every step
+    (and substep) whose answer strains a bond by more than 1 %."""
+    argv = ["measure", "paper-symmetric", "--set", f"integrator.kind=\"{integrator}\""]
+    for key, value in TORN.items():
+        argv += ["--set", f"{key}={value}"]
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith("viscogym measure: error: simulation diverged in beat 0 ")
+    assert reason in lines[0]
+    assert out == ""
+
+
+def _show_warnings_as_python_does(message, category, filename, lineno, file=None, line=None):
+    """warnings.showwarning of a plain Python process: formatwarning written to sys.stderr."""
+    sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+@pytest.mark.parametrize("integrator", [
+    "verlet",
+    "implicit",   # its failing step took 64 substeps first: the error line alone is printed
+])
+def test_cli_measure_diverged_prints_one_line_as_a_user_sees_it(capsys, integrator):
+    """As in a user's process: warnings displayed on stderr by Python's default filter and display,
+    not recorded by pytest."""
+    argv = ["measure", "paper-symmetric", "--set", f"integrator.kind=\"{integrator}\""]
+    for key, value in TORN.items():
+        argv += ["--set", f"{key}={value}"]
+    with warnings.catch_warnings():
+        warnings.resetwarnings()
+        warnings.simplefilter("default")
+        warnings.showwarning = _show_warnings_as_python_does
+        assert main(argv) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith("viscogym measure: error: simulation diverged in beat 0 ")
+
+
+def test_cli_divergence_message_names_swimmers_as_plain_ints(capsys):
+    argv = ["measure", "paper-symmetric"]
+    for key, value in TORN.items():
+        argv += ["--set", f"{key}={value}"]
+    assert main(argv) == 2
+    assert "(swimmers [0])" in capsys.readouterr().err
