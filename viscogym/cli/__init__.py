@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 
 from viscogym import __version__
 
@@ -51,6 +52,11 @@ def main(argv: list[str] | None = None) -> int:
     from viscogym.simulation import SceneError, SimulationDiverged
 
     args = build_parser().parse_args(argv)
+
+    def one_line(message, category, *rest, **kw):
+        print(f"viscogym {args.command}: warning: {' '.join(str(message).split())}", file=sys.stderr)
+
+    shown, warnings.showwarning = warnings.showwarning, one_line
     try:
         return command(args.command).run(args)
     except (SceneError, SimulationDiverged, UsageError) as err:
@@ -60,6 +66,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"viscogym {args.command}: interrupted", file=sys.stderr)
         return INTERRUPTED
+    finally:
+        warnings.showwarning = shown
 
 
 if __name__ == "__main__":

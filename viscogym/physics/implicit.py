@@ -217,11 +217,11 @@ def _advance_swimmer(chain, field, steps, state, rec, bi):
     vprev = state.vel_prev[bi]
     c0 = state.c0[bi]
     w = new_work(n)
-    tb = state.t[bi]
+    k0 = round(state.t[bi] / dt)   # steps since reset: times are whole steps, however a run is split
     step = 0
     for si in range(steps.n_samples):
         for _ in range(steps.steps_per_sample):
-            its, subs = bdf2_step(chain, kind, fp, p, v, vprev, tb + (step + 1) * dt, c0, dt, tol, w)
+            its, subs = bdf2_step(chain, kind, fp, p, v, vprev, (k0 + step + 1) * dt, c0, dt, tol, w)
             rec.substeps[bi] += subs
             if its < 0:
                 rec.status[bi] = NEWTON_FAILED
@@ -232,7 +232,7 @@ def _advance_swimmer(chain, field, steps, state, rec, bi):
             break
         if not take_sample(chain, p, state, rec, bi, si):
             break
-    state.t[bi] = tb + step * dt
+    state.t[bi] = (k0 + step) * dt
 
 
 @njit(cache=True, parallel=True)

@@ -31,8 +31,8 @@ def _advance_swimmer(chain, field, steps, state, rec, bi):
     rot = np.empty((max(n - 2, 1), 2))
     eta = np.empty(n)
     dec = np.empty((n, 2))
-    tb = state.t[bi]
-    conservative_forces(chain, p, tb, c0, rot, f)
+    k0 = round(state.t[bi] / dt)   # steps since reset: times are whole steps, however a run is split
+    conservative_forces(chain, p, k0 * dt, c0, rot, f)
     fill_viscosity(kind, fp, p, eta)
     friction_decays(chain, eta, 0.5 * dt, dec)
     exact_friction_step(p, v, dec)
@@ -47,7 +47,7 @@ def _advance_swimmer(chain, field, steps, state, rec, bi):
                 v[i, 1] += 0.5 * hm * f[i, 1]
                 p[i, 0] += dt * v[i, 0]
                 p[i, 1] += dt * v[i, 1]
-            conservative_forces(chain, p, tb + step * dt, c0, rot, f)
+            conservative_forces(chain, p, (k0 + step) * dt, c0, rot, f)
             for i in range(n):
                 v[i, 0] += 0.5 * hm * f[i, 0]
                 v[i, 1] += 0.5 * hm * f[i, 1]
@@ -58,7 +58,7 @@ def _advance_swimmer(chain, field, steps, state, rec, bi):
             exact_friction_step(p, v, dec)
         if not take_sample(chain, p, state, rec, bi, si):
             break
-    state.t[bi] = tb + step * dt
+    state.t[bi] = (k0 + step) * dt
 
 
 @njit(cache=True, parallel=True)

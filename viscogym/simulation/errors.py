@@ -26,5 +26,5 @@ class SimulationDiverged(RuntimeError):
     """The integration failed; ``beat`` and ``reason`` say when and why, ``swimmers`` which ones."""
 
     def __init__(self, beat: float, reason: str, swimmers):
-        self.beat, self.reason, self.swimmers = beat, reason, list(swimmers)
+        self.beat, self.reason, self.swimmers = beat, reason, [int(i) for i in swimmers]
         super().__init__(f"simulation diverged in beat {beat:.0f} (swimmers {self.swimmers}): {reason}")

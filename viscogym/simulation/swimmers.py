@@ -202,15 +202,15 @@ class Swimmers:
                 numba.set_num_threads(threads)
             if skip is not None:
                 self.status[skip] = OK
+        bad = np.flatnonzero(self.status != OK)
+        if bad.size and raise_on_divergence:     # the failure is the news, not its substeps
+            beat = float(np.max(self.t[bad]))
+            raise SimulationDiverged(math.floor(beat), self.failure_reason(bad[0]), bad)
         subs = int(self.substeps.sum()) - subs_before
         if subs and warn_substeps:
             warnings.warn(f"implicit integrator: {subs} backward-Euler substeps taken where a step of "
                           f"dt = {self.dt:.3g} tau did not converge; raise integrator.steps_per_beat "
                           f"for accuracy", SubdividedStepWarning, stacklevel=2)
-        bad = np.flatnonzero(self.status != OK)
-        if bad.size and raise_on_divergence:
-            beat = float(np.max(self.t[bad]))
-            raise SimulationDiverged(math.floor(beat), self.failure_reason(bad[0]), bad)
         times = t_start[0] + (np.arange(ns) + 1) / samples_per_beat
         return Samples(times, rec.theta, rec.com, samples_per_beat)
 
