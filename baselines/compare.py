@@ -45,6 +45,8 @@ from pathlib import Path
 
 import numpy as np
 
+from viscogym.utils import tables
+
 from . import policies as P
 from .evaluation import EVAL_SEED, Episodes, mean_ci, rollout
 
@@ -98,15 +100,14 @@ def summarise(ep: Episodes, v0: float, returns=None, climb=None, name=None) -> d
 
 # ------------------------------------------------------------------------------------------ tables
 def format_table(rows: list[dict]) -> str:
-    head = (f"{'policy':<20} {'return (95% CI)':>28} {'climb L/tau':>12} {'efficiency':>10} "
-            f"{'beats to 30deg':>15} {'reached':>8}")
-    lines = [head, "-" * len(head)]
-    for r in rows:
-        ci = f"{r['return_mean']:.3f} [{r['return_lo']:.3f}, {r['return_hi']:.3f}]"
-        t30 = "-" if math.isnan(r["beats_to_30deg_mean"]) else f"{r['beats_to_30deg_mean']:.1f}"
-        lines.append(f"{r['policy']:<20} {ci:>28} {r['climb_mean']:>12.4f} {r['efficiency']:>10.3f} "
-                     f"{t30:>15} {r['reached_30deg']:>4}/{r['episodes']:<3}")
-    return "\n".join(lines)
+    """The comparison as an aligned table (:func:`viscogym.utils.tables.format_table`)."""
+    cells = [{"policy": r["policy"], "return": f"{r['return_mean']:.3f} [{r['return_lo']:.3f}, {r['return_hi']:.3f}]",
+              "climb": r["climb_mean"], "efficiency": r["efficiency"],
+              "t30": None if math.isnan(r["beats_to_30deg_mean"]) else r["beats_to_30deg_mean"],
+              "reached": f"{r['reached_30deg']}/{r['episodes']}"} for r in rows]
+    return tables.format_table(cells, [("policy", "policy", None), ("return", "return (95% CI)", None),
+                                       ("climb", "climb L/tau", ".4f"), ("efficiency", "efficiency", ".3f"),
+                                       ("t30", "beats to 30deg", ".1f"), ("reached", "reached", None)])
 
 
 def verdicts(rows: list[dict]) -> list[str]:

@@ -28,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from viscogym.utils.angles import wrap
+
 GRADIENT_UP = math.pi / 2
 """Gradient direction of Viscotaxis-v0 (+y), radians from +x."""
 
@@ -35,11 +37,6 @@ ASSUMED_SPEED = 0.147
 """Speed the sensing heuristic assumes for dead reckoning, L per beat: the passive swimming speed
 at eta0 (``viscogym.measure`` of the viscotaxis scene in a uniform field: 0.14698). Its value only
 scales the estimated gradient, not its direction."""
-
-
-def wrap(angle):
-    """Angle(s) wrapped to [-pi, pi)."""
-    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def heading(obs: np.ndarray) -> np.ndarray:

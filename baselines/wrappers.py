@@ -31,11 +31,11 @@ on exactly the observations it was trained on.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvWrapper
+
+from viscogym.utils.angles import wrap
 
 RATE_BOUND = 10.0
 TURN_UNIT = 0.1
@@ -69,7 +69,7 @@ class SensedFeatures:
         rate = np.where(start, 0.0, self.scale * (eta - prev_eta))
         rate = np.clip(rate, -RATE_BOUND, RATE_BOUND)
         if self.egocentric:
-            turn = (theta - prev_theta + math.pi) % (2 * math.pi) - math.pi
+            turn = wrap(theta - prev_theta)
             turn = np.where(start, 0.0, turn / TURN_UNIT)
             out = np.stack([turn, rate, obs[:, 2].astype(np.float64)], axis=1)
         else:
