@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -148,8 +149,9 @@ from baselines import compare, train
 from baselines.policies import SB3Agent
 
 pkg = Path(baselines.__file__).resolve().parent
-assert Path.cwd().resolve() != pkg.parent.resolve()
-assert not any(Path(p or ".").resolve() == pkg.parent.resolve() for p in sys.path[1:]), sys.path
+repo = Path(sys.argv[1]).resolve()          # the source checkout must not be on the path
+assert Path.cwd().resolve() != repo
+assert not any(Path(p or ".").resolve() == repo for p in sys.path), sys.path
 out = {"hyperparams": str(train.config_path("ppo")), "sections": {}, "agents": {}}
 for env_id in compare.ENVS:
     out["sections"][env_id] = train.load_config(env_id)["n_envs"]
@@ -161,7 +163,8 @@ out["table"] = (compare.RESULTS_DIR / "comparison.csv").is_file()
 out["pkg"] = str(pkg)
 print(json.dumps(out))
 """
-    res = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=_env_without_pythonpath(),
+    repo = Path(__file__).resolve().parents[2]
+    res = subprocess.run([sys.executable, "-c", script, str(repo)], cwd=tmp_path, env=_env_without_pythonpath(),
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     out = json.loads(res.stdout.strip().splitlines()[-1])
