@@ -127,7 +127,6 @@ class EpisodeEngine:
         self.substeps = np.zeros(num, dtype=np.int64)  # backward-Euler substeps in the last beat
         self.physics_seconds = 0.0
         self.physics_calls = 0
-        self._all = np.arange(num)
         self._none = np.zeros(0, dtype=np.intp)
 
     # -- seeding ------------------------------------------------------------------------------

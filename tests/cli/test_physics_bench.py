@@ -1,0 +1,26 @@
+"""The physics benchmark's pieces (the full `viscogym bench` takes minutes; these parts run in seconds)."""
+import pytest
+
+from viscogym.bench import physics as bench
+
+
+def test_headline_picks_the_fastest_implicit_within_the_budget_against_converged_verlet():
+    rows = [
+        {"N": 30, "integrator": "implicit", "steps_per_beat": 64, "omega1_err": 0.020, "beats_per_s": 1600.0},
+        {"N": 30, "integrator": "implicit", "steps_per_beat": 96, "omega1_err": 0.009, "beats_per_s": 1300.0},
+        {"N": 30, "integrator": "implicit", "steps_per_beat": 128, "omega1_err": 0.005, "beats_per_s": 1000.0},
+        {"N": 30, "integrator": "verlet", "steps_per_beat": 141376, "omega1_err": 0.004, "beats_per_s": 10.0},
+        {"N": 30, "integrator": "verlet", "steps_per_beat": 282752, "omega1_err": 0.004, "beats_per_s": 5.0},
+    ]
+    (head,) = bench.headline(rows, ns=(30,))
+    # 64 steps misses the 1 % budget; 96 is the fastest within it; verlet at its stability minimum
+    assert (head["implicit_steps"], head["verlet_steps"]) == (96, 141376)
+    assert head["ratio"] == pytest.approx(130.0)
+
+
+def test_profile_reports_every_piece_and_a_consistent_beat():
+    prof = bench.profile(10)
+    assert set(prof["us_per_call"]) == {"forces", "assembly", "assembly+factor", "triangular solves"}
+    assert all(v > 0 for v in prof["us_per_call"].values())
+    assert 1.0 <= prof["newton_per_step"] <= 20.0          # at least one iteration, at most the cap
+    assert prof["beats_per_s"] == pytest.approx(1e6 / prof["us_per_beat_measured"])
