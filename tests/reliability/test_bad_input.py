@@ -110,7 +110,7 @@ def test_ctrl_c_stops_a_long_measure_within_seconds_with_status_130():
     import sys
     import time
 
-    proc = subprocess.Popen([sys.executable, "-m", "viscogym.cli", "measure", "viscotaxis", "--set",
+    proc = subprocess.Popen([sys.executable, "-m", "viscogym", "measure", "viscotaxis", "--set",
                              "run.beats=1000000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(8.0)                      # past the imports and the kernel load, well inside the run
     assert proc.poll() is None, proc.communicate()

@@ -174,15 +174,8 @@ class EpisodeEngine:
     # -- reset --------------------------------------------------------------------------------
     def _begin_reset(self, idx: np.ndarray, options: list[dict]) -> None:
         scene = self.scene
-        for j, i in enumerate(idx):
-            if "position" in options[j] or "direction" in options[j]:
-                direction = options[j].get("direction", self.direction[i])
-                field = scene.field.model_copy(update={"direction": float(direction)})
-                x, y = options[j].get("position", (scene.initial.x, scene.initial.y))
-                error = start_log_eta_error(field, float(x), float(y))
-                if error:
-                    raise ValueError(f"reset options: {error}")
         thetas = np.empty(len(idx))
+        dirs = np.empty(len(idx))
         xys = np.empty((len(idx), 2))
         for j, i in enumerate(idx):
             rng, opt = self.rngs[i], options[j]
@@ -193,12 +186,16 @@ class EpisodeEngine:
             else:
                 thetas[j] = scene.initial.theta
             if "direction" in opt:
-                self.direction[i] = float(opt["direction"])
+                dirs[j] = float(opt["direction"])
             elif scene.env.random_direction:
-                self.direction[i] = rng.uniform(-math.pi, math.pi)
+                dirs[j] = rng.uniform(-math.pi, math.pi)
             else:
-                self.direction[i] = scene.field.direction
+                dirs[j] = scene.field.direction
             xys[j] = opt["position"] if "position" in opt else (scene.initial.x, scene.initial.y)
+            error = start_log_eta_error(scene.field, float(xys[j, 0]), float(xys[j, 1]), float(dirs[j]))
+            if error:      # the start this reset would really use (its drawn direction included)
+                raise ValueError(f"reset options: {error}")
+        self.direction[idx] = dirs
         sw = self.swimmers
         sw.reset(thetas, xys, which=idx)
         sw.set_direction(idx, self.direction[idx])

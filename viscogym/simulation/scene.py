@@ -86,11 +86,13 @@ class Initial(_Section):
     y: float = Field(0.0, ge=-POSITION_LIMIT, le=POSITION_LIMIT, description="initial centre of mass y, L")
 
 
-def start_log_eta_error(field: "ViscosityField", x: float, y: float) -> str | None:
-    """Why (x, y) cannot be a start in ``field`` (|ln eta| above LOG_ETA_LIMIT), or None."""
+def start_log_eta_error(field: "ViscosityField", x: float, y: float, direction: float | None = None) -> str | None:
+    """Why (x, y) cannot be a start in ``field`` (|ln eta| above LOG_ETA_LIMIT), or None;
+    ``direction`` (rad) replaces the field's own gradient direction."""
     if field.kind != "exponential":   # uniform and comoving: eta0 at the centre; linear: floor .. 1 + 1e8
         return None
-    log_eta = field.alpha * (x * math.cos(field.direction) + y * math.sin(field.direction))
+    d = field.direction if direction is None else direction
+    log_eta = field.alpha * (x * math.cos(d) + y * math.sin(d))
     if abs(log_eta) <= LOG_ETA_LIMIT:
         return None
     return (f"start (x, y) = ({x:g}, {y:g}): ln(eta/eta0) = {log_eta:.4g} there, outside the supported "
