@@ -191,17 +191,3 @@ def test_step_that_cannot_converge_fails_and_leaves_the_state(running_swimmer):
     np.testing.assert_array_equal(p2, lifted)
     np.testing.assert_array_equal(v2, v)
     np.testing.assert_array_equal(vprev2, vprev)
-
-
-@pytest.mark.xfail(strict=False, reason="a zero friction (exponential field, eta = exp(-1000) = 0) leaves the "
-                   "Newton matrix Hess U singular (rigid modes): the step is accepted with a rigid jump set by "
-                   "round-off pivots (0.1 L here, 1.8e5 L from rest at N = 12); in a run the chain is thrown "
-                   "further each step until a division by a zero length in the kernel surfaces as SystemError, "
-                   "not SimulationDiverged. Not strict: the jump's size is round-off, a pivot could be exactly 0")
-def test_zero_friction_step_is_refused(running_swimmer):
-    """The overdamped step has no solution for the rigid modes without friction: it must fail."""
-    chain, field, p, v, vprev, t, dt = running_swimmer
-    fp = field_params(1, 100.0, math.pi / 2, 0.05)[0]
-    lowered = p - np.array([0.0, 10.0])
-    its, _, p2, _, _ = _step(chain, field, lowered, v, vprev, t + dt, dt, kind=EXPONENTIAL, fp=fp)
-    assert its == -1

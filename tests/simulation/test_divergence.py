@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from viscogym.cli import main
-from viscogym.physics.sampling import BOND_STRAIN, NEWTON_FAILED, NON_FINITE, OK, STRAIN_LIMIT
+from viscogym.physics.sampling import BOND_STRAIN, NEWTON_FAILED, NON_FINITE, OK, STRAIN_LIMIT, VISCOSITY_RANGE
 from viscogym.simulation.errors import STATUS_REASONS, status_reason
 from viscogym.simulation.model import verlet_dt_bound
 from viscogym.simulation.scene import load_scene
@@ -33,11 +33,12 @@ def _scene(**over):
 
 
 def test_status_reasons():
-    assert (OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED) == (0, 1, 2, 3) and STRAIN_LIMIT == 0.25
+    assert (OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED, VISCOSITY_RANGE) == (0, 1, 2, 3, 4) and STRAIN_LIMIT == 0.25
     assert "non-finite" in status_reason(NON_FINITE)
     assert "bond strain" in status_reason(BOND_STRAIN) and "25%" in status_reason(BOND_STRAIN)
     assert "Newton" in status_reason(NEWTON_FAILED) and "steps_per_beat" in status_reason(NEWTON_FAILED)
-    assert set(STATUS_REASONS) == {OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED}
+    assert "ln(eta/eta0)" in status_reason(VISCOSITY_RANGE) and "field.alpha" in status_reason(VISCOSITY_RANGE)
+    assert set(STATUS_REASONS) == {OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED, VISCOSITY_RANGE}
     assert status_reason(7) == "status 7"
     err = SimulationDiverged(3.0, "why", [1, 4])
     assert (err.beat, err.reason, err.swimmers) == (3.0, "why", [1, 4])
@@ -168,3 +169,54 @@ def test_cli_divergence_message_names_swimmers_as_plain_ints(capsys):
         argv += ["--set", f"{key}={value}"]
     assert main(argv) == 2
     assert "(swimmers [0])" in capsys.readouterr().err
+
+
+# -- the viscosity range (exponential field) -------------------------------------------------------
+def test_viscosity_range_predicate_matches_ln_eta_at_every_bead():
+    """viscosity_in_range is |alpha (r . e)| <= LOG_ETA_RUN_LIMIT at every bead, e the gradient's unit
+    vector: checked against that formula in numpy for chains straddling both edges of the range."""
+    from viscogym.physics.params import EXPONENTIAL, Field, field_params
+    from viscogym.physics.sampling import LOG_ETA_RUN_LIMIT, viscosity_in_range
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        alpha, d = rng.uniform(0.5, 50.0), rng.uniform(-math.pi, math.pi)
+        field = Field(EXPONENTIAL, field_params(1, alpha, d, 0.05))
+        centre = rng.choice([-1.0, 1.0]) * LOG_ETA_RUN_LIMIT / alpha * rng.uniform(0.9, 1.1)
+        pos = centre * np.array([math.cos(d), math.sin(d)]) + rng.normal(0.0, 0.3, (8, 2))
+        ln_eta = alpha * (pos @ np.array([math.cos(d), math.sin(d)]))
+        assert viscosity_in_range(field, 0, pos) == bool(np.all(np.abs(ln_eta) <= LOG_ETA_RUN_LIMIT))
+
+
+@pytest.mark.parametrize("integrator", ["implicit", "verlet"])
+def test_underflowed_viscosity_is_refused_before_any_step(integrator):
+    """eta = exp(-700) (about 1e-304, friction gone): the run stops as VISCOSITY_RANGE in beat 0 and
+    the chain is left exactly where it was (no step is taken), not thrown or divided by zero."""
+    sw = Swimmers(_scene(**{"integrator.kind": integrator, "field.kind": "exponential", "field.alpha": 1.0}))
+    d = sw.scene.field.direction
+    sw.pos[0] -= 700.0 * np.array([math.cos(d), math.sin(d)])
+    before = sw.pos.copy()
+    with pytest.raises(SimulationDiverged) as err:
+        sw.advance(1)
+    assert err.value.beat == 0 and "ln(eta/eta0)" in err.value.reason
+    assert sw.status[0] == VISCOSITY_RANGE
+    np.testing.assert_array_equal(sw.pos, before)
+
+
+def test_swimming_out_of_the_range_stops_at_the_crossing():
+    """A swimmer started just inside the range, heading down the gradient, stops once a bead's
+    |ln eta| (alpha r . e, evaluated here in numpy) exceeds the limit, with finite positions."""
+    from viscogym.physics.sampling import LOG_ETA_RUN_LIMIT
+
+    alpha = 2.0
+    sc = _scene(**{"field.kind": "exponential", "field.alpha": alpha, "run.beats": 40})
+    d = sc.field.direction
+    e = np.array([math.cos(d), math.sin(d)])
+    start = -(LOG_ETA_RUN_LIMIT - 1.2) / alpha          # ln eta = -18.8 at the centre
+    sw = Swimmers(sc)
+    sw.reset(np.array([d + math.pi]), (start * e)[None, :])   # polarity down the gradient
+    with pytest.raises(SimulationDiverged) as err:
+        sw.advance(40)
+    assert "ln(eta/eta0)" in err.value.reason and sw.status[0] == VISCOSITY_RANGE
+    assert np.isfinite(sw.pos).all()
+    assert np.abs(alpha * (sw.pos[0] @ e)).max() > LOG_ETA_RUN_LIMIT

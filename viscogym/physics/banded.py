@@ -8,12 +8,13 @@ fixed trip count HALF_BAND (the compiler unrolls it). In the interleaved layout 
 import math
 
 import numpy as np
-from numba import njit
+
+from viscogym.physics.jit import kernel
 
 HALF_BAND = 5
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def add_block(band, a, bb, m11, m12, m21, m22):
     """band[2a:2a+2, 2bb:2bb+2] += [[m11, m12], [m21, m22]] in (row, col - row + HALF_BAND) storage."""
     ra = 2 * a
@@ -24,14 +25,14 @@ def add_block(band, a, bb, m11, m12, m21, m22):
     band[ra + 1, cb - ra + HALF_BAND] += m22
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def add_sym(band, a, bb, m11, m12, m21, m22):
     """Add block (a, bb) and its transpose at (bb, a)."""
     add_block(band, a, bb, m11, m12, m21, m22)
     add_block(band, bb, a, m11, m21, m12, m22)
 
 
-@njit(cache=True)
+@kernel
 def band_storage(n):
     """Band matrix and right-hand side for n beads, padded with HALF_BAND identity rows so that
     every elimination loop has the fixed trip count HALF_BAND (the compiler unrolls it)."""
@@ -41,7 +42,7 @@ def band_storage(n):
     return band, rhs
 
 
-@njit(cache=True)
+@kernel
 def band_factor(band, m):
     """LU-factor the leading m x m block of a SYMMETRIC band matrix in place, no pivoting.
 
@@ -64,7 +65,7 @@ def band_factor(band, m):
     return True
 
 
-@njit(cache=True)
+@kernel
 def band_lu_solve(band, rhs, m):
     """Solve with the factors of band_factor, rhs overwritten by the solution."""
     p = HALF_BAND

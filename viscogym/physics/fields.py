@@ -10,15 +10,15 @@ bench``). Specialising the kernels on ``kind`` with ``numba.literally`` was trie
 slower.
 """
 import numpy as np
-from numba import njit
 
+from viscogym.physics.jit import kernel
 from viscogym.physics.params import COMOVING, EXPONENTIAL, UNIFORM
 
 CLIP_ETA = 1e-6
 """Lowest eta / eta0 drawn by :func:`log_viscosity_grid` (a comoving field is negative far away)."""
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def bead_viscosity(kind, fp, x, y, xcm, ycm):
     """eta / eta0 at (x, y) of a swimmer centred at (xcm, ycm)."""
     if kind == UNIFORM:
@@ -31,7 +31,7 @@ def bead_viscosity(kind, fp, x, y, xcm, ycm):
     return max(fp.floor, 1.0 + fp.alpha * s)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def centre_of_mass(pos):
     n = pos.shape[0]
     xc = 0.0
@@ -42,7 +42,7 @@ def centre_of_mass(pos):
     return xc / n, yc / n
 
 
-@njit(cache=True)
+@kernel
 def fill_viscosity(kind, fp, pos, eta):
     """eta[i] = eta(r_i) / eta0 for one flagellum pos (N, 2)."""
     xc, yc = centre_of_mass(pos)
@@ -50,7 +50,7 @@ def fill_viscosity(kind, fp, pos, eta):
         eta[i] = bead_viscosity(kind, fp, pos[i, 0], pos[i, 1], xc, yc)
 
 
-@njit(cache=True)
+@kernel
 def log_viscosity_at(kind, fp, x, y):
     """ln(eta / eta0) at an absolute point; 0 for the comoving field (the swimmer's own centre).
     The exponential field's logarithm is taken exactly (no overflow)."""
@@ -61,14 +61,14 @@ def log_viscosity_at(kind, fp, x, y):
     return np.log(bead_viscosity(kind, fp, x, y, x, y))
 
 
-@njit(cache=True)
+@kernel
 def log_viscosity_points(field, idx, xy, out):
     """out[j] = ln(eta / eta0) at xy[j] in the field of swimmer idx[j]."""
     for j in range(xy.shape[0]):
         out[j] = log_viscosity_at(field.kind, field.params[idx[j]], xy[j, 0], xy[j, 1])
 
 
-@njit(cache=True)
+@kernel
 def log_viscosity_grid(field, i, xs, ys, xcm, ycm, out):
     """out[j, m] = ln(eta / eta0) at (xs[m], ys[j]) in the field of swimmer i, centred at (xcm, ycm)
     (a comoving field is evaluated relative to that centre; eta below CLIP_ETA is clipped)."""

@@ -6,10 +6,10 @@ Units: positions in L, energies in xi_perp L^2 / tau. Each function works on one
 """
 import math
 
-from numba import njit
+from viscogym.physics.jit import kernel
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def bond_energy_forces(chain, pos, f):
     """U_bond = k/2 sum_i (|r_{i+1} - r_i| - b)^2."""
     k = chain.k
@@ -29,7 +29,7 @@ def bond_energy_forces(chain, pos, f):
     return u
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _cos_sin_small(x):
     """cos and sin to double precision; a Taylor series for |x| < 0.4, libm otherwise."""
     if abs(x) >= 0.4:
@@ -42,7 +42,7 @@ def _cos_sin_small(x):
     return c, s
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def bend_rotations(chain, t, c0, rot):
     """rot[j] = (cos, sin) of b C(s_{j+1}, t), C = c0 + Ac sin(q s - omega t), s_j = j b.
 
@@ -63,7 +63,7 @@ def bend_rotations(chain, t, c0, rot):
         sp, cp = sp * cd + cp * sd, cp * cd - sp * sd
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def bend_energy_forces(chain, pos, rot, f):
     """U_bend = kappa/(2 b^3) sum_j |R_{j+1} - Rot_j R_j|^2, R_j = r_{j+1} - r_j, Rot_j = rot[j].
 
@@ -92,7 +92,7 @@ def bend_energy_forces(chain, pos, rot, f):
     return u
 
 
-@njit(cache=True)
+@kernel
 def conservative_forces(chain, pos, t, c0, rot, f):
     """Zero ``f``, add bond and bending forces at time t (mean curvature c0); return U_bond + U_bend.
     ``rot`` (N - 2, 2) receives the bond rotations of :func:`bend_rotations`."""

@@ -11,10 +11,10 @@ f_i = -eta_i (xi_perp n n^T + xi_par t t^T) v_i, with the unit tangent t_i along
 """
 import math
 
-from numba import njit
+from viscogym.physics.jit import kernel
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def unit_tangent(pos, i):
     """Unit vector along r_{i+1} - r_{i-1} (r_1 - r_0 and r_{N-1} - r_{N-2} at the ends)."""
     n = pos.shape[0]
@@ -26,7 +26,7 @@ def unit_tangent(pos, i):
     return tx * inv, ty * inv
 
 
-@njit(cache=True)
+@kernel
 def drag_forces(chain, pos, vel, eta, f):
     """f = RFT drag of every bead, f (N, 2) overwritten; eta (N,) in eta0."""
     for i in range(pos.shape[0]):
@@ -37,7 +37,7 @@ def drag_forces(chain, pos, vel, eta, f):
         f[i, 1] = -eta[i] * (chain.xi_par * vt * ty + chain.xi_perp * vn * tx)
 
 
-@njit(cache=True)
+@kernel
 def friction_blocks(chain, pos, eta, xi):
     """xi[i] = (xx, xy, yy) of eta_i (xi_perp I + (xi_par - xi_perp) t t^T): f_i = -xi_i v_i."""
     xi_perp = chain.xi_perp
@@ -49,7 +49,7 @@ def friction_blocks(chain, pos, eta, xi):
         xi[i, 2] = eta[i] * (xi_perp + d * ty * ty)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _decay(a):
     """exp(-a) for a >= 0; a short series where a is small (the usual case)."""
     if a < 0.02:
@@ -57,7 +57,7 @@ def _decay(a):
     return math.exp(-a)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def friction_decays(chain, eta, h, dec):
     """dec[i] = (exp(-eta_i xi_par h / m), exp(-eta_i xi_perp h / m)) for a friction step of h (tau)."""
     h_over_m = h / chain.mass
@@ -66,7 +66,7 @@ def friction_decays(chain, eta, h, dec):
         dec[i, 1] = _decay(eta[i] * chain.xi_perp * h_over_m)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def exact_friction_step(pos, vel, dec):
     """v <- d_n v + (d_t - d_n) (v.t) t with the decays ``dec`` of :func:`friction_decays`:
     the tangential and normal velocity components decay exactly. (v.t) t = (v.T) T / |T|^2 for

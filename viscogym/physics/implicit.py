@@ -17,13 +17,21 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
-from viscogym.physics.banded import HALF_BAND, add_block, add_sym, band_factor, band_lu_solve, band_storage
+from viscogym.physics.banded import (
+    HALF_BAND,
+    add_block,
+    add_sym,
+    band_factor,
+    band_lu_solve,
+    band_storage,
+)
 from viscogym.physics.fields import fill_viscosity
 from viscogym.physics.forces import conservative_forces
 from viscogym.physics.friction import friction_blocks
-from viscogym.physics.sampling import NEWTON_FAILED, OK, take_sample
+from viscogym.physics.jit import kernel
+from viscogym.physics.sampling import NEWTON_FAILED, OK, may_advance, take_sample
 
 NEWTON_MAX_ITER = 20
 NEWTON_TOL = 1e-5          # Newton stops when no bead moves more than this (in b)
@@ -45,14 +53,14 @@ class Work(NamedTuple):
     xi: np.ndarray     # (N, 3) friction tensors (xx, xy, yy)
 
 
-@njit(cache=True)
+@kernel
 def new_work(n):
     band, rhs = band_storage(n)
     return Work(np.empty((n, 2)), np.empty((n, 2)), band, rhs, np.empty((n, 2)), np.empty((max(n - 2, 1), 2)),
                 np.empty(n), np.empty((n, 3)))
 
 
-@njit(cache=True)
+@kernel
 def assemble_jacobian(chain, pos, rot, xi, c, band):
     """band = c Xi + Hess(U_bond + U_bend); xi (N, 3) holds each bead's friction (xx, xy, yy),
     rot the bond rotations of the bending energy at this time."""
@@ -93,7 +101,7 @@ def assemble_jacobian(chain, pos, rot, xi, c, band):
         add_sym(band, j + 1, j + 2, -kb3 * (1.0 + cs), -kb3 * sn, kb3 * sn, -kb3 * (1.0 + cs))
 
 
-@njit(cache=True)
+@kernel
 def newton_solve(chain, w, c, t_new, c0, tol):
     """Solve c Xi (r - w.hist) = F(r, t_new) for r = w.pos (in place, from the guess in w.pos);
     the friction w.xi is held fixed.
@@ -132,7 +140,7 @@ def newton_solve(chain, w, c, t_new, c0, tol):
     return -1
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _accept(its, r, b):
     """Newton's answer is accepted only if it converged and no bond is strained beyond
     ACCEPT_STRAIN: a large step can converge to a spurious, stretched root (the geometric
@@ -147,7 +155,7 @@ def _accept(its, r, b):
     return True
 
 
-@njit(cache=True)
+@kernel
 def bdf2_step(chain, kind, fp, p, v, vprev, t_new, c0, dt, tol, w):
     """One BDF2 step of one swimmer (p = r_n, v = (r_n - r_{n-1})/dt, field ``kind`` with
     parameters ``fp``) to t_new, in place; ``w`` is its :class:`Work` scratch.
@@ -203,7 +211,7 @@ def bdf2_step(chain, kind, fp, p, v, vprev, t_new, c0, dt, tol, w):
     return its, subs
 
 
-@njit(cache=True)
+@kernel
 def _advance_swimmer(chain, field, steps, state, rec, bi):
     """Swimmer bi's share of :func:`implicit_advance` (serial: keeps parallel lowering out of the
     hot loop)."""
@@ -230,17 +238,26 @@ def _advance_swimmer(chain, field, steps, state, rec, bi):
             rec.newton_iters[bi] += its
         if rec.status[bi] != OK:
             break
-        if not take_sample(chain, p, state, rec, bi, si):
+        if not take_sample(chain, field, p, state, rec, bi, si):
             break
     state.t[bi] = (k0 + step) * dt
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def implicit_advance(chain, field, steps, state, rec):
     """Advance every swimmer whose ``rec.status`` is OK by steps.n_samples * steps.steps_per_sample
     BDF2 steps of steps.dt, in place, recording a sample after every steps_per_sample steps.
     ``rec.newton_iters`` accumulates the Newton iterations, ``rec.substeps`` the backward-Euler
     substeps of failed steps. Parallel over the batch, each swimmer integrated serially."""
     for bi in prange(state.pos.shape[0]):
-        if rec.status[bi] == OK:
+        if may_advance(field, state, rec, bi):
+            _advance_swimmer(chain, field, steps, state, rec, bi)
+
+
+@kernel
+def implicit_advance_serial(chain, field, steps, state, rec):
+    """:func:`implicit_advance` one swimmer after another in this thread: no threading layer is started
+    (the kernel for one swimmer, and for processes forked after the parent started OpenMP)."""
+    for bi in range(state.pos.shape[0]):
+        if may_advance(field, state, rec, bi):
             _advance_swimmer(chain, field, steps, state, rec, bi)

@@ -5,15 +5,15 @@ can time it from Python: the conservative forces, the Jacobian assembly, assembl
 factorisation, and the triangular solves. They compute nothing the simulation uses.
 """
 import numpy as np
-from numba import njit
 
 from viscogym.physics.banded import band_factor, band_lu_solve, band_storage
 from viscogym.physics.forces import bend_rotations, conservative_forces
 from viscogym.physics.friction import friction_blocks
 from viscogym.physics.implicit import assemble_jacobian
+from viscogym.physics.jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def newton_inputs(chain, pos, t, c0):
     """The bond rotations and the friction blocks (eta = eta0) of one configuration at time t."""
     n = chain.n
@@ -24,7 +24,7 @@ def newton_inputs(chain, pos, t, c0):
     return rot, xi
 
 
-@njit(cache=True)
+@kernel
 def repeat_forces(chain, pos, rot, xi, c, reps):
     f = np.empty((chain.n, 2))
     acc = 0.0
@@ -33,7 +33,7 @@ def repeat_forces(chain, pos, rot, xi, c, reps):
     return acc
 
 
-@njit(cache=True)
+@kernel
 def repeat_assembly(chain, pos, rot, xi, c, reps):
     band, rhs = band_storage(chain.n)
     for _ in range(reps):
@@ -41,7 +41,7 @@ def repeat_assembly(chain, pos, rot, xi, c, reps):
     return band[0, 0]
 
 
-@njit(cache=True)
+@kernel
 def repeat_factor(chain, pos, rot, xi, c, reps):
     band, rhs = band_storage(chain.n)
     ok = True
@@ -51,7 +51,7 @@ def repeat_factor(chain, pos, rot, xi, c, reps):
     return ok
 
 
-@njit(cache=True)
+@kernel
 def repeat_solve(chain, pos, rot, xi, c, reps):
     n = chain.n
     band, rhs = band_storage(n)

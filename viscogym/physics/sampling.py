@@ -2,22 +2,27 @@
 
 Status codes (``Record.status``): OK while running, NON_FINITE (a NaN or inf position),
 BOND_STRAIN (a bond strained beyond STRAIN_LIMIT: the chain tore), NEWTON_FAILED (the implicit
-step failed even in substeps). The reasons users read are in :mod:`viscogym.simulation.errors`.
+step failed even in substeps), VISCOSITY_RANGE (a bead where |ln eta / eta0| > LOG_ETA_RUN_LIMIT,
+which only the exponential field reaches: beyond it the overdamped step loses its accuracy, and far
+beyond it eta underflows to 0). The reasons users read are in :mod:`viscogym.simulation.errors`.
 """
 import math
 
-from numba import njit
-
 from viscogym.physics.fields import centre_of_mass, log_viscosity_at
+from viscogym.physics.jit import kernel
+from viscogym.physics.params import EXPONENTIAL
 
-OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED = 0, 1, 2, 3
+OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED, VISCOSITY_RANGE = 0, 1, 2, 3, 4
 SKIPPED = -1
 """Status of a swimmer masked out of one kernel call (the kernels step only status OK)."""
 STRAIN_LIMIT = 0.25
 """|l - b| / b beyond which the chain is considered torn."""
+LOG_ETA_RUN_LIMIT = 20.0
+"""|ln eta / eta0| at any bead beyond which a run stops (measured: at N = 20 the implicit step's
+speed is within 0.3 % of an 8x finer step at ln eta = -15, and wrong by order one at -20)."""
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def polarity_angle(pos, theta_prev):
     """Angle of P = r_0 - r_{N-1} from +x, unwrapped to the branch nearest theta_prev (radians)."""
     n = pos.shape[0]
@@ -25,7 +30,7 @@ def polarity_angle(pos, theta_prev):
     return a + 2.0 * math.pi * round((theta_prev - a) / (2.0 * math.pi))
 
 
-@njit(cache=True)
+@kernel
 def chain_status(pos, b):
     """(OK, NON_FINITE or BOND_STRAIN, largest |l - b| / b) for one flagellum."""
     worst = 0.0
@@ -39,12 +44,38 @@ def chain_status(pos, b):
     return (BOND_STRAIN if worst > STRAIN_LIMIT else OK), worst
 
 
-@njit(cache=True)
-def take_sample(chain, pos, state, rec, bi, si):
+@kernel
+def viscosity_in_range(field, bi, pos):
+    """Whether |ln eta / eta0| <= LOG_ETA_RUN_LIMIT at every bead of swimmer bi (only the
+    exponential field can leave that range: the linear one is floored, the comoving one bounded)."""
+    if field.kind != EXPONENTIAL:
+        return True
+    fp = field.params[bi]
+    for i in range(pos.shape[0]):
+        if not abs(fp.alpha * (pos[i, 0] * fp.dx + pos[i, 1] * fp.dy)) <= LOG_ETA_RUN_LIMIT:
+            return False
+    return True
+
+
+@kernel
+def may_advance(field, state, rec, bi):
+    """Whether swimmer bi is running and starts inside the viscosity range (else its status says why)."""
+    if rec.status[bi] != OK:
+        return False
+    if not viscosity_in_range(field, bi, state.pos[bi]):
+        rec.status[bi] = VISCOSITY_RANGE
+        return False
+    return True
+
+
+@kernel
+def take_sample(chain, field, pos, state, rec, bi, si):
     """Record sample si of swimmer bi (angle, centre of mass, running maximum strain) and keep its
     unwrapped angle in ``state.theta``; False (and ``rec.status`` set) if the swimmer failed."""
     st, worst = chain_status(pos, chain.b)
     rec.max_strain[bi] = max(rec.max_strain[bi], worst)
+    if st == OK and not viscosity_in_range(field, bi, pos):
+        st = VISCOSITY_RANGE
     if st != OK:
         rec.status[bi] = st
         return False
@@ -57,7 +88,7 @@ def take_sample(chain, pos, state, rec, bi, si):
     return True
 
 
-@njit(cache=True)
+@kernel
 def beat_summary(field, theta_s, com_s, status, idx, out):
     """The beat just sampled, per swimmer i = idx[j]: out[j] = (mean theta over the beat's samples,
     cos and sin of it, x and y of the last centre of mass, ln eta / eta0 there, ok), ok = 1 when

@@ -1,7 +1,8 @@
 """How a simulation reports failure: the exception, the warning, and the reason of each status."""
 from __future__ import annotations
 
-from viscogym.physics.sampling import BOND_STRAIN, NEWTON_FAILED, NON_FINITE, OK, STRAIN_LIMIT
+from viscogym.physics.sampling import (BOND_STRAIN, LOG_ETA_RUN_LIMIT, NEWTON_FAILED, NON_FINITE, OK, STRAIN_LIMIT,
+                                       VISCOSITY_RANGE)
 
 STATUS_REASONS = {
     OK: "running",
@@ -9,6 +10,8 @@ STATUS_REASONS = {
     BOND_STRAIN: f"bond strain above the limit ({STRAIN_LIMIT:.0%} of b)",
     NEWTON_FAILED: "the implicit step's Newton iteration did not converge to an unstretched chain, "
                    "even in 64 substeps (raise integrator.steps_per_beat)",
+    VISCOSITY_RANGE: f"the swimmer reached |ln(eta/eta0)| > {LOG_ETA_RUN_LIMIT:g} (exponential field), beyond "
+                     "the range the integrators are accurate in (a smaller field.alpha, or a shorter run)",
 }
 """Sampling status code -> the reason users read."""
 

@@ -16,13 +16,14 @@ import numba
 import numpy as np
 
 from viscogym.physics.fields import log_viscosity_grid, log_viscosity_points
-from viscogym.physics.implicit import implicit_advance
+from viscogym.physics.implicit import implicit_advance, implicit_advance_serial
 from viscogym.physics.params import Record, State, Steps
 from viscogym.physics.sampling import OK, SKIPPED, SUMMARY_COLUMNS, beat_summary
-from viscogym.physics.verlet import verlet_advance
+from viscogym.physics.verlet import verlet_advance, verlet_advance_serial
 from viscogym.simulation.errors import SimulationDiverged, SubdividedStepWarning, status_reason
 from viscogym.simulation.model import chain_from_scene, field_from_scene, verlet_dt_bound
 from viscogym.simulation.scene import Scene, SceneError
+from viscogym.simulation.threads import parallel_allowed
 
 IMPLICIT_DEFAULT_STEPS = 128
 """Steps per beat of the implicit integrator by default: Omega1 within 1 % of converged at
@@ -65,7 +66,8 @@ class Swimmers:
         self.chain = chain_from_scene(scene)
         self.field = field_from_scene(scene, self.batch)
         self.integrator = scene.integrator.kind
-        self._kernel = verlet_advance if self.integrator == "verlet" else implicit_advance
+        self._kernels = ((verlet_advance_serial, verlet_advance) if self.integrator == "verlet"
+                         else (implicit_advance_serial, implicit_advance))   # (serial, parallel)
         spb = scene.run.samples_per_beat
         # every recorded sample falls on a step: steps per beat are a multiple of the samples
         self.steps_per_beat = spb * math.ceil(self._choose_steps_per_beat(scene.integrator.steps_per_beat) / spb)
@@ -154,7 +156,8 @@ class Swimmers:
         rec = Record(np.full((self.batch, n_samples), np.nan), np.full((self.batch, n_samples, 2), np.nan),
                      self.max_strain, self.status, self.newton_iters, self.substeps)
         state = State(self.pos, self.vel, self.vel_prev, self.t, self.c0, self.theta)
-        self._kernel(self.chain, self.field, Steps(self.dt, n_samples, steps_per_sample), state, rec)
+        kernel = self._kernels[self.batch > 1 and parallel_allowed()]
+        kernel(self.chain, self.field, Steps(self.dt, n_samples, steps_per_sample), state, rec)
         return rec
 
     def warm_up(self) -> float:
