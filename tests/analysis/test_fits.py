@@ -71,3 +71,37 @@ def test_rotational_friction_of_a_bent_chain():
     f = -np.einsum("nij,nj->ni", rft_tensors(pos, eta, chain.b, chain.b / FRICTION_RATIO), vel)
     torque = np.sum(rel[:, 0] * f[:, 1] - rel[:, 1] * f[:, 0])
     assert fits.rotational_friction(chain, pos, eta, 0.8) == pytest.approx(-torque / 0.8, rel=1e-12)
+
+
+# -- Omega1 from a run in which the swimmer turns --------------------------------------------------
+def _gudermannian_series(rate: float, beats: int) -> np.ndarray:
+    """Beat averages of theta(t) = 2 atan(tanh(rate t / 2)), the exact solution of
+    d theta / dt = rate cos(theta), theta(0) = 0 (a passive swimmer turning towards the gradient)."""
+    t = np.linspace(0.0, beats, beats * 64, endpoint=False) + 0.5 / 64
+    return (2.0 * np.arctan(np.tanh(rate * t / 2.0))).reshape(beats, 64).mean(axis=1)[None, :]
+
+
+def test_omega1_of_a_nearly_constant_rate_is_recovered_without_warning():
+    import warnings
+
+    from viscogym.analysis.measure import summarise_beats
+    from viscogym.simulation.scene import load_scene
+
+    scene = load_scene("paper-symmetric", {"run.beats": 12, "run.transient": 2})
+    rate = 0.022 * scene.field.alpha                     # Omega1 alpha, 1 / tau
+    theta = _gudermannian_series(rate, 12)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        row = summarise_beats(scene, theta, np.zeros((1, 12, 2)), None, 0.0)[0]
+    assert row["omega1_tau"] == pytest.approx(0.022, rel=2e-3)
+
+
+def test_omega1_after_the_swimmer_has_aligned_warns():
+    from viscogym.analysis.measure import FitWarning, summarise_beats
+    from viscogym.simulation.scene import load_scene
+
+    scene = load_scene("paper-symmetric", {"run.beats": 1000, "run.transient": 2})
+    theta = _gudermannian_series(0.022 * scene.field.alpha, 1000)    # cos(theta) falls to ~1e-4
+    with pytest.warns(FitWarning, match="run.beats"):
+        row = summarise_beats(scene, theta, np.zeros((1, 1000, 2)), None, 0.0)[0]
+    assert abs(row["omega1_tau"] - 0.022) > 0.005          # what the warning is about: far off

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 
 import numpy as np
 
@@ -18,6 +19,15 @@ from viscogym.simulation.swimmers import Samples, Swimmers
 
 KEYS = ("omega_tau", "omega1_tau", "speed", "amplitude", "beats", "wall_s")
 """The keys of a measurement, in the order ``viscogym measure`` prints them."""
+
+ALIGNMENT_TOLERANCE = 0.05
+"""Largest relative change of the gradient cosine over the fit window for which Omega1 is reported
+without a warning (Omega1 assumes a constant rate Omega1 alpha cos over the window)."""
+
+
+class FitWarning(UserWarning):
+    """A fitted quantity is not meaningful for this run (it says why and what to change)."""
+
 
 AMPLITUDE_SAMPLES = 64
 """Snapshots over the extra beat that :func:`measure_angles` records for the beat amplitude
@@ -158,6 +168,8 @@ def summarise_beats(scene: Scene, theta_beats: np.ndarray, ends: np.ndarray, sha
     else:
         denom = fld.alpha * gradient_cosine(theta_mid, fld.direction)
     amplitude = analysis.beat_amplitude(shapes) if shapes is not None else np.full(batch, np.nan)
+    if nbeats - transient >= 2 and np.any(denom != 0.0):
+        _warn_if_turned(theta_beats[:, transient], theta_beats[:, -1], fld.direction)
 
     out = []
     for i in range(batch):
@@ -176,6 +188,22 @@ def summarise_beats(scene: Scene, theta_beats: np.ndarray, ends: np.ndarray, sha
             row["theta_mid"] = float(theta_mid[i])
         out.append(row)
     return out
+
+
+def _warn_if_turned(theta_first, theta_last, direction: float) -> None:
+    """FitWarning for the swimmers whose gradient cosine changed by more than ALIGNMENT_TOLERANCE
+    (relative) between the first and the last beat of the fit: they turned towards the gradient, the
+    rate was not constant, and Omega1 = Omega / (alpha cos) is not the swimmer's Omega1."""
+    c0, c1 = gradient_cosine(theta_first, direction), gradient_cosine(theta_last, direction)
+    scale = np.maximum(np.abs(c0), np.abs(c1))
+    change = np.abs(c1 - c0) / np.where(scale > 0.0, scale, 1.0)
+    bad = np.flatnonzero(~(change <= ALIGNMENT_TOLERANCE))
+    if bad.size:
+        i = int(bad[0])
+        warnings.warn(f"Omega1 is not meaningful for {bad.size} of {change.size} swimmers: swimmer {i} turned "
+                      f"over the fit window (the gradient cosine went from {c0[i]:.3f} to {c1[i]:.3f}, a change "
+                      f"of {change[i]:.0%}, above {ALIGNMENT_TOLERANCE:.0%}); use fewer run.beats or a smaller "
+                      f"field.alpha", FitWarning, stacklevel=3)
 
 
 def _finite_or_none(x) -> float | None:
