@@ -68,3 +68,12 @@ def test_unknown_scene_is_a_one_line_error(capsys):
     assert cli.main(["measure", "no-such-scene"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no-such-scene" in err and "shipped:" in err
+
+
+def test_passive_out_that_is_a_file_is_refused_before_the_run(tmp_path, capsys):
+    afile = tmp_path / "results"
+    afile.write_text("not a folder")
+    assert cli.main(["passive", "--out", str(afile), "--angles", "2", "--beats", "4"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out" in err[0] and "is a file" in err[0]
+    assert afile.read_text() == "not a folder"

@@ -50,6 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``viscogym`` console script; returns the exit status."""
     from viscogym.simulation import SceneError, SimulationDiverged
+    from viscogym.utils.paths import OutputPathError
 
     args = build_parser().parse_args(argv)
 
@@ -59,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     shown, warnings.showwarning = warnings.showwarning, one_line
     try:
         return command(args.command).run(args)
-    except (SceneError, SimulationDiverged, UsageError) as err:
+    except (SceneError, SimulationDiverged, UsageError, OutputPathError) as err:
         message = " ".join(str(err).split())
         print(f"viscogym {args.command}: error: {message}", file=sys.stderr)
         return 2

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 HELP = ("the passive benchmark through ViscotaxisPaper-v0: Omega(theta) and Omega1 from observations, "
         "against the paper's value (exit status 1 outside 3 %%)")
@@ -24,6 +23,7 @@ def run(args: argparse.Namespace) -> int:
 
     from viscogym.cli import UsageError
     from viscogym.envs.passive import plot, report, run_passive
+    from viscogym.utils.paths import output_folder
 
     if args.angles < 1:
         raise UsageError(f"--angles = {args.angles}: allowed >= 1")
@@ -33,12 +33,12 @@ def run(args: argparse.Namespace) -> int:
     if not all(math.isfinite(a) and a != 0.0 for a in args.alphas):
         raise UsageError(f"--alphas = {args.alphas}: allowed finite, non-zero gradients")
 
+    out = output_folder(args.out)
     kwargs = {} if args.beads is None else {"beads": args.beads}
     result = run_passive(args.angles, args.alphas, args.beats, args.transient, **kwargs)
     print(f"ViscotaxisPaper-v0: N = {result['beads']}, C0 = 0, {args.angles} start angles x alpha in "
           f"{args.alphas}, {args.beats} beats, fit after {args.transient}; {result['wall_s']:.1f} s")
     print(report(result))
-    out = Path(args.out)
     png = plot(result, out / "passive-omega.png")
     with open(out / "passive.csv", "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(result["rows"][0]))
