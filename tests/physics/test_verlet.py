@@ -10,20 +10,20 @@ import pytest
 
 from tests.physics.reference import TWO_PI, energy_reference, lowest_bending_mode, make_chain, random_bent_chain
 from tests.physics.test_forces import relaxation_rate
-from viscogym.physics.params import Field, Record, State, Steps, UNIFORM, field_params
+from viscogym.physics.params import Field, Noise, Record, State, Steps, UNIFORM, field_params
 from viscogym.physics.verlet import verlet_advance
 
 
 def _run_frictionless(chain, pos0, vel0, c0, dt, calls, steps_per_call):
     """verlet_advance with xi = 0 (the friction step is the identity): energy after every call."""
     state = State(pos0[None].copy(), vel0[None].copy(), np.zeros((1,) + pos0.shape), np.zeros(1),
-                  np.array([c0]), np.zeros(1))
+                  np.array([c0]), np.zeros(1), np.zeros(1, np.uint64))
     field = Field(UNIFORM, field_params(1, 0.0, math.pi / 2, 0.05))
     energies = []
     for _ in range(calls):
         rec = Record(np.zeros((1, 1)), np.zeros((1, 1, 2)), np.zeros(1), np.zeros(1, np.int64),
                      np.zeros(1, np.int64), np.zeros(1, np.int64))
-        verlet_advance(chain, field, Steps(dt, 1, steps_per_call), state, rec)
+        verlet_advance(chain, field, Noise(0.0), Steps(dt, 1, steps_per_call), state, rec)
         assert rec.status[0] == 0
         p, v = state.pos[0], state.vel[0]
         energies.append(energy_reference(p, 0.0, c0, chain.ac, chain.omega, chain.q, chain.b, chain.k, chain.kappa)

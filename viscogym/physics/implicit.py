@@ -31,6 +31,7 @@ from viscogym.physics.fields import fill_viscosity
 from viscogym.physics.forces import conservative_forces
 from viscogym.physics.friction import friction_blocks
 from viscogym.physics.jit import kernel
+from viscogym.physics.noise import rotational_kick
 from viscogym.physics.sampling import NEWTON_FAILED, OK, may_advance, take_sample
 
 NEWTON_MAX_ITER = 20
@@ -212,7 +213,7 @@ def bdf2_step(chain, kind, fp, p, v, vprev, t_new, c0, dt, tol, w):
 
 
 @kernel
-def _advance_swimmer(chain, field, steps, state, rec, bi):
+def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
     """Swimmer bi's share of :func:`implicit_advance` (serial: keeps parallel lowering out of the
     hot loop)."""
     n = chain.n
@@ -236,6 +237,7 @@ def _advance_swimmer(chain, field, steps, state, rec, bi):
                 break
             step += 1
             rec.newton_iters[bi] += its
+            rotational_kick(noise, state.rng, bi, dt, p, v, vprev)
         if rec.status[bi] != OK:
             break
         if not take_sample(chain, field, p, state, rec, bi, si):
@@ -244,20 +246,20 @@ def _advance_swimmer(chain, field, steps, state, rec, bi):
 
 
 @kernel(parallel=True)
-def implicit_advance(chain, field, steps, state, rec):
+def implicit_advance(chain, field, noise, steps, state, rec):
     """Advance every swimmer whose ``rec.status`` is OK by steps.n_samples * steps.steps_per_sample
     BDF2 steps of steps.dt, in place, recording a sample after every steps_per_sample steps.
     ``rec.newton_iters`` accumulates the Newton iterations, ``rec.substeps`` the backward-Euler
     substeps of failed steps. Parallel over the batch, each swimmer integrated serially."""
     for bi in prange(state.pos.shape[0]):
         if may_advance(field, state, rec, bi):
-            _advance_swimmer(chain, field, steps, state, rec, bi)
+            _advance_swimmer(chain, field, noise, steps, state, rec, bi)
 
 
 @kernel
-def implicit_advance_serial(chain, field, steps, state, rec):
+def implicit_advance_serial(chain, field, noise, steps, state, rec):
     """:func:`implicit_advance` one swimmer after another in this thread: no threading layer is started
     (the kernel for one swimmer, and for processes forked after the parent started OpenMP)."""
     for bi in range(state.pos.shape[0]):
         if may_advance(field, state, rec, bi):
-            _advance_swimmer(chain, field, steps, state, rec, bi)
+            _advance_swimmer(chain, field, noise, steps, state, rec, bi)

@@ -6,6 +6,7 @@ read by name at no cost). Units: lengths in L, times in tau, friction in xi_perp
 
 - :class:`Chain`: the flagellum (geometry, beat, elasticity, friction): one per batch.
 - :class:`Field`: the viscosity field: its kind and one :data:`FIELD_DTYPE` record per swimmer.
+- :class:`Noise`: the noise acting on every swimmer (rotational diffusion).
 - :class:`Steps`: how one kernel call steps (dt, samples, steps per sample).
 - :class:`State`: the batch state, arrays over the B swimmers.
 - :class:`Record`: what a kernel call writes: samples and health counters.
@@ -62,6 +63,11 @@ def field_params(batch: int, alpha: float, direction: float, floor: float) -> np
     return out
 
 
+class Noise(NamedTuple):
+    """Noise on every swimmer of a batch."""
+    rotational_diffusion: float   # D_r, 1 / tau: a rigid rotation kick of variance 2 D_r dt per step
+
+
 class Steps(NamedTuple):
     """One kernel call: n_samples samples, each after steps_per_sample steps of dt (tau)."""
     dt: float
@@ -77,6 +83,7 @@ class State(NamedTuple):
     t: np.ndarray          # (B,) time, tau
     c0: np.ndarray         # (B,) mean spontaneous curvature C0, 1 / L
     theta: np.ndarray      # (B,) last polarity angle, unwrapped, rad
+    rng: np.ndarray        # (B,) uint64 state of each swimmer's random stream (noise)
 
 
 class Record(NamedTuple):

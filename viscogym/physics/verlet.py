@@ -12,12 +12,13 @@ from viscogym.physics.fields import fill_viscosity
 from viscogym.physics.forces import conservative_forces
 from viscogym.physics.friction import exact_friction_step, friction_decays
 from viscogym.physics.jit import kernel
+from viscogym.physics.noise import rotational_kick
 from viscogym.physics.params import UNIFORM
 from viscogym.physics.sampling import may_advance, take_sample
 
 
 @kernel
-def _advance_swimmer(chain, field, steps, state, rec, bi):
+def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
     """Swimmer bi's share of :func:`verlet_advance` (serial: keeps parallel lowering out of the
     hot loop)."""
     n = chain.n
@@ -57,25 +58,26 @@ def _advance_swimmer(chain, field, steps, state, rec, bi):
                 fill_viscosity(kind, fp, p, eta)
                 friction_decays(chain, eta, (0.5 if last else 1.0) * dt, dec)
             exact_friction_step(p, v, dec)
+            rotational_kick(noise, state.rng, bi, dt, p, v, f)   # f rotates with the chain
         if not take_sample(chain, field, p, state, rec, bi, si):
             break
     state.t[bi] = (k0 + step) * dt
 
 
 @kernel(parallel=True)
-def verlet_advance(chain, field, steps, state, rec):
+def verlet_advance(chain, field, noise, steps, state, rec):
     """Advance every swimmer whose ``rec.status`` is OK by steps.n_samples * steps.steps_per_sample
     steps of steps.dt, in place, recording a sample after every steps_per_sample steps. A swimmer
     that fails is left where it stopped, its status set. Parallel over the batch."""
     for bi in prange(state.pos.shape[0]):
         if may_advance(field, state, rec, bi):
-            _advance_swimmer(chain, field, steps, state, rec, bi)
+            _advance_swimmer(chain, field, noise, steps, state, rec, bi)
 
 
 @kernel
-def verlet_advance_serial(chain, field, steps, state, rec):
+def verlet_advance_serial(chain, field, noise, steps, state, rec):
     """:func:`verlet_advance` one swimmer after another in this thread: no threading layer is started
     (the kernel for one swimmer, and for processes forked after the parent started OpenMP)."""
     for bi in range(state.pos.shape[0]):
         if may_advance(field, state, rec, bi):
-            _advance_swimmer(chain, field, steps, state, rec, bi)
+            _advance_swimmer(chain, field, noise, steps, state, rec, bi)

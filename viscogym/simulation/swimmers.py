@@ -17,7 +17,7 @@ import numpy as np
 
 from viscogym.physics.fields import log_viscosity_grid, log_viscosity_points
 from viscogym.physics.implicit import implicit_advance, implicit_advance_serial
-from viscogym.physics.params import Record, State, Steps
+from viscogym.physics.params import Noise, Record, State, Steps
 from viscogym.physics.sampling import OK, SKIPPED, SUMMARY_COLUMNS, beat_summary
 from viscogym.physics.verlet import verlet_advance, verlet_advance_serial
 from viscogym.simulation.errors import SimulationDiverged, SubdividedStepWarning, status_reason
@@ -49,6 +49,25 @@ class Samples:
     samples_per_beat: int
 
 
+def noise_from_scene(scene: Scene) -> Noise:
+    """The kernels' noise bundle of a scene (no noise section: none)."""
+    noise = getattr(scene, "noise", None)
+    return Noise(float(noise.rotational_diffusion) if noise is not None else 0.0)
+
+
+def noise_streams(scene: Scene, indices: np.ndarray, seeds=None) -> np.ndarray:
+    """Start states (uint64) of the noise streams of swimmers ``indices``: from ``seeds`` (one int
+    each) or, by default, from (noise.seed, index), so swimmer i's noise does not depend on the batch."""
+    indices = np.atleast_1d(indices)
+    if seeds is None:
+        noise = getattr(scene, "noise", None)
+        base = int(noise.seed) if noise is not None else 0
+        seeds = [(base, int(i)) for i in indices]
+    else:
+        seeds = [int(s) for s in np.broadcast_to(np.asarray(seeds, dtype=object), indices.shape)]
+    return np.array([np.random.SeedSequence(s).generate_state(1, np.uint64)[0] for s in seeds], dtype=np.uint64)
+
+
 class Swimmers:
     """The state of a batch of ``batch`` flagella of one scene, and the integrator that steps it.
 
@@ -66,6 +85,7 @@ class Swimmers:
         self.chain = chain_from_scene(scene)
         self.field = field_from_scene(scene, self.batch)
         self.integrator = scene.integrator.kind
+        self.noise = noise_from_scene(scene)
         self._kernels = ((verlet_advance_serial, verlet_advance) if self.integrator == "verlet"
                          else (implicit_advance_serial, implicit_advance))   # (serial, parallel)
         spb = scene.run.samples_per_beat
@@ -89,9 +109,10 @@ class Swimmers:
             return requested
         return IMPLICIT_DEFAULT_STEPS if requested is None else requested
 
-    def reset(self, theta, xy, which=None):
+    def reset(self, theta, xy, which=None, seeds=None):
         """Straight rods at angles theta (B,) and centres xy (B, 2), at t = 0; ``which`` a mask or
-        indices (C0 is left as it is)."""
+        indices (C0 is left as it is). ``seeds`` (one int per swimmer reset) start their noise
+        streams; by default swimmer i's stream is drawn from (noise.seed, i)."""
         c = self.chain
         rods = np.stack([straight_rod(c.n, c.b, th, x, y) for th, (x, y) in zip(np.atleast_1d(theta), np.atleast_2d(xy))])
         if which is None:
@@ -105,6 +126,8 @@ class Swimmers:
             self.newton_iters = np.zeros(self.batch, dtype=np.int64)
             self.substeps = np.zeros(self.batch, dtype=np.int64)  # backward-Euler fallbacks (implicit)
             self.max_strain = np.zeros(self.batch)  # largest |l - b| / b seen at any sample since reset
+            self.rng = np.zeros(self.batch, dtype=np.uint64)
+            self.rng[:] = noise_streams(self.scene, np.arange(self.batch), seeds)
         else:
             self.pos[which] = rods
             self.vel[which] = 0.0
@@ -113,6 +136,7 @@ class Swimmers:
             self.theta[which] = np.asarray(theta, dtype=float)
             self.status[which] = OK
             self.max_strain[which] = 0.0
+            self.rng[which] = noise_streams(self.scene, np.arange(self.batch)[which], seeds)
 
     @property
     def dt(self) -> float:
@@ -155,9 +179,9 @@ class Swimmers:
     def _call(self, n_samples: int, steps_per_sample: int) -> Record:
         rec = Record(np.full((self.batch, n_samples), np.nan), np.full((self.batch, n_samples, 2), np.nan),
                      self.max_strain, self.status, self.newton_iters, self.substeps)
-        state = State(self.pos, self.vel, self.vel_prev, self.t, self.c0, self.theta)
+        state = State(self.pos, self.vel, self.vel_prev, self.t, self.c0, self.theta, self.rng)
         kernel = self._kernels[self.batch > 1 and parallel_allowed()]
-        kernel(self.chain, self.field, Steps(self.dt, n_samples, steps_per_sample), state, rec)
+        kernel(self.chain, self.field, self.noise, Steps(self.dt, n_samples, steps_per_sample), state, rec)
         return rec
 
     def warm_up(self) -> float:
