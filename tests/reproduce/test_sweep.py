@@ -114,6 +114,19 @@ def test_results_file_survives_a_torn_line(tmp_path):
         assert ResultsFile(path, "other:fn").load() == {}        # lines of another function are ignored
 
 
+def test_results_file_skips_edited_and_undecodable_lines(tmp_path):
+    path = tmp_path / "s.jsonl"
+    store = ResultsFile(path, "m:f")
+    for key in ("k1", "k2", "k3"):
+        store.append(key, {"a": key, "code": "abc"}, {"y": 1.0}, 0.1)
+    lines = path.read_bytes().splitlines()
+    lines[0] = lines[0].replace(b'"y":1.0', b'"y":2.0')          # an edited result
+    lines[1] = lines[1].replace(b'"code":"abc"', b'"code":"abd"')  # an edited point (its code fingerprint)
+    path.write_bytes(b"\n".join(lines + [b'{"key": "k4", "\xff\xfe"}']) + b"\n")   # not UTF-8
+    with pytest.warns(RuntimeWarning, match=r"2 line\(s\) whose checksum does not match.* and 1 unreadable"):
+        assert store.load() == {"k3": {"y": 1.0}}
+
+
 def test_failing_point_names_the_point(tmp_path):
     bad = [{"task": "no-such-task", "n": 12}]
     with pytest.raises(SweepError, match="no-such-task"):

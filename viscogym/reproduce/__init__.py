@@ -9,8 +9,12 @@ value, agreement within the stated tolerance), also printed; it covers the resul
 without NAME for the whole table: stored points make that cheap). The simulations of all selected
 figures run as one sweep (:mod:`viscogym.reproduce.sweep`) whose results are appended to ``DIR/sweep.jsonl``
 as they complete: a rerun, or a run of other figures sharing points, only computes what is missing
-(``--fresh`` starts over). ``--quick`` uses N = 30 and smaller grids (a few minutes on 2 cores);
-the full run uses N = 50, the paper's resolution.
+(``--fresh`` starts over). Every line carries a checksum: an edited or damaged line is computed
+again, with a warning. One run at a time per ``DIR`` (a second one fails at once naming the first's
+pid); Ctrl-C stops the workers at once (exit status 130), and they end with a killed run.
+``--quick`` uses N = 30 and smaller grids (a few minutes on 2 cores); the full run uses N = 50, the
+paper's resolution. ``smoke`` (by name only: not a result of the paper) is a tiny sweep that tests
+this machinery.
 
 The command's arguments are in :mod:`viscogym.cli.reproduce`; the work is in :mod:`viscogym.reproduce.runner`, the figures in
 :mod:`.symmetric`, :mod:`.asymmetric` and :mod:`.elasticity`, the simulations in :mod:`.tasks`.

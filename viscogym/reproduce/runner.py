@@ -1,28 +1,59 @@
-"""Run the selected figures: one sweep over all their points, then figures, CSVs and the summary."""
+"""Run the selected figures: one sweep over all their points, then figures, CSVs and the summary.
+
+One run at a time per output folder (a :class:`~viscogym.utils.locks.FolderLock` on ``OUT/.lock``,
+freed by the kernel if the run dies); bad options, folders and files are one-line
+:class:`~viscogym.cli.UsageError` s (exit status 2 on the command line)."""
 from __future__ import annotations
 
 import argparse
 import time
 from pathlib import Path
 
-from viscogym.reproduce.sweep import run_sweep
+from viscogym.cli import UsageError
+from viscogym.reproduce.sweep import SweepConfigError, default_workers, run_sweep
+from viscogym.utils.locks import FolderLock, LockHeld
 from viscogym.utils.tables import format_table
-from . import asymmetric, elasticity, symmetric
+from . import asymmetric, elasticity, smoke, symmetric
 from .common import Check, Config, Figure
 from .tasks import code_version, run_point
 
 FIGURES: dict[str, Figure] = {f.name: f for f in symmetric.FIGURES + asymmetric.FIGURES + elasticity.FIGURES}
+EXTRA: dict[str, Figure] = {smoke.FIGURE.name: smoke.FIGURE}
+"""Runnable by name, not part of the default set (not results of the paper)."""
 SUMMARY_COLUMNS = ("figure", "quantity", "paper", "this project", "tolerance", "agree", "note")
 
 
 def select(names: list[str] | None) -> list[Figure]:
     if not names:
         return list(FIGURES.values())
-    unknown = [n for n in names if n not in FIGURES]
+    known = {**FIGURES, **EXTRA}
+    unknown = [n for n in names if n not in known]
     if unknown:
-        raise SystemExit(f"viscogym reproduce: unknown result(s) {', '.join(unknown)}; "
-                         f"expected some of: {', '.join(FIGURES)}")
-    return [FIGURES[n] for n in dict.fromkeys(names)]
+        raise UsageError(f"unknown result(s) {', '.join(unknown)}; expected some of: {', '.join(known)}")
+    return [known[n] for n in dict.fromkeys(names)]
+
+
+def output_folder(out: str | Path) -> Path:
+    """``out``, made if missing; a one-line UsageError if it is a file or cannot be made."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out}: is a file; expected a directory (existing or to be made)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise UsageError(f"--out {out}: cannot make the directory ({err.strerror})") from None
+    return out
+
+
+def lock_folder(out: Path) -> FolderLock:
+    """The acquired lock of the output folder; a one-line UsageError naming the owner if taken."""
+    lock = FolderLock(out, ".lock", what="running viscogym reproduce")
+    try:
+        return lock.acquire()
+    except LockHeld as err:
+        raise UsageError(str(err)) from None
+    except OSError as err:
+        raise UsageError(f"{lock.path}: cannot lock the output folder ({err.strerror})") from None
 
 
 def reproduce(names=None, quick: bool = False, out: str | Path = "reproduce-out", backend: str = "local",
@@ -30,11 +61,19 @@ def reproduce(names=None, quick: bool = False, out: str | Path = "reproduce-out"
               progress: bool = True, echo=print) -> dict:
     """Reproduce the named results into ``out``; returns {"checks", "files", "sweep_s", "total_s", ...}."""
     t0 = time.perf_counter()
-    cfg = Config(quick=quick)
+    if workers is not None and workers < 1:
+        raise UsageError(f"--workers {workers}: expected an integer >= 1, or no --workers for all "
+                         f"{default_workers()} CPUs")
     figures = select(names)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(out)
+    with lock_folder(out):
+        return _reproduce(figures, Config(quick=quick), out, backend, address, workers, fresh, progress, echo, t0)
+
+
+def _reproduce(figures, cfg, out, backend, address, workers, fresh, progress, echo, t0) -> dict:
     cache = out / "sweep.jsonl"
+    if cache.is_dir():
+        raise UsageError(f"{cache}: is a directory; expected the sweep's results file (or none): move it away")
     if fresh and cache.exists():
         cache.unlink()
     spans, flat = [], []
@@ -45,8 +84,11 @@ def reproduce(names=None, quick: bool = False, out: str | Path = "reproduce-out"
     echo(f"viscogym reproduce: {len(figures)} result(s), {len(flat)} sweep points ({cfg.label}), backend {backend}"
          + (f" at {address}" if address else ""))
     code = code_version()
-    results = run_sweep(run_point, [{**p, "code": code} for p in flat], results_path=cache, backend=backend, workers=workers, address=address,
-                        progress=progress, desc="reproduce")
+    try:
+        results = run_sweep(run_point, [{**p, "code": code} for p in flat], results_path=cache, backend=backend,
+                            workers=workers, address=address, progress=progress, desc="reproduce")
+    except SweepConfigError as err:
+        raise UsageError(str(err)) from None
     sweep_s = time.perf_counter() - t0
     echo(f"sweep: {results.computed} point(s) computed, {results.reused} read from {cache}, {sweep_s:.1f} s")
     checks: list[Check] = []
@@ -84,7 +126,7 @@ def write_summary(out: Path, checks: list[Check], cfg: Config, backend: str, com
 
 def main_from_args(args: argparse.Namespace) -> int:
     if args.list:
-        for fig in FIGURES.values():
+        for fig in {**FIGURES, **EXTRA}.values():
             print(f"{fig.name:<20} {fig.title}")
         return 0
     res = reproduce(args.names, quick=args.quick, out=args.out, backend=args.backend, address=args.address,

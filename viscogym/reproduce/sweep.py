@@ -10,11 +10,20 @@ the order of the points.
   ``num_cpus=workers`` (and shut down afterwards). Every worker runs numba on one thread, so the
   parallelism is over points, never inside one.
 - **Results file.** With ``results_path`` each result is appended as it completes, one JSON line per
-  point (``{"key", "fn", "point", "result", "wall_s"}``), flushed and fsynced. The key is the sha1 of
-  the point's sorted, compact JSON (:func:`point_key`), so it is stable across runs and machines. A
-  rerun reads the file and only computes the points whose key is missing: an interrupted sweep loses
-  nothing. One file holds the results of one function (lines written by another are ignored), and a
-  point's key says nothing about the code version: delete the file after changing ``fn``.
+  point (``{"key", "fn", "point", "result", "wall_s", "sum"}``), flushed and fsynced. The key is the
+  sha1 of the point's sorted, compact JSON (:func:`point_key`), so it is stable across runs and
+  machines; ``sum`` is the sha256 of the rest of the line (:func:`line_checksum`). A rerun reads the
+  file and only computes the points without a valid line: an interrupted sweep loses nothing. Lines
+  that cannot be read (torn by a kill, not UTF-8, not JSON) or whose checksum does not match (edited
+  or damaged) are ignored with one warning, so their points are computed again. One file holds the
+  results of one function (lines written by another are ignored), and a point's key says nothing
+  about the code version: put it into the points (``viscogym reproduce`` does) or delete the file
+  after changing ``fn``. One process may write a file at a time; ``viscogym reproduce`` locks its
+  output folder.
+- **Workers.** Pool workers ignore Ctrl-C: on an interrupt (or any error) the parent ends them at
+  once and re-raises. They end themselves when the parent dies, even by SIGKILL (Linux
+  ``PR_SET_PDEATHSIG``, and a thread that watches the parent pid). The pool starts them with
+  ``spawn``: numba's OpenMP threading layer does not survive a fork.
 - **Determinism.** Results are reduced to plain JSON types (:func:`plain`: floats, ints, bools,
   strings, lists, dicts; numpy scalars and arrays converted; NaN and infinities become ``None``), and
   a fresh result is passed through the same JSON round trip as a stored one, so a deterministic
@@ -25,18 +34,22 @@ the order of the points.
 
 Example::
 
-    from viscogym.sweep import run_sweep
+    from viscogym.reproduce.sweep import run_sweep
     results = run_sweep(my_fn, [{"alpha": a} for a in (0.1, 0.2)], results_path="out/sweep.jsonl")
 """
 from __future__ import annotations
 
 import concurrent.futures as cf
+import ctypes
 import hashlib
 import json
 import math
 import multiprocessing
 import os
+import signal
+import socket
 import sys
+import threading
 import time
 import warnings
 from pathlib import Path
@@ -45,6 +58,11 @@ from typing import Any, Callable, Iterable, Sequence
 BACKENDS = ("local", "ray")
 SINGLE_THREAD_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
                      "MKL_NUM_THREADS": "1"}
+
+
+class SweepConfigError(ValueError):
+    """Arguments a sweep cannot run with: a worker count below 1, a Ray address nobody answers at,
+    a results file that cannot be read. The message is one line naming the value."""
 
 
 class SweepError(RuntimeError):
@@ -109,6 +127,12 @@ def point_key(point: dict) -> str:
     return hashlib.sha1(_dumps(plain(point)).encode()).hexdigest()
 
 
+def line_checksum(record: dict) -> str:
+    """sha256 of a results line's canonical JSON without its ``sum``: key, function, point (with the
+    code fingerprint when the caller puts one there), result and wall time."""
+    return hashlib.sha256(_dumps({k: v for k, v in record.items() if k != "sum"}).encode()).hexdigest()
+
+
 def function_name(fn: Callable) -> str:
     return f"{getattr(fn, '__module__', '?')}:{getattr(fn, '__qualname__', repr(fn))}"
 
@@ -122,34 +146,44 @@ class ResultsFile:
         self.fn_name = fn_name
 
     def load(self) -> dict[str, Any]:
-        """Results by key. Lines of other functions are skipped; a torn last line (an interrupted
-        write) is skipped with a warning, and the next append starts a fresh line."""
+        """Results by key. Lines of other functions are skipped. Unreadable lines (a torn last line
+        from an interrupted write, bytes that are not UTF-8 JSON) and lines whose checksum does not
+        match are skipped with one warning; the next append starts a fresh line."""
         out: dict[str, Any] = {}
-        if not self.path.exists():
+        unreadable = wrong = 0
+        try:
+            fh = open(self.path, "rb")
+        except FileNotFoundError:
             return out
-        bad = 0
-        with open(self.path, encoding="utf-8") as fh:
-            for line in fh:
-                line = line.strip()
-                if not line:
+        except OSError as err:
+            raise SweepConfigError(f"results file {self.path}: {err.strerror}; expected a JSON-lines file "
+                                   "(or none)") from None
+        with fh:
+            for raw in fh:
+                if not raw.strip():
                     continue
-                try:
-                    rec = json.loads(line)
-                    key, result = rec["key"], rec["result"]
+                try:  # UnicodeDecodeError is a ValueError
+                    rec = json.loads(raw.decode("utf-8"))
+                    key, result, ok = rec["key"], rec["result"], rec.get("sum") == line_checksum(rec)
                 except (ValueError, KeyError, TypeError):
-                    bad += 1
+                    unreadable += 1
                     continue
-                if rec.get("fn", self.fn_name) == self.fn_name:
+                if not ok:
+                    wrong += 1
+                elif rec.get("fn", self.fn_name) == self.fn_name:
                     out[key] = result
-        if bad:
-            warnings.warn(f"{self.path}: skipped {bad} unreadable line(s) (an interrupted write?)",
+        if unreadable or wrong:
+            what = [f"{wrong} line(s) whose checksum does not match (edited or damaged)"] if wrong else []
+            what += [f"{unreadable} unreadable line(s) (an interrupted write, or not UTF-8 JSON)"] if unreadable else []
+            warnings.warn(f"{self.path}: skipped {' and '.join(what)}; points without a valid line are computed again",
                           RuntimeWarning, stacklevel=3)
         return out
 
     def append(self, key: str, point: dict, result: Any, wall_s: float) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        line = _dumps({"key": key, "fn": self.fn_name, "point": plain(point), "result": result,
-                       "wall_s": round(float(wall_s), 6)})
+        rec = roundtrip({"key": key, "fn": self.fn_name, "point": point, "result": result,
+                         "wall_s": round(float(wall_s), 6)})
+        line = _dumps({**rec, "sum": line_checksum(rec)})
         with open(self.path, "a+b") as fh:
             fh.seek(0, os.SEEK_END)
             if fh.tell():
@@ -167,7 +201,31 @@ def _single_thread() -> None:
         os.environ[name] = value
     if "numba" in sys.modules:  # already imported with more threads: use one (thread-local setting)
         import numba
+        # and leave its pool size as it was: every compilation rereads NUMBA_NUM_THREADS and raises
+        # if it changed once the threads run (a cold cache compiles in the workers)
+        os.environ["NUMBA_NUM_THREADS"] = str(numba.config.NUMBA_NUM_THREADS)
         numba.set_num_threads(1)
+
+
+PR_SET_PDEATHSIG = 1   # linux/prctl.h
+
+
+def _worker_init(parent: int) -> None:
+    """Set-up of a pool worker: one numba thread, Ctrl-C left to the parent, exit when it dies."""
+    _single_thread()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() != parent:  # the parent died before that took effect
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="watch-parent").start()
+
+
+def _watch_parent(parent: int) -> None:
+    """Fallback where PR_SET_PDEATHSIG does not exist: an orphan is re-parented, so its ppid changes."""
+    while os.getppid() == parent:
+        time.sleep(0.5)
+    os._exit(1)
 
 
 def _call(fn: Callable, point: dict) -> tuple[Any, float]:
@@ -180,25 +238,55 @@ def _call(fn: Callable, point: dict) -> tuple[Any, float]:
 
 
 def _local_backend(fn, todo, workers, on_done):
-    ctx = multiprocessing.get_context("spawn")
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_single_thread) as pool:
+    ctx = multiprocessing.get_context("spawn")  # never fork: see the module docstring
+    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
+                                  initargs=(os.getpid(),))
+    try:
         futures = {pool.submit(_call, fn, point): (key, point) for key, point in todo}
-        try:
-            for fut in cf.as_completed(futures):
-                key, point = futures[fut]
-                try:
-                    result, wall = fut.result()
-                except Exception as err:
-                    raise SweepError(point, key, err) from err
-                on_done(key, point, result, wall)
-        except BaseException:
-            for fut in futures:
-                fut.cancel()
-            pool.shutdown(wait=True, cancel_futures=True)
-            raise
+        for fut in cf.as_completed(futures):
+            key, point = futures[fut]
+            try:
+                result, wall = fut.result()
+            except Exception as err:
+                raise SweepError(point, key, err) from err
+            on_done(key, point, result, wall)
+    except BaseException:
+        # stop now: a running point's result would be thrown away anyway (Python < 3.14 has no
+        # public way to end the workers)
+        for proc in list((pool._processes or {}).values()):
+            proc.terminate()
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+RAY_ADDRESSES = "expected host:port of a running Ray cluster (its GCS, port 6379 by default), ray://host:10001 or auto"
+RAY_TRIES = "RAY_gcs_server_port_wait_time_s"
+HTTP2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes.fromhex("000000040000000000")  # + empty SETTINGS
+
+
+def check_address(address: str | None, timeout: float = 5.0) -> None:
+    """Refuse a Ray address that does not answer like a gRPC server (Ray's GCS and Ray Client are)
+    within ``timeout`` seconds: ray.init would retry for minutes. "auto", "local" and None are left
+    to Ray."""
+    if address in (None, "auto", "local"):
+        return
+    host, _, port = address.split("://", 1)[-1].rstrip("/").rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise SweepConfigError(f"Ray address {address!r}: {RAY_ADDRESSES}")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout) as sock:
+            sock.sendall(HTTP2_PREFACE)
+            reply = sock.makefile("rb").read(9)   # an HTTP/2 server's first frame is its SETTINGS
+    except OSError as err:
+        raise SweepConfigError(f"Ray address {address}: no answer ({err.strerror or err}); {RAY_ADDRESSES}") from None
+    if len(reply) < 9 or reply[3] != 0x04:
+        raise SweepConfigError(f"Ray address {address}: something answers there, but not as Ray does (no HTTP/2); "
+                               f"{RAY_ADDRESSES}")
 
 
 def _ray_backend(fn, todo, workers, address, on_done):
+    check_address(address)
     try:
         import ray
     except ImportError as err:  # pragma: no cover
@@ -206,7 +294,16 @@ def _ray_backend(fn, todo, workers, address, on_done):
     started = False
     if not ray.is_initialized():
         if address:
-            ray.init(address=address, runtime_env={"env_vars": dict(SINGLE_THREAD_ENV)})
+            # something answers there, but maybe not Ray: Ray tries once a second, 20 times by default
+            users = os.environ.get(RAY_TRIES)
+            os.environ[RAY_TRIES] = users or "5"
+            try:
+                ray.init(address=address, runtime_env={"env_vars": dict(SINGLE_THREAD_ENV)})
+            except ConnectionError as err:
+                raise SweepConfigError(f"Ray address {address}: {err}; {RAY_ADDRESSES}") from None
+            finally:
+                if users is None:
+                    del os.environ[RAY_TRIES]
         else:
             ray.init(num_cpus=workers, include_dashboard=False,
                      runtime_env={"env_vars": dict(SINGLE_THREAD_ENV)})
@@ -254,10 +351,12 @@ def run_sweep(fn: Callable[[dict], dict], points: Sequence[dict], *, results_pat
     ``address``: an existing Ray cluster. ``on_result(point, result)`` is called after each new result
     has been stored; an exception it raises stops the sweep (unfinished points are cancelled, stored
     ones kept). Points with equal keys are evaluated once. A point whose ``fn`` raises stops the sweep
-    with :class:`SweepError`.
+    with :class:`SweepError`; unusable arguments raise :class:`SweepConfigError`.
     """
     if backend not in BACKENDS:
-        raise ValueError(f"backend {backend!r}: expected one of {BACKENDS}")
+        raise SweepConfigError(f"backend {backend!r}: expected one of {BACKENDS}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise SweepConfigError(f"workers {workers!r}: expected an integer >= 1, or None for all CPUs")
     t0 = time.perf_counter()
     points = list(points)
     keys = [point_key(p) for p in points]
@@ -270,7 +369,7 @@ def run_sweep(fn: Callable[[dict], dict], points: Sequence[dict], *, results_pat
             todo.append((key, plain(point)))
     unique = len(set(keys))
     reused = unique - len(todo)
-    workers = max(1, min(workers or default_workers(), max(1, len(todo))))
+    workers = min(workers or default_workers(), max(1, len(todo)))
 
     from tqdm.auto import tqdm
     bar = tqdm(total=unique, initial=reused, desc=desc, unit="pt", disable=not progress, smoothing=0.05,

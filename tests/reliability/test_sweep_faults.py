@@ -1,0 +1,314 @@
+"""Faults around ``viscogym reproduce``'s sweep (findings of the reliability review, each pinned here):
+edited and undecodable result lines, odd files and folders, bad ``--workers``, a worker compiling
+with a cold numba cache, two runs on one folder, a killed run's workers, Ray addresses that do not
+answer, and random SIGINT / SIGKILL with resume.
+
+Every run uses the tiny test grid ``smoke`` (:mod:`viscogym.reproduce.smoke`, 24 points). Runs that
+must be killed are subprocesses of this repository's code (``PYTHONPATH``), the others run in-process.
+"""
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from viscogym.cli import main
+from viscogym.reproduce.sweep import SINGLE_THREAD_ENV, _single_thread, line_checksum
+from viscogym.reproduce.tasks import code_version
+
+REPO = Path(__file__).resolve().parents[2]
+ENV = {**os.environ, "PYTHONPATH": str(REPO)}
+POINTS = 24
+
+
+def command(out, *extra) -> list[str]:
+    return [sys.executable, "-m", "viscogym", "reproduce", "smoke", "--out", str(out), "--no-progress", *extra]
+
+
+def run_here(out, *extra) -> int:
+    return main(["reproduce", "smoke", "--out", str(out), "--no-progress", *extra])
+
+
+def stored(path: Path) -> list[dict]:
+    """Every line of a results file, each of which must be JSON."""
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_bytes().splitlines() if line.strip()]
+
+
+def count_lines(path: Path) -> int:
+    return path.read_bytes().count(b"\n") if path.exists() else 0
+
+
+def _stat(pid: int) -> list[str] | None:
+    try:
+        text = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    return text[text.rindex(")") + 2:].split()   # state, ppid, ..., starttime at index 19
+
+
+def children(pid: int) -> list[tuple[int, str]]:
+    """(pid, start time) of the live child processes of ``pid``."""
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            st = _stat(int(entry.name))
+            if st and int(st[1]) == pid and st[0] != "Z":
+                out.append((int(entry.name), st[19]))
+    return out
+
+
+def alive(proc: tuple[int, str]) -> bool:
+    st = _stat(proc[0])
+    return st is not None and st[0] != "Z" and st[19] == proc[1]
+
+
+def wait_for(condition, timeout: float, what: str):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+def assert_gone(procs, timeout: float = 5.0) -> None:
+    """All of ``procs`` end within ``timeout`` seconds (an orphan would live on)."""
+    try:
+        wait_for(lambda: not any(alive(p) for p in procs), timeout, "the workers to exit")
+    except AssertionError:
+        left = [p for p in procs if alive(p)]
+        for pid, _ in left:           # do not leave them behind
+            os.kill(pid, signal.SIGKILL)
+        raise AssertionError(f"orphaned workers {left} still ran {timeout} s after their parent was killed")
+
+
+def skip_if_the_code_changed(reference: Path) -> None:
+    """An edit of the simulation source since the reference run changes every key (and maybe every
+    value): not a fault of the sweep, so the comparison would say nothing."""
+    if stored(reference / "sweep.jsonl")[0]["point"]["code"] != code_version():
+        pytest.skip("the simulation source changed since the reference run")
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    """The folder of one uninterrupted run of the smoke sweep."""
+    out = tmp_path_factory.mktemp("reference")
+    assert run_here(out, "--workers", "2") == 0
+    assert len(stored(out / "sweep.jsonl")) == POINTS
+    return out
+
+
+# ------------------------------------------------------------------------------- finding 1: checksums
+@pytest.mark.slow
+def test_an_edited_result_line_is_computed_again_with_a_warning(reference, tmp_path, capsys):
+    skip_if_the_code_changed(reference)
+    lines = (reference / "sweep.jsonl").read_text().splitlines()
+    original = json.loads(lines[5])
+    edited = json.loads(lines[5])
+    edited["result"]["omega"][0] = -1.0            # a hand edit; key, point and checksum unchanged
+    out = tmp_path / "edited"
+    out.mkdir()
+    (out / "sweep.jsonl").write_text("\n".join(lines[:5] + [json.dumps(edited)] + lines[6:]) + "\n")
+    capsys.readouterr()
+    assert run_here(out, "--workers", "1") == 0
+    captured = capsys.readouterr()
+    assert captured.err.count("\n") == 1 and "1 line(s) whose checksum does not match" in captured.err
+    assert "sweep: 1 point(s) computed, 23 read" in captured.out
+    assert (out / "summary.csv").read_text() == (reference / "summary.csv").read_text()
+    assert stored(out / "sweep.jsonl")[-1]["result"] == original["result"]
+
+    # the edit matters: the same line with a checksum that fits it is reused and changes the summary
+    resigned = tmp_path / "resigned"
+    resigned.mkdir()
+    edited["sum"] = line_checksum(edited)
+    (resigned / "sweep.jsonl").write_text("\n".join(lines[:5] + [json.dumps(edited)] + lines[6:]) + "\n")
+    assert run_here(resigned) == 0
+    assert "sweep: 0 point(s) computed, 24 read" in capsys.readouterr().out
+    assert (resigned / "summary.csv").read_text() != (reference / "summary.csv").read_text()
+
+
+# ------------------------------------------------------------------------------- finding 6: odd files
+@pytest.mark.slow
+def test_a_line_that_is_not_utf8_is_computed_again_with_a_warning(reference, tmp_path, capsys):
+    skip_if_the_code_changed(reference)
+    lines = (reference / "sweep.jsonl").read_bytes().splitlines()
+    lines[2] = lines[2].replace(b'"omega"', b'"\xff\xfemega"')     # not UTF-8
+    (tmp_path / "sweep.jsonl").write_bytes(b"\n".join(lines) + b"\n")
+    capsys.readouterr()
+    assert run_here(tmp_path, "--workers", "1") == 0
+    captured = capsys.readouterr()
+    assert captured.err.count("\n") == 1 and "1 unreadable line(s)" in captured.err
+    assert "sweep: 1 point(s) computed, 23 read" in captured.out
+    assert (tmp_path / "summary.csv").read_text() == (reference / "summary.csv").read_text()
+
+
+def test_a_results_file_that_is_a_directory_is_one_line(tmp_path, capsys):
+    (tmp_path / "sweep.jsonl").mkdir()
+    assert run_here(tmp_path) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "sweep.jsonl: is a directory" in err
+    assert not (tmp_path / "summary.csv").exists()
+
+
+@pytest.mark.parametrize("where", ["out", "parent"])
+def test_an_out_that_is_a_file_is_one_line(tmp_path, capsys, where):
+    path = tmp_path / "a-file"
+    path.write_text("not a folder\n")
+    out = path if where == "out" else path / "sub"
+    assert run_here(out) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"--out {out}:" in err
+    assert path.read_text() == "not a folder\n"
+
+
+# ------------------------------------------------------------------------------- finding 5: --workers
+@pytest.mark.parametrize("workers", ["0", "-3"])
+def test_workers_below_one_are_refused(tmp_path, capsys, workers):
+    out = tmp_path / "out"
+    assert run_here(out, "--workers", workers) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"--workers {workers}: expected an integer >= 1" in err
+    assert not out.exists()                      # refused before anything was made
+
+
+# ------------------------------------------------------------------------------- found on the way: cold cache
+def test_a_worker_set_to_one_thread_may_still_compile():
+    """A pool worker imports numba (all CPUs) before its set-up asks for one thread; with a cold
+    cache it then compiles every kernel. numba rereads NUMBA_NUM_THREADS at each compilation and
+    raised once the set-up had changed it. Here: the same set-up in this process, then a compilation."""
+    import numba
+    if numba.config.NUMBA_NUM_THREADS == 1:
+        pytest.skip("needs numba's pool of more than one thread")
+    threads, saved = numba.get_num_threads(), {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
+    try:
+        _single_thread()
+        assert numba.get_num_threads() == 1
+        assert numba.njit(lambda x: x + 1)(1) == 2
+    finally:
+        for k, v in saved.items():
+            os.environ.pop(k, None) if v is None else os.environ.__setitem__(k, v)
+        numba.set_num_threads(threads)
+
+
+# ------------------------------------------------------------------------------- findings 2 and 3
+@pytest.mark.slow
+def test_a_second_run_on_the_folder_is_refused_and_the_killed_first_leaves_no_workers(tmp_path):
+    """Two processes on one --out: the second fails at once naming the first; SIGKILL of the first
+    (mid-sweep, two workers busy) ends its workers within seconds."""
+    path = tmp_path / "sweep.jsonl"
+    first = subprocess.Popen(command(tmp_path, "--workers", "2"), env=ENV, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+    try:
+        wait_for(lambda: count_lines(path) >= 1 or first.poll() is not None, 90, "a first result")
+        first.send_signal(signal.SIGSTOP)           # it keeps the lock however slowly the second starts
+        workers = children(first.pid)
+        assert len(workers) >= 2                     # two workers (and multiprocessing's resource tracker)
+        assert json.loads((tmp_path / ".lock").read_text())["pid"] == first.pid
+        t0 = time.monotonic()
+        second = subprocess.run(command(tmp_path, "--workers", "2"), env=ENV, capture_output=True, text=True,
+                                timeout=60)
+        elapsed = time.monotonic() - t0
+        assert second.returncode == 2, second.stderr
+        assert second.stderr.count("\n") == 1 and f"process {first.pid} is running viscogym reproduce" in second.stderr
+        assert elapsed < 15.0                        # python start-up, not a sweep
+        assert count_lines(path) < POINTS            # (no second sweep wrote every key again)
+    finally:
+        first.kill()
+        first.wait(timeout=30)
+    assert_gone(workers, timeout=5.0)
+    keys = [r["key"] for r in stored(path)]
+    assert len(keys) == len(set(keys))
+
+
+# ------------------------------------------------------------------------------- finding 4: Ray address
+def test_an_unreachable_ray_address_fails_within_seconds(tmp_path):
+    t0 = time.monotonic()
+    res = subprocess.run(command(tmp_path, "--backend", "ray", "--address", "127.0.0.1:1"), env=ENV,
+                         capture_output=True, text=True, timeout=60)
+    elapsed = time.monotonic() - t0
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.count("\n") == 1 and "Ray address 127.0.0.1:1: no answer" in res.stderr
+    assert elapsed < 15.0                            # python start-up and one refused connection
+
+
+@pytest.mark.slow
+def test_an_address_where_something_silent_listens_fails_within_seconds(tmp_path):
+    """The port takes the connection but never answers (ray.init waited about 40 s per try there)."""
+    with socket.create_server(("127.0.0.1", 0)) as server:
+        address = f"127.0.0.1:{server.getsockname()[1]}"
+        t0 = time.monotonic()
+        res = subprocess.run(command(tmp_path, "--backend", "ray", "--address", address), env=ENV,
+                             capture_output=True, text=True, timeout=60)
+        elapsed = time.monotonic() - t0
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.count("\n") == 1 and f"Ray address {address}: no answer (timed out)" in res.stderr
+    assert elapsed < 15.0                            # python start-up and the 5 s probe
+
+
+# ------------------------------------------------------------------------------- finding 7: fault injection
+@pytest.mark.slow
+def test_random_kills_and_resumes_lose_duplicate_and_change_nothing(reference, tmp_path):
+    """Kill a run at random points (SIGINT or SIGKILL once a random number of results is stored,
+    after a random delay; one SIGKILL during start-up), resume, repeat; then compare with the
+    uninterrupted run."""
+    skip_if_the_code_changed(reference)
+    rng = random.Random(7)
+    path = tmp_path / "sweep.jsonl"
+    plan = [signal.SIGINT, signal.SIGKILL]
+    rng.shuffle(plan)
+    caught_mid_sweep = set()
+    for attempt, sig in enumerate([signal.SIGKILL] + plan + [None]):
+        before = count_lines(path)
+        run = subprocess.Popen(command(tmp_path, "--workers", "2"), env=ENV, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE, text=True)
+        if sig is None:                              # the last run finishes
+            _, err = run.communicate(timeout=120)
+            assert run.returncode == 0, err
+            break
+        if attempt == 0:                             # killed while starting (importing, spawning workers)
+            time.sleep(rng.uniform(0.5, 4.0))
+        else:
+            target = before + rng.randint(1, max(1, (POINTS - before) // 3))
+            wait_for(lambda: count_lines(path) >= target or run.poll() is not None, 90, f"{target} results")
+            time.sleep(rng.uniform(0.0, 0.3))
+        workers = children(run.pid)
+        if run.poll() is not None:                   # finished before the kill
+            assert run.wait() == 0
+            break
+        run.send_signal(sig)
+        t0 = time.monotonic()
+        run.wait(timeout=30)
+        stop_s = time.monotonic() - t0
+        assert_gone(workers, timeout=10.0 if attempt == 0 else 5.0)  # one still importing exits once it can
+        err = run.stderr.read()                      # EOF only once no worker holds the pipe
+        run.stderr.close()
+        if sig == signal.SIGINT:
+            lines = err.splitlines()
+            assert run.returncode == 130, err
+            assert lines[-1] == "viscogym reproduce: interrupted", err
+            assert all(line.startswith("viscogym reproduce: ") for line in lines), err   # no traceback
+            assert stop_s < 2.0
+        else:
+            assert run.returncode == -signal.SIGKILL
+        if 0 < count_lines(path) < POINTS:
+            caught_mid_sweep.add(sig)
+    assert caught_mid_sweep == {signal.SIGINT, signal.SIGKILL}
+    skip_if_the_code_changed(reference)
+
+    expected = {r["key"]: r["result"] for r in stored(reference / "sweep.jsonl")}
+    got = stored(path)
+    keys = [r["key"] for r in got]
+    assert len(keys) == len(set(keys)) == POINTS     # nothing lost, nothing twice
+    assert {r["key"]: r["result"] for r in got} == expected   # nothing changed (plain JSON: exact)
+    assert (tmp_path / "summary.csv").read_text() == (reference / "summary.csv").read_text()
