@@ -1,6 +1,7 @@
 """The command line: one protocol for every command, every documented option reachable, exit statuses."""
 import argparse
 import json
+import sys
 
 import pytest
 
@@ -77,3 +78,22 @@ def test_passive_out_that_is_a_file_is_refused_before_the_run(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--out" in err[0] and "is a file" in err[0]
     assert afile.read_text() == "not a folder"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("delay", [0.2, 0.6, 1.0, 1.6])
+def test_ctrl_c_at_any_moment_of_start_up_is_one_line(delay):
+    """SIGINT while Python still imports numpy, numba and gymnasium, or later: one line and 130
+    (or, on a fast machine, the command was already done: 0)."""
+    import signal
+    import subprocess
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "viscogym", "scenes"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode in (0, 130), err
+    if proc.returncode == 130:
+        assert err.strip().splitlines() == [err.strip()] and "interrupted" in err
