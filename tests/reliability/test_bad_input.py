@@ -20,7 +20,7 @@ SMALL = {"beads": 10, "max_beats": 3}
     ({"flagellum.amplitude": float("nan")}, ["flagellum.amplitude", "finite"]),  # not "<= 40"
     ({"field.alpha": float("inf")}, ["field.alpha", "finite"]),
     ({"flagellum.wavelength": 0.01}, ["flagellum.wavelength", "does not resolve", ">= 4 b"]),
-    ({"field.kind": "exponential", "field.alpha": 1.0, "initial.y": 600.0}, ["ln(eta/eta0) = 600", "[-20, 20]"]),
+    ({"field.kind": "exponential", "field.alpha": 1.0, "initial.y": 600.0}, ["ln(eta/eta0) = 600", "[-15, 15]"]),
 ])
 def test_bad_scene_values_are_one_line_errors(override, words):
     with pytest.raises(SceneError) as exc:

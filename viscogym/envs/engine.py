@@ -19,11 +19,12 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 
 from viscogym.simulation import Samples, Scene, Swimmers, load_scene
-from viscogym.simulation.scene import LOG_ETA_LIMIT, POSITION_LIMIT, start_log_eta_error
+from viscogym.simulation.scene import LOG_ETA_RUN_LIMIT, POSITION_LIMIT, one_line, start_log_eta_error
 from viscogym.simulation.scene import Env as EnvSection
 
-LOG_ETA_BOUND = LOG_ETA_LIMIT
-"""The observed ln(eta / eta0) is clipped to [-LOG_ETA_BOUND, LOG_ETA_BOUND] (finite Box bounds)."""
+LOG_ETA_BOUND = LOG_ETA_RUN_LIMIT
+"""The observed ln(eta / eta0) is clipped to [-LOG_ETA_BOUND, LOG_ETA_BOUND] (finite Box bounds); a run
+stops before any bead passes it, so the clip only bounds noise added to the sensed value."""
 OPTION_LIMITS = {"theta": 100.0, "direction": 100.0, "position": POSITION_LIMIT}
 """Largest |value| of each reset option (rad, rad, L)."""
 
@@ -52,6 +53,50 @@ def build_scene(scene: str | Scene = "viscotaxis", overrides=None, **kwargs) -> 
     return base.with_overrides({SHORTCUTS[k]: v for k, v in kwargs.items()})
 
 
+def check_seed(seed, what: str = "seed") -> int | None:
+    """A seed as a Python int (numpy integers included), or None; anything else is refused."""
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        raise TypeError(f"{what} = {one_line(seed)}: expected a non-negative integer or None")
+    if seed < 0:
+        raise ValueError(f"{what} = {seed}: must be >= 0")
+    return int(seed)
+
+
+def check_count(value, what: str, low: int, high: int) -> int:
+    """An integer argument (numpy integers included, booleans not) within [low, high]."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{what} = {one_line(value)}: expected an integer in [{low}, {high}]")
+    if not low <= value <= high:
+        raise ValueError(f"{what} = {value}: must be in [{low}, {high}]")
+    return int(value)
+
+
+def check_render(render_mode, render_size, modes) -> None:
+    """render_mode None or one of ``modes``; render_size an even integer in [64, 4096] pixels."""
+    if render_mode is not None and not (isinstance(render_mode, str) and render_mode in modes):
+        raise ValueError(f"render_mode = {one_line(render_mode)}: allowed {modes} or None")
+    if check_count(render_size, "render_size", 64, 4096) % 2:
+        raise ValueError(f"render_size = {render_size}: must be even (video encoders need even sizes)")
+
+
+def real_actions(actions, num: int) -> np.ndarray:
+    """``actions`` as ``num`` finite float64 numbers (any shape holding exactly ``num`` of them)."""
+    try:
+        a = np.asarray(actions)
+    except (TypeError, ValueError, OverflowError):    # ragged nesting and the like
+        a = None
+    if a is None or a.dtype.kind not in "iuf":
+        raise ValueError(f"actions must be real numbers, got {one_line(actions)}")
+    if a.size != num:
+        raise ValueError(f"actions of shape {a.shape}: expected {num} number(s), one per environment")
+    a = a.astype(np.float64).reshape(num)
+    if not np.isfinite(a).all():
+        raise ValueError(f"actions must be finite, got {one_line(a)}")
+    return a
+
+
 def observation_space() -> spaces.Box:
     """(cos theta, sin theta, ln(eta / eta0)) as float32."""
     bound = np.array([1.0, 1.0, LOG_ETA_BOUND], dtype=np.float32)
@@ -65,31 +110,34 @@ def action_space() -> spaces.Box:
 
 def option_rows(options: dict | None, num: int) -> list[dict]:
     """Per-env reset options from one dict whose values are scalars (all envs) or per-env sequences."""
-    if not options:
+    if options is None:
         return [{} for _ in range(num)]
-    unknown = sorted(set(options) - set(RESET_OPTIONS))
+    if not isinstance(options, dict):
+        raise ValueError(f"reset options = {one_line(options)}: expected a dict with keys {', '.join(RESET_OPTIONS)}")
+    unknown = sorted(map(one_line, set(options) - set(RESET_OPTIONS)))
     if unknown:
-        raise ValueError(f"reset options {unknown}: unknown; allowed: {', '.join(RESET_OPTIONS)}")
+        raise ValueError(f"reset options {', '.join(unknown)}: unknown; allowed: {', '.join(RESET_OPTIONS)}")
     rows = [{} for _ in range(num)]
     for key, value in options.items():
         if value is None:
             continue
         try:
             arr = np.asarray(value)
-            if np.iscomplexobj(arr) or arr.dtype == object:
-                raise TypeError
-            arr = arr.astype(float)
-        except (TypeError, ValueError):
-            raise ValueError(f"reset option {key!r} = {value!r}: expected real numbers") from None
+        except (TypeError, ValueError, OverflowError):    # ragged nesting and the like
+            arr = np.asarray(None)
+        if arr.dtype.kind not in "iuf":                   # no strings, booleans, complex or objects
+            raise ValueError(f"reset option {key!r} = {one_line(value)}: expected real numbers")
+        arr = arr.astype(float)
         single = (2,) if key == "position" else ()
         per_env = arr.shape == (num, *single)
         if arr.shape != single and not per_env:
             what = "(x, y)" if key == "position" else "a number"
-            raise ValueError(f"reset option {key!r} = {value!r}: expected {what}, or one per environment "
+            raise ValueError(f"reset option {key!r} = {one_line(value)}: expected {what}, or one per environment "
                              f"(shape {(num, *single)})")
         limit = OPTION_LIMITS[key]
         if not np.all(np.isfinite(arr)) or np.any(np.abs(arr) > limit):
-            raise ValueError(f"reset option {key!r} = {value!r}: must be finite, within [-{limit:g}, {limit:g}]")
+            raise ValueError(f"reset option {key!r} = {one_line(value)}: must be finite, within "
+                             f"[-{limit:g}, {limit:g}]")
         for i in range(num):
             rows[i][key] = arr[i] if per_env else arr
     return rows
@@ -231,17 +279,13 @@ class EpisodeEngine:
     def _set_actions(self, idx: np.ndarray, actions) -> None:
         """C0 L = c0_max * clip(action, -1, 1) for the envs idx (actions: one per env)."""
         c0 = self.swimmers.c0
-        if np.iscomplexobj(actions):
-            raise ValueError(f"actions must be real numbers, got {actions}")
-        if self.num == 1 and isinstance(actions, np.ndarray) and actions.size == 1:
+        if self.num == 1 and isinstance(actions, np.ndarray) and actions.size == 1 and actions.dtype.kind in "iuf":
             a = float(actions.flat[0])      # the same IEEE operations as below, without the arrays
             if not math.isfinite(a):
-                raise ValueError(f"actions must be finite, got {actions}")
+                raise ValueError(f"actions must be finite, got {one_line(actions)}")
             c0[0] = self.c0_max * min(max(a, -1.0), 1.0)
             return
-        a = np.asarray(actions, dtype=np.float64).reshape(len(idx))
-        if not np.isfinite(a).all():
-            raise ValueError(f"actions must be finite, got {a}")
+        a = real_actions(actions, len(idx))
         c0[idx] = self.c0_max * np.minimum(np.maximum(a, -1.0), 1.0)
 
     def _finish_step(self, idx: np.ndarray, samples: Samples):

@@ -6,7 +6,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from viscogym.envs.engine import EpisodeEngine, action_space, build_scene, observation_space, option_rows
+from viscogym.envs.engine import (EpisodeEngine, action_space, build_scene, check_render, check_seed,
+                                  observation_space, option_rows)
 from viscogym.envs.render import RENDER_FPS, Renderer
 from viscogym.simulation import Scene, Swimmers, load_scene
 
@@ -137,8 +138,7 @@ class ViscotaxisEnv(gym.Env):
 
     def __init__(self, scene: str | Scene = "viscotaxis", render_mode: str | None = None,
                  overrides=None, render_size: int = 400, **kwargs):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode = {render_mode!r}: allowed {self.metadata['render_modes']} or None")
+        check_render(render_mode, render_size, self.metadata["render_modes"])
         self.scene = build_scene(scene, overrides, **kwargs)
         registered = load_scene(scene).env.max_beats if isinstance(scene, str) else None
         if registered is not None and self.scene.env.max_beats > registered:
@@ -158,8 +158,7 @@ class ViscotaxisEnv(gym.Env):
         return self.engine.swimmers
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        if isinstance(seed, np.integer):        # numpy integers seed as the vector env's do
-            seed = int(seed)
+        seed = check_seed(seed)        # numpy integers seed as the vector env's do
         super().reset(seed=seed)
         engine = self.engine
         engine.rngs[0] = self.np_random

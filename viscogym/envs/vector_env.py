@@ -12,9 +12,13 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from viscogym.envs.engine import EpisodeEngine, action_space, build_scene, observation_space, option_rows
+from viscogym.envs.engine import (EpisodeEngine, action_space, build_scene, check_count, check_render, check_seed,
+                                  observation_space, option_rows, real_actions)
 from viscogym.envs.render import RENDER_FPS, Renderer
-from viscogym.simulation.scene import Scene
+from viscogym.simulation.scene import Scene, SceneError, beat_work_error, one_line
+
+MAX_NUM_ENVS = 1_000_000
+"""Most sub-environments (the beat work limit of the scene usually binds first)."""
 
 
 class ViscotaxisVectorEnv(VectorEnv):
@@ -43,13 +47,14 @@ class ViscotaxisVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int = 1, scene: str | Scene = "viscotaxis", render_mode: str | None = None,
                  overrides=None, render_size: int = 400, max_episode_steps: int | None = None, **kwargs):
-        if num_envs < 1:
-            raise ValueError(f"num_envs = {num_envs}: must be >= 1")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode = {render_mode!r}: allowed {self.metadata['render_modes']} or None")
+        num_envs = check_count(num_envs, "num_envs", 1, MAX_NUM_ENVS)
+        check_render(render_mode, render_size, self.metadata["render_modes"])
         if max_episode_steps is not None:
             kwargs.setdefault("max_beats", max_episode_steps)
         self.scene = build_scene(scene, overrides, **kwargs)
+        error = beat_work_error(self.scene, num_envs)
+        if error:
+            raise SceneError(f"num_envs = {num_envs}: {error}")
         self.num_envs = num_envs
         self.render_mode = render_mode
         self.single_action_space = action_space()
@@ -66,16 +71,18 @@ class ViscotaxisVectorEnv(VectorEnv):
         return self.engine.physics_seconds
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed if isinstance(seed, int) else None)
         n = self.num_envs
-        if seed is None:
-            seeds = [None] * n
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(n)]
-        else:
-            seeds = list(seed)
+        if isinstance(seed, (list, tuple, np.ndarray)):
+            seeds = [check_seed(s, f"seed[{i}]") for i, s in enumerate(seed)]
             if len(seeds) != n:
-                raise ValueError(f"{len(seeds)} seeds for num_envs = {n}")
+                raise ValueError(f"seed: {len(seeds)} seeds for num_envs = {n}")
+            seed = None
+        else:
+            seed = check_seed(seed)
+            seeds = [None if seed is None else seed + i for i in range(n)]
+        super().reset(seed=seed)
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(f"reset options = {one_line(options)}: expected a dict")
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         if mask is None:
@@ -96,10 +103,7 @@ class ViscotaxisVectorEnv(VectorEnv):
     def step(self, actions):
         engine = self.engine
         engine.require_seeded("ViscotaxisVectorEnv")
-        actions = np.asarray(actions)
-        if np.iscomplexobj(actions):
-            raise ValueError(f"actions must be real numbers, got {actions}")
-        actions = actions.astype(float).reshape(self.num_envs)
+        actions = real_actions(actions, self.num_envs)
         stepping = ~self._autoreset
         rewards, terminated, truncated = engine.step(self._all[stepping], actions[stepping],
                                                      reset_idx=self._all[self._autoreset])

@@ -39,6 +39,10 @@ FIELD_KINDS = {"uniform": 0, "comoving": 1, "linear": 2, "exponential": 3}
 
 UNIFORM, COMOVING, LINEAR, EXPONENTIAL = (FIELD_KINDS[k] for k in ("uniform", "comoving", "linear", "exponential"))
 
+LOG_ETA_RUN_LIMIT = 20.0
+"""|ln eta / eta0| at any bead beyond which a run stops (measured: at N = 20 the implicit step's
+speed is within 0.3 % of an 8x finer step at ln eta = -15, and wrong by order one at -20)."""
+
 FIELD_DTYPE = np.dtype([("alpha", np.float64),   # relative gradient L |grad eta| / eta0
                         ("dx", np.float64),      # unit gradient direction, x
                         ("dy", np.float64),      # unit gradient direction, y

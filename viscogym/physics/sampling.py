@@ -10,18 +10,13 @@ import math
 
 from viscogym.physics.fields import centre_of_mass, log_viscosity_at
 from viscogym.physics.jit import kernel
-from viscogym.physics.params import EXPONENTIAL
+from viscogym.physics.params import EXPONENTIAL, LOG_ETA_RUN_LIMIT
 
 OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED, VISCOSITY_RANGE = 0, 1, 2, 3, 4
 SKIPPED = -1
 """Status of a swimmer masked out of one kernel call (the kernels step only status OK)."""
 STRAIN_LIMIT = 0.25
 """|l - b| / b beyond which the chain is considered torn."""
-LOG_ETA_RUN_LIMIT = 20.0
-"""|ln eta / eta0| at any bead beyond which a run stops (measured: at N = 20 the implicit step's
-speed is within 0.3 % of an 8x finer step at ln eta = -15, and wrong by order one at -20)."""
-
-
 @kernel(inline="always")
 def polarity_angle(pos, theta_prev):
     """Angle of P = r_0 - r_{N-1} from +x, unwrapped to the branch nearest theta_prev (radians)."""

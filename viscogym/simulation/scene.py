@@ -9,14 +9,23 @@ from __future__ import annotations
 import math
 import tomllib
 from importlib import resources
+from os import PathLike
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from viscogym.physics.params import LOG_ETA_RUN_LIMIT
+
 
 class SceneError(ValueError):
     """A scene value is missing, unknown or outside its allowed range."""
+
+
+def one_line(value, width: int = 80) -> str:
+    """repr(value) for an error message: on one line, at most about ``width`` characters."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= width else text[:width - 3] + "..."
 
 
 class _Section(BaseModel):
@@ -27,6 +36,10 @@ class _Section(BaseModel):
 
 MIN_BONDS_PER_WAVELENGTH = 4
 """The shortest wave the chain resolves: lambda >= 4 b."""
+
+FLAGELLUM_MINIMA = {"sp4": 1e-3, "mass": 1e-9, "stiffness": 1e-9}
+"""Smallest flagellum.sp4, .mass and .stiffness (besides the > 0 of their fields): below them the
+bond spring k = kappa / (stiffness b^2) and the verlet step count 1 / dt leave floating point."""
 
 
 class Flagellum(_Section):
@@ -44,9 +57,17 @@ class Flagellum(_Section):
     def _wave_resolved(self):
         b = 1.0 / (self.beads - 1)
         if self.wavelength < MIN_BONDS_PER_WAVELENGTH * b:
-            raise ValueError(f"flagellum.wavelength = {self.wavelength}: the chain of {self.beads} beads (b = "
-                             f"{b:.3g} L) does not resolve it; allowed: >= {MIN_BONDS_PER_WAVELENGTH} b = "
-                             f"{MIN_BONDS_PER_WAVELENGTH * b:.3g} (or more beads)")
+            raise ValueError(f"flagellum.wavelength = {self.wavelength}: the chain of flagellum.beads = "
+                             f"{self.beads} (b = {b:.3g} L) does not resolve it; allowed: >= "
+                             f"{MIN_BONDS_PER_WAVELENGTH} b = {MIN_BONDS_PER_WAVELENGTH * b:.3g} (or more beads)")
+        return self
+
+    @model_validator(mode="after")
+    def _not_vanishing(self):
+        for key, low in FLAGELLUM_MINIMA.items():
+            if getattr(self, key) < low:
+                raise ValueError(f"flagellum.{key} = {getattr(self, key)}: too small for the chain's springs "
+                                 f"and time step; allowed: >= {low:g}")
         return self
 
 
@@ -75,9 +96,10 @@ class Integrator(_Section):
 POSITION_LIMIT = 1e6
 """|x|, |y| of a start position at most this (L): beyond it the bead spacing nears round-off."""
 
-LOG_ETA_LIMIT = 20.0
-"""|ln(eta / eta0)| at a start position at most this (eta from 2e-9 to 5e8 eta0): the range the
-environments observe, and far more than any swimmer climbs in an episode."""
+LOG_ETA_LIMIT = LOG_ETA_RUN_LIMIT - 5.0
+"""|ln(eta / eta0)| at a start position at most this (eta from 3e-7 to 3e6 eta0), 5 below the
+limit at which a run stops (LOG_ETA_RUN_LIMIT = 20, where the overdamped step
+loses its accuracy; docs/numerics.md)."""
 
 
 class Initial(_Section):
@@ -111,6 +133,57 @@ class Run(_Section):
         return self
 
 
+BEAT_WORK_LIMIT = {"implicit": 2e7, "verlet": 5e8}
+"""Most bead-steps (steps per beat x beads x swimmers) one beat may take, per integrator: about 20 s
+(implicit) and 70 s (verlet) of one core on a slow machine (1e6 implicit, 7e6 verlet bead-steps per
+second). One beat is what one environment step (and the smallest chunk of a measurement) runs in
+one compiled call, so Ctrl-C answers after it; a scene whose beat is above the limit is refused,
+not run. The verlet default reaches it at N = 150 (N = 50: 3e7, N = 100: 1.9e8)."""
+
+
+def beat_work(scene: Scene) -> float:
+    """Bead-steps of one beat of one swimmer: the steps per beat that :class:`Swimmers` will take
+    (the integrator's default when unset, rounded up to a multiple of run.samples_per_beat) x beads."""
+    from viscogym.simulation.model import chain_from_scene, verlet_dt_bound
+    from viscogym.simulation.swimmers import IMPLICIT_DEFAULT_STEPS
+
+    steps = scene.integrator.steps_per_beat
+    if steps is None and scene.integrator.kind == "verlet":
+        steps = 2 * math.ceil(1.0 / verlet_dt_bound(chain_from_scene(scene)))
+    elif steps is None:
+        steps = IMPLICIT_DEFAULT_STEPS
+    spb = scene.run.samples_per_beat
+    return float(spb * math.ceil(steps / spb) * scene.flagellum.beads)
+
+
+def beat_work_error(scene: Scene, swimmers: int = 1) -> str | None:
+    """Why one beat of ``swimmers`` swimmers of ``scene`` would take too long (above
+    :data:`BEAT_WORK_LIMIT`), or None."""
+    kind = scene.integrator.kind
+    work, limit = beat_work(scene) * swimmers, BEAT_WORK_LIMIT[kind]
+    if work <= limit:
+        return None
+    requested = scene.integrator.steps_per_beat
+    if requested is not None:
+        steps = f"integrator.steps_per_beat = {requested}"
+    else:
+        default = f"the {kind} default"
+        if kind == "verlet":
+            default += ": more as flagellum.mass, flagellum.stiffness or flagellum.sp4 shrink"
+        steps = f"{work / swimmers / scene.flagellum.beads:.4g} steps per beat ({default})"
+    who = f"{swimmers} swimmers x " if swimmers > 1 else ""
+    return (f"one beat of {who}flagellum.beads = {scene.flagellum.beads} x {steps} = {work:.3g} bead-steps, "
+            f"above the limit of {limit:.0e} for the {kind} integrator; allowed: "
+            f"{'swimmers x ' if swimmers > 1 else ''}beads x steps per beat <= {limit:.0e}")
+
+
+class Noise(_Section):
+    """Rotational noise on every swimmer (thermal or intrinsic fluctuations of the beat)."""
+    rotational_diffusion: float = Field(0.0, ge=0.0, le=10.0,
+                                        description="D_r, 1 / tau: Var(theta) grows by 2 D_r per tau")
+    seed: int = Field(0, ge=0, le=2**63 - 1, description="seed of the noise streams (environments: the reset seed)")
+
+
 class Env(_Section):
     """Keys read only by the Gymnasium environments."""
     c0_max: float = Field(0.3, gt=0.0, le=5.0, description="C0 L applied at action = +1")
@@ -128,6 +201,7 @@ class Scene(_Section):
     integrator: Integrator = Field(default_factory=Integrator)
     initial: Initial = Field(default_factory=Initial)
     run: Run = Field(default_factory=Run)
+    noise: Noise = Field(default_factory=Noise)
     env: Env = Field(default_factory=Env)
 
     @model_validator(mode="after")
@@ -135,15 +209,18 @@ class Scene(_Section):
         error = start_log_eta_error(self.field, self.initial.x, self.initial.y)
         if error:
             raise ValueError(f"initial.x, initial.y: {error}")
+        error = beat_work_error(self)
+        if error:
+            raise ValueError(error)
         return self
 
     def with_overrides(self, overrides: dict[str, Any] | list[str] | None) -> "Scene":
         """Return a copy with ``section.key`` overrides (dict, or ``section.key=value`` strings)."""
         data = self.model_dump()
         for dotted, value in _parse_overrides(overrides).items():
-            section, _, key = dotted.partition(".")
+            section, _, key = dotted.partition(".") if isinstance(dotted, str) else ("", "", "")
             if not key or section not in data or not isinstance(data[section], dict):
-                raise SceneError(f"override {dotted!r}: expected section.key with section in "
+                raise SceneError(f"override {one_line(dotted)}: expected section.key with section in "
                                  f"{sorted(k for k, v in data.items() if isinstance(v, dict))}")
             data[section][key] = value
         return validate_scene(data)
@@ -151,19 +228,19 @@ class Scene(_Section):
 
 def _parse_overrides(overrides) -> dict[str, Any]:
     """A dict as it is; ``section.key=value`` strings (one string, or a list) parsed as TOML values."""
-    if not overrides:
+    if overrides is None:
         return {}
     if isinstance(overrides, dict):
         return dict(overrides)
     if isinstance(overrides, str):
         overrides = [overrides]
-    if not all(isinstance(item, str) for item in overrides):
-        raise SceneError(f"overrides = {overrides!r}: expected a dict or 'section.key=value' strings")
+    if not isinstance(overrides, (list, tuple)) or not all(isinstance(item, str) for item in overrides):
+        raise SceneError(f"overrides = {one_line(overrides)}: expected a dict or 'section.key=value' strings")
     parsed = {}
     for item in overrides:
         key, sep, raw = item.partition("=")
         if not sep:
-            raise SceneError(f"override {item!r}: expected section.key=value")
+            raise SceneError(f"override {one_line(item)}: expected section.key=value")
         try:
             value = tomllib.loads(f"v = {raw}")["v"]
         except tomllib.TOMLDecodeError:
@@ -178,12 +255,15 @@ def _format_error(err: ValidationError) -> str:
         loc = ".".join(str(p) for p in e["loc"])
         ctx = e.get("ctx", {})
         if e["type"] == "extra_forbidden":
-            lines.append(f"unknown key {loc!r} = {e['input']!r}")
+            lines.append(f"unknown key {loc!r} = {one_line(e['input'])}")
             continue
         bounds = {"ge": ">=", "gt": ">", "le": "<=", "lt": "<"}
         allowed = " and ".join(f"{op} {ctx[name]}" for name, op in bounds.items() if name in ctx)
         msg = e["msg"].removeprefix("Value error, ")
-        where = f"{loc} = {e['input']!r}" if loc and not isinstance(e["input"], dict) else ""
+        if isinstance(e["input"], dict):         # a section: its validator's message names the keys
+            where = "" if msg.startswith(loc) else loc
+        else:
+            where = f"{loc} = {one_line(e['input'])}" if loc else ""
         lines.append((f"{where}: {msg}" if where else msg) + (f" (allowed: {allowed})" if allowed and allowed not in msg else ""))
     return "invalid scene: " + "; ".join(lines)
 
@@ -216,15 +296,28 @@ def scene_dir() -> Path:
 
 def scene_path(name: str | Path) -> Path:
     """Resolve a scene: a file path, or the name of a scene shipped in ``envs/`` (with or without .toml)."""
+    if not isinstance(name, (str, PathLike)):
+        raise SceneError(f"scene = {one_line(name)}: expected a scene file path or the name of a shipped scene")
     p = Path(name)
-    if p.exists():
+    if _exists(p, Path.is_file):
         return p
+    if _exists(p, Path.exists):
+        raise SceneError(f"scene {one_line(str(name), 300)}: not a regular file (a directory?); "
+                         "expected a scene TOML file")
     stem = p.name if p.suffix == ".toml" else p.name + ".toml"
     shipped = scene_dir() / stem
-    if shipped.is_file():
+    if _exists(shipped, Path.is_file):
         return shipped
-    raise SceneError(f"scene {str(name)!r}: no such file, and no shipped scene of that name "
+    raise SceneError(f"scene {one_line(str(name), 300)}: no such file, and no shipped scene of that name "
                      f"(shipped: {', '.join(shipped_scenes())})")
+
+
+def _exists(path: Path, test) -> bool:
+    """``test(path)`` (Path.exists, Path.is_file), False where the name itself is an error (too long)."""
+    try:
+        return test(path)
+    except OSError:
+        return False
 
 
 def shipped_scenes() -> list[str]:
@@ -234,9 +327,26 @@ def shipped_scenes() -> list[str]:
 def load_scene(name: str | Path, overrides=None) -> Scene:
     """Load and validate a scene file, then apply ``section.key`` overrides."""
     path = scene_path(name)
-    with open(path, "rb") as fh:
-        try:
-            data = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as err:
-            raise SceneError(f"scene {str(path)!r}: not valid TOML: {err}") from None
-    return validate_scene(data).with_overrides(overrides)
+    where = f"scene {one_line(str(path), 300)}"
+    try:
+        size = path.stat().st_size
+        if size > SCENE_FILE_LIMIT:
+            raise SceneError(f"{where}: {size} bytes, more than a scene file can be ({SCENE_FILE_LIMIT})")
+        data = tomllib.loads(path.read_bytes().decode("utf-8"))
+    except OSError as err:
+        raise SceneError(f"{where}: cannot be read ({err.strerror or err})") from None
+    except UnicodeDecodeError as err:
+        raise SceneError(f"{where}: not UTF-8 text (byte {err.start}); expected a scene TOML file") from None
+    except tomllib.TOMLDecodeError as err:
+        raise SceneError(f"{where}: not valid TOML: {' '.join(str(err).split())}") from None
+    if not data:
+        raise SceneError(f"{where}: empty (no keys); a scene file sets at least one section, e.g. [flagellum]")
+    try:
+        scene = validate_scene(data)
+    except SceneError as err:
+        raise SceneError(f"{where}: {err}") from None
+    return scene.with_overrides(overrides)
+
+
+SCENE_FILE_LIMIT = 1 << 20
+"""Largest scene file read, bytes (a scene is a few hundred bytes)."""
