@@ -1,0 +1,58 @@
+"""Rotational noise on whole swimmers, against the laws of rotational diffusion."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from viscogym.simulation import Swimmers, load_scene
+
+D_R = 0.01          # 1 / tau
+
+
+def _noisy(batch, **over):
+    scene = load_scene("paper-symmetric", {"flagellum.beads": 10, "integrator.kind": "implicit",
+                                           "field.kind": "uniform", "run.samples_per_beat": 4,
+                                           "noise.rotational_diffusion": D_R, **over})
+    sw = Swimmers(scene, batch=batch)
+    sw.reset(np.zeros(batch), np.zeros((batch, 2)))
+    return sw
+
+
+@pytest.mark.slow
+def test_polarity_diffuses_with_variance_2_dr_t():
+    """Uniform viscosity, C0 = 0: the beat turns the swimmer by nothing net, and the dynamics is
+    rotation-invariant, so the angle's increments over whole beats are the sum of the kicks:
+    independent (lag-1 correlation 0) with variance 2 D_r tau. 400 swimmers x 30 beats: the
+    sample variance's relative standard error is sqrt(2 / 12000) = 1.3 %; allowed 5 %."""
+    sw = _noisy(400)
+    sw.advance(1)
+    theta = sw.advance(30).theta[:, 3::4]                 # at the beat ends (the same phase)
+    inc = np.diff(theta, axis=1)
+    assert inc.var() == pytest.approx(2 * D_R * 1.0, rel=0.05)
+    assert abs(inc.mean()) < 4 * math.sqrt(2 * D_R / inc.size)
+    lag1 = np.corrcoef(inc[:, :-1].ravel(), inc[:, 1:].ravel())[0, 1]
+    assert abs(lag1) < 4 / math.sqrt(inc.size)
+
+
+def test_noise_is_reproducible_and_independent_of_batch_and_call_split():
+    """Swimmer i's stream depends on (noise.seed, i) only: the same angles in a batch of 3 and of 5,
+    in one call of 4 beats and in four calls of one, bit for bit; another seed changes them."""
+    a = _noisy(3)
+    one = a.advance(4).theta
+    b = _noisy(5)
+    split = np.concatenate([b.advance(1).theta for _ in range(4)], axis=1)
+    np.testing.assert_array_equal(one, split[:3])
+    c = _noisy(3, **{"noise.seed": 1})
+    assert not np.array_equal(c.advance(4).theta, one)
+    np.testing.assert_array_equal(_noisy(3).advance(4).theta, one)
+
+
+def test_reset_seeds_choose_the_streams():
+    a, b = _noisy(2), _noisy(2)
+    a.reset(np.zeros(2), np.zeros((2, 2)), seeds=[7, 8])
+    b.reset(np.zeros(2), np.zeros((2, 2)), seeds=[8, 7])
+    ta, tb = a.advance(2).theta, b.advance(2).theta
+    np.testing.assert_array_equal(ta[0], tb[1])
+    np.testing.assert_array_equal(ta[1], tb[0])
