@@ -225,6 +225,8 @@ class EpisodeEngine:
         thetas = np.empty(len(idx))
         dirs = np.empty(len(idx))
         xys = np.empty((len(idx), 2))
+        noisy = scene.noise.rotational_diffusion > 0.0
+        noise_seeds = [] if noisy else None
         for j, i in enumerate(idx):
             rng, opt = self.rngs[i], options[j]
             if "theta" in opt:
@@ -243,9 +245,11 @@ class EpisodeEngine:
             error = start_log_eta_error(scene.field, float(xys[j, 0]), float(xys[j, 1]), float(dirs[j]))
             if error:      # the start this reset would really use (its drawn direction included)
                 raise ValueError(f"reset options: {error}")
+            if noisy:      # the episode's noise stream, from the env's generator (noise-free: no draw)
+                noise_seeds.append(int(rng.integers(2**63)))
         self.direction[idx] = dirs
         sw = self.swimmers
-        sw.reset(thetas, xys, which=idx)
+        sw.reset(thetas, xys, which=idx, seeds=noise_seeds)
         sw.set_direction(idx, self.direction[idx])
         sw.c0[idx] = 0.0
         self.beat[idx] = 0

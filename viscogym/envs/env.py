@@ -29,6 +29,7 @@ class ViscotaxisEnv(gym.Env):
     | `Viscotaxis-v0`               | `viscotaxis`                 | linear, eta = max(0.05, 1 + 0.4 y/L) eta0          |
     | `ViscotaxisRandomGradient-v0` | `viscotaxis-random-gradient` | the same along a direction drawn per episode       |
     | `ViscotaxisPaper-v0`          | `viscotaxis-paper`           | the paper's comoving gradient, alpha = 0.4, N = 50 |
+    | `ViscotaxisNoisy-v0`          | `viscotaxis-noisy`           | as Viscotaxis-v0, rotational noise at Pe = 2       |
 
     ## Action Space
 

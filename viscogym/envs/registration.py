@@ -21,6 +21,7 @@ ENVIRONMENTS: dict[str, str] = {
     "Viscotaxis-v0": "viscotaxis",
     "ViscotaxisRandomGradient-v0": "viscotaxis-random-gradient",
     "ViscotaxisPaper-v0": "viscotaxis-paper",
+    "ViscotaxisNoisy-v0": "viscotaxis-noisy",
 }
 """Registered id -> scene file stem in ``envs/`` (shipped as package data ``viscogym.envs_data``)."""
 
