@@ -7,8 +7,11 @@
   (:func:`~baselines.wrappers.make_vec_env`: SB3VecEnv -> VecMonitor -> sensed features ->
   VecFrameStack), used by training and by the evaluation of trained agents alike;
 - :mod:`baselines.train`: training (stable-baselines3 PPO on the native vector env) with
-  checkpoints, resume, a progress bar, learning curves and version metadata; hyperparameters in
-  ``hyperparams/<algo>.yml``, one section per env id (RL Baselines3 Zoo's layout);
+  checkpoints and a bit-exact resume, a lock per run directory, a progress bar, learning curves
+  and version metadata; hyperparameters in ``hyperparams/<algo>.yml``, one section per env id
+  (RL Baselines3 Zoo's layout);
+- :mod:`baselines.checkpoint`: trained models and checkpoints loaded without unpickling (only their
+  tensors, the model rebuilt from the project's JSON config), and the state a resume needs;
 - :mod:`baselines.evaluation`: seeded evaluation episodes and their metrics;
 - :mod:`baselines.compare`: every policy on the same seeded episodes, tables (CSV) and plots (PNG).
 

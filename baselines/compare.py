@@ -174,10 +174,11 @@ def ppo_models(env_id: str, mode: str, root: Path) -> list[tuple[str, Path, Path
     return out
 
 
-def load_ppo(name: str, path: Path) -> P.SB3Agent:
+def load_ppo(name: str, path: Path, trust_pickle: bool = False) -> P.SB3Agent:
     """A PPO model (shipped seed<k>.zip + .json, or a run directory's model.zip + model.json) with
-    the config it was trained with (its wrapper stack)."""
-    return P.SB3Agent.load(path, name=name)
+    the config it was trained with (its wrapper stack), rebuilt without unpickling
+    (:meth:`SB3Agent.load`; ``trust_pickle``: SB3's own loader, for zips without that metadata)."""
+    return P.SB3Agent.load(path, name=name, trust_pickle=trust_pickle)
 
 
 # ------------------------------------------------------------------------------------------- plots
@@ -302,7 +303,7 @@ def plot_actions(env_id: str, eps: list[Episodes], path: Path):
 
 # ---------------------------------------------------------------------------------------- compare
 def compare_env(env_id: str, models: list[tuple[str, Path, Path]], episodes: int, seed: int, beats: int | None,
-                log=print) -> tuple[list[dict], list[Episodes], list[dict]]:
+                log=print, trust_pickle: bool = False) -> tuple[list[dict], list[Episodes], list[dict]]:
     v0 = passive_speed(env_id)
     eps: list[Episodes] = []
     for name in HAND_MADE[env_id]:
@@ -310,7 +311,7 @@ def compare_env(env_id: str, models: list[tuple[str, Path, Path]], episodes: int
         log(f"  {env_id} {name}: {eps[-1].wall_s:.1f} s")
     ppo_eps = []
     for name, path, _ in models:
-        ppo_eps.append(rollout(load_ppo(name, path), env_id, episodes, seed, beats))
+        ppo_eps.append(rollout(load_ppo(name, path, trust_pickle), env_id, episodes, seed, beats))
         log(f"  {env_id} {name}: {ppo_eps[-1].wall_s:.1f} s")
     rows = [summarise(ep, v0) for ep in eps + ppo_eps]
     if len(ppo_eps) > 1:
@@ -336,7 +337,8 @@ def compare_env(env_id: str, models: list[tuple[str, Path, Path]], episodes: int
 
 
 def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path, root: Path,
-        train_seeds=BUDGET_SEEDS, progress: bool = True, reference: Path | None = None) -> int:
+        train_seeds=BUDGET_SEEDS, progress: bool = True, reference: Path | None = None,
+        trust_pickle: bool = False) -> int:
     """Evaluate, print and write the tables and plots; 1 if the table differs from the reference
     (``reference``, or with ``mode == "shipped"`` in the reference setting ``results/comparison.csv``)."""
     from .train import set_torch_threads
@@ -364,7 +366,7 @@ def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path,
         if not models:
             print(f"{env_id}: no PPO models under {root}", file=sys.stderr)
         t1 = time.perf_counter()
-        rows, eps, per_episode = compare_env(env_id, models, episodes, seed, beats)
+        rows, eps, per_episode = compare_env(env_id, models, episodes, seed, beats, trust_pickle=trust_pickle)
         timings[f"evaluate {env_id}"] = time.perf_counter() - t1
         all_rows += rows
         all_episodes += per_episode
@@ -414,13 +416,17 @@ def main(argv=None) -> int:
     ap.add_argument("--reference", metavar="CSV", help="check the table against this one, field by field "
                                                         "(default with --shipped in the reference setting: "
                                                         "baselines/results/comparison.csv)")
+    ap.add_argument("--trust-pickle", action="store_true", help="load model zips without baselines.train's "
+                    "metadata through stable-baselines3's loader, which unpickles them: code in a crafted "
+                    "file runs (only for files you trust)")
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
     kind = "budget" if args.budget else "runs" if args.runs else "shipped"
     root = Path(args.runs) if args.runs else SHIPPED_DIR
     out = Path(args.out) if args.out else Path("out") / f"compare-{kind}"
     return run(kind, args.env or list(ENVS), args.episodes, args.seed, args.beats, out, root,
-               tuple(args.train_seeds), progress=not args.no_progress, reference=args.reference)
+               tuple(args.train_seeds), progress=not args.no_progress, reference=args.reference,
+               trust_pickle=args.trust_pickle)
 
 
 if __name__ == "__main__":

@@ -243,21 +243,37 @@ class SB3Agent:
 
     @classmethod
     def load(cls, path: str | Path, name: str | None = None, meta_path: str | Path | None = None,
-             device: str = "cpu") -> "SB3Agent":
+             device: str = "cpu", trust_pickle: bool = False) -> "SB3Agent":
         """Load the model ``path`` (.zip) with the training metadata ``meta_path`` (default: the .json
         next to it, as in ``baselines/trained/<env-id>/seed<k>.{zip,json}``; a run directory's
-        ``model.json`` otherwise), written by :mod:`baselines.train`: its ``config`` says the
-        algorithm and the wrapper stack."""
+        ``model.json`` otherwise), written by :mod:`baselines.train`: its ``env_id`` and ``config``
+        (the algorithm, the policy and the wrapper stack).
+
+        The model is rebuilt from that metadata and only the zip's ``policy.pth`` is read
+        (:func:`baselines.checkpoint.load_model`): nothing in the zip is unpickled. A zip without
+        that metadata is refused unless ``trust_pickle``, which loads it with stable-baselines3's own
+        loader: that unpickles the zip's ``data``, which runs any code a crafted file carries.
+        """
+        from .checkpoint import load_model
+        from .train import algo_class
+
         path = Path(path).with_suffix(".zip")
         if meta_path is None:
             meta_path = path.with_suffix(".json")
             if not meta_path.exists():
                 meta_path = path.parent / "model.json"
         meta_path = Path(meta_path)
-        cfg = json.loads(meta_path.read_text()).get("config", {}) if meta_path.exists() else {}
-        from .train import algo_class
-
-        model = algo_class(cfg.get("algo", "ppo")).load(str(path), device=device)
+        meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+        cfg = meta.get("config") or {}
+        if trust_pickle:
+            model = algo_class(cfg.get("algo", "ppo")).load(str(path), device=device)
+        elif meta.get("env_id") and cfg:
+            model = load_model(path, meta["env_id"], cfg, device)
+        else:
+            raise ValueError(f"{path}: no training metadata of baselines.train ({meta_path.name} with env_id and "
+                             f"config) to rebuild it from; loading it as stable-baselines3 does unpickles it, "
+                             f"which runs any code in the file: only for a file you trust, trust_pickle=True "
+                             f"(--trust-pickle)")
         return cls(model, cfg, name=name or path.stem)
 
     def make_env(self, env_id: str, num_envs: int, seed: int | None = None, **env_kwargs):

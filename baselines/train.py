@@ -12,20 +12,25 @@ directory. The env is the wrapper stack of :func:`baselines.wrappers.make_vec_en
 evaluation of the trained agents uses). The run directory (``runs/<env-id>/seed<k>`` under the
 current directory unless ``--run-dir``) holds:
 
-- ``checkpoints/ckpt_<timesteps>.zip`` (+ ``.json``: wall time and episodes so far), saved every
-  ``checkpoint_every`` timesteps at a rollout boundary, after the update (the last 2 kept);
+- ``train.lock``: the lock of the process training there (:class:`viscogym.utils.locks.FolderLock`);
+- ``run.json``: env id, seed, config and command of the run;
+- ``checkpoints/ckpt_<timesteps>.zip``, saved every ``checkpoint_every`` timesteps at a rollout
+  boundary, after the update (the last 2 kept): the model with everything a resume needs
+  (:mod:`baselines.checkpoint`: optimizer, counters, random generators, the env's episodes in flight);
 - ``progress.csv``: the learning curve, one row per rollout in which episodes finished:
   timesteps, episodes, mean and std of the training episode returns of that rollout (stochastic
   policy), wall_s (training wall time, summed over resumed segments), beats_per_s;
 - ``model.zip`` and ``model.json`` (seed, config, versions, timings) at the end.
 
 Running the same command again after an interruption (Ctrl-C, kill, a tool timeout) resumes from
-the last checkpoint: the timestep count, the learning curve and the wall time continue. A resumed
-run is not bit-identical to an uninterrupted one (its environments start new episodes, seeded
-from the seed and the timestep of the checkpoint). A finished run is not retrained; ``--fresh``
-starts over. ``--ship DIR`` copies the result to ``DIR/<env-id>/seed<k>.{zip,csv,json}`` (the shipped
-agents are in ``baselines/trained``). A second process started on a run directory that a live
-process is training in refuses to start (``train.lock``).
+the newest checkpoint that loads (a damaged one is skipped with a warning), bit for bit: the final
+weights and the learning curve (but its timings) are those of an uninterrupted run. Checkpoints
+and models are loaded without unpickling. A finished run is not retrained; ``--fresh`` deletes the
+run's files and starts over (a directory holding other files is refused). ``--ship DIR`` copies
+the result to ``DIR/<env-id>/seed<k>.{zip,csv,json}`` (the shipped agents are in
+``baselines/trained``). A second process started on a run directory that a live process is training
+in refuses to start, naming that process; so does a bad argument, before anything is written (one
+line, exit status 2). Ctrl-C (or SIGTERM) stops within about a second: exit status 130.
 """
 from __future__ import annotations
 
@@ -59,6 +64,13 @@ META_KEYS = ("algo", "n_envs", "n_timesteps", "frame_stack", "policy", "eta_rate
              "torch_threads", "checkpoint_every", "env_kwargs", "budget") + UNSUPPORTED
 """Config keys that are not arguments of the algorithm's constructor (RL Zoo's and this project's own)."""
 KEEP_CHECKPOINTS = 2
+LOCK_NAME = "train.lock"
+RUN_FILES = ("model.zip", "model.json", "run.json", "progress.csv", LOCK_NAME)
+"""What a trainer writes in a run directory (besides ``checkpoints/``); ``--fresh`` deletes only these
+(and their temporary files, ``<name>.tmp``, ``model.saving.zip``)."""
+POSITIVE_INTS = ("n_timesteps", "n_envs", "n_steps", "batch_size", "n_epochs", "checkpoint_every", "frame_stack",
+                 "torch_threads")
+"""Config keys that must be positive whole numbers."""
 EXTENSIBLE = ("n_timesteps", "checkpoint_every")
 """Config keys a resumed or finished run may change (training longer, checkpointing more often)."""
 
@@ -75,8 +87,7 @@ def load_config(env_id: str, path: str | Path | None = None, budget: bool = Fals
     :func:`config_path`), with the ``budget`` sub-section applied when ``budget`` and then the
     ``key=value`` overrides; ``algo`` is recorded in the result (key ``algo``)."""
     path = Path(path) if path else config_path(algo)
-    with open(path) as fh:
-        data = yaml.safe_load(fh) or {}
+    data = read_sections(path)
     if env_id not in data:
         raise SystemExit(f"{path}: no section {env_id!r} (sections: {', '.join(map(str, data)) or 'none'})")
     cfg = dict(data[env_id])
@@ -96,8 +107,33 @@ def load_config(env_id: str, path: str | Path | None = None, budget: bool = Fals
     cfg.setdefault("torch_threads", 1)
     cfg.setdefault("checkpoint_every", 20_000)
     cfg.setdefault("policy", "MlpPolicy")
-    cfg["n_timesteps"] = int(float(cfg["n_timesteps"]))
+    for key in POSITIVE_INTS:
+        if key in cfg:
+            cfg[key] = _positive_int(cfg[key], f"{path} [{env_id}] {key}")
     return cfg
+
+
+def read_sections(path: Path) -> dict:
+    """The sections of a hyperparameter file (a mapping); SystemExit with one line if it cannot be read."""
+    try:
+        data = yaml.safe_load(Path(path).read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise SystemExit(f"{path}: cannot read it ({type(exc).__name__}: {str(exc).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise SystemExit(f"{path}: expected a mapping of env ids to sections")
+    return data
+
+
+def _positive_int(value, what: str) -> int:
+    """``value`` as a positive whole number (6e4 and "6e4" included); SystemExit naming ``what`` if not."""
+    try:
+        number = float(value)
+        ok = not isinstance(value, bool) and math.isfinite(number) and number >= 1 and number == int(number)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise SystemExit(f"{what} = {value!r}: expected a positive whole number")
+    return int(number)
 
 
 def _schedule(value):
@@ -176,9 +212,9 @@ def make_env(env_id: str, cfg: dict, seed: int):
     return make_vec_env(env_id, cfg, seed=seed)
 
 
-def env_seed(seed: int, timesteps: int) -> int:
-    """Reset seed of the training envs of a run segment (distinct per training seed and segment)."""
-    return 1000 * seed + 7919 * (timesteps // 1000) if timesteps else 1000 * seed
+def env_seed(seed: int) -> int:
+    """Reset seed of the training envs (sub-environment i: ``env_seed + i``; distinct per training seed)."""
+    return 1000 * seed
 
 
 # ------------------------------------------------------------------------------------ checkpoints
@@ -190,6 +226,23 @@ def _checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
         except ValueError:
             continue
     return sorted(out)
+
+
+def _newest_checkpoint(run_dir: Path, warn) -> tuple[int, Path, dict] | None:
+    """(timesteps, path, contents) of the newest checkpoint that loads; a damaged newer one is
+    skipped with a one-line warning. None if there is none; SystemExit if none of them loads."""
+    from .checkpoint import read_checkpoint
+
+    found = _checkpoints(run_dir)
+    for steps, path in reversed(found):
+        try:
+            return steps, path, read_checkpoint(path)
+        except Exception as exc:     # a torn or foreign file: any failure to read it
+            why = (str(exc).splitlines() or [""])[0]
+            warn(f"warning: {path}: damaged checkpoint, skipped ({type(exc).__name__}: {why})")
+    if found:
+        raise SystemExit(f"{run_dir}: none of its {len(found)} checkpoints loads; --fresh to start over")
+    return None
 
 
 def _atomic_json(path: Path, data: dict) -> None:
@@ -219,6 +272,8 @@ def make_callback(run_dir: Path, total: int, cfg: dict, wall0: float, episodes0:
                   progress: bool):
     from stable_baselines3.common.callbacks import BaseCallback
     from tqdm import tqdm
+
+    from .checkpoint import save_checkpoint
 
     class TrainingLog(BaseCallback):
         """Progress bar, learning curve rows and checkpoints at rollout boundaries."""
@@ -267,14 +322,14 @@ def make_callback(run_dir: Path, total: int, cfg: dict, wall0: float, episodes0:
             steps = self.num_timesteps
             ckdir = run_dir / "checkpoints"
             ckdir.mkdir(parents=True, exist_ok=True)
-            tmp = ckdir / "saving.zip"
-            self.model.save(str(tmp))
-            _atomic_json(ckdir / f"ckpt_{steps}.json", {"timesteps": steps, "wall_s": self.wall(),
-                                                      "episodes": self.episodes})
-            os.replace(tmp, ckdir / f"ckpt_{steps}.zip")
-            for old_steps, old in _checkpoints(run_dir)[:-KEEP_CHECKPOINTS]:
-                old.unlink(missing_ok=True)
-                old.with_suffix(".json").unlink(missing_ok=True)
+            save_checkpoint(self.model, ckdir / f"ckpt_{steps}.zip",
+                            {"timesteps": steps, "wall_s": self.wall(), "episodes": self.episodes})
+            # keep the newest KEEP_CHECKPOINTS up to now; newer ones are damaged leftovers of a resume
+            found = _checkpoints(run_dir)
+            keep = [p for t, p in found if t <= steps][-KEEP_CHECKPOINTS:]
+            for _, old in found:
+                if old not in keep:
+                    old.unlink(missing_ok=True)
             self.last_ckpt = steps
 
         def _on_training_end(self) -> None:
@@ -283,19 +338,69 @@ def make_callback(run_dir: Path, total: int, cfg: dict, wall0: float, episodes0:
     return TrainingLog()
 
 
+# --------------------------------------------------------------------------------- run directory
+def _trainer_file(rel: Path) -> bool:
+    """Whether ``rel`` (relative to a run directory) is a file baselines.train writes."""
+    parts = rel.parts
+    name = parts[-1]
+    if len(parts) == 1:
+        return name in RUN_FILES or name == "model.saving.zip" or (name.endswith(".tmp") and name[:-4] in RUN_FILES)
+    if len(parts) == 2 and parts[0] == "checkpoints":
+        stem = name.split(".")[0]
+        return (name == "saving.zip" or (stem.startswith("ckpt_") and stem[5:].isdigit()
+                                          and name[len(stem):] in (".zip", ".json", ".json.tmp")))
+    return False
+
+
+def clear_run_dir(run_dir: Path) -> None:
+    """``--fresh``: delete what a trainer wrote in ``run_dir`` (its lock excepted); a directory that
+    holds anything else is not a run directory and is refused (SystemExit), nothing deleted."""
+    ours, other = [], []
+    for p in sorted(run_dir.iterdir()):
+        if p.name == "checkpoints" and p.is_dir() and not p.is_symlink():
+            entries = sorted(p.iterdir())
+            for q in entries:
+                rel = q.relative_to(run_dir)
+                (ours if q.is_file() and not q.is_symlink() and _trainer_file(rel) else other).append(rel)
+        else:
+            rel = p.relative_to(run_dir)
+            (ours if p.is_file() and not p.is_symlink() and _trainer_file(rel) else other).append(rel)
+    if other:
+        more = f" and {len(other) - 1} more" if len(other) > 1 else ""
+        raise SystemExit(f"{run_dir}: not a run directory of baselines.train (it holds {other[0]}{more}); "
+                         f"--fresh deletes only a run's own files: give another --run-dir")
+    for rel in ours:
+        if rel != Path(LOCK_NAME):
+            (run_dir / rel).unlink()
+    if (run_dir / "checkpoints").is_dir():
+        (run_dir / "checkpoints").rmdir()
+
+
 # ------------------------------------------------------------------------------------------- train
 def train(env_id: str, seed: int, cfg: dict, run_dir: Path, progress: bool = True, fresh: bool = False,
-          command: str | None = None, log=print) -> dict:
-    """Train (or resume, or return the finished run in) ``run_dir``; returns the model metadata."""
-    import torch
-
-    from stable_baselines3.common.utils import set_random_seed
+          command: str | None = None, log=print, warn=None) -> dict:
+    """Train (or resume, or return the finished run in) ``run_dir``, holding its lock
+    (:data:`LOCK_NAME`; SystemExit naming the owner if a live process holds it); with ``fresh``, the
+    run's files are deleted first (:func:`clear_run_dir`). Returns the model metadata."""
+    from viscogym.utils.locks import FolderLock, LockHeld
 
     run_dir = Path(run_dir)
-    if fresh and run_dir.exists():
-        shutil.rmtree(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    _lock(run_dir)
+    try:
+        lock = FolderLock(run_dir, LOCK_NAME, what="training").acquire()
+    except LockHeld as exc:
+        raise SystemExit(str(exc)) from None
+    with lock:
+        if fresh:
+            clear_run_dir(run_dir)
+        return _train(env_id, seed, cfg, run_dir, progress, command, log,
+                      warn or (lambda line: print(line, file=sys.stderr)))
+
+
+def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
+    import torch
+
+    from .checkpoint import build_model, restore
+
     final_meta = run_dir / "model.json"
     if final_meta.exists() and (run_dir / "model.zip").exists():
         meta = json.loads(final_meta.read_text())
@@ -318,27 +423,27 @@ def train(env_id: str, seed: int, cfg: dict, run_dir: Path, progress: bool = Tru
 
     set_torch_threads(int(cfg["torch_threads"]))
     Algo = algo_class(cfg)
-    ckpts = _checkpoints(run_dir)
     total = int(cfg["n_timesteps"])
-    if ckpts:
-        steps, path = ckpts[-1]
-        info = json.loads(path.with_suffix(".json").read_text())
-        venv = make_env(env_id, cfg, env_seed(seed, steps))
-        set_random_seed(seed + steps)
-        model = Algo.load(str(path), env=venv, device="cpu")
-        venv.seed(env_seed(seed, steps))
+    found = _newest_checkpoint(run_dir, warn)
+    venv = make_env(env_id, cfg, env_seed(seed))
+    if found:
+        steps, path, ckpt = found
+        model = build_model(cfg, venv, seed=seed)
+        restore(model, ckpt)             # weights, optimizer, counters, the env's episodes, generators
+        info = ckpt["state"]["info"]
         wall0, episodes0 = float(info["wall_s"]), int(info["episodes"])
         curve = _read_curve(run_dir / "progress.csv", steps)
+        _write_curve(run_dir / "progress.csv", curve)
         log(f"{run_dir}: resuming from {path.name} at {model.num_timesteps} timesteps "
             f"({wall0:.0f} s of training so far)")
     else:
-        venv = make_env(env_id, cfg, env_seed(seed, 0))
-        model = Algo(cfg["policy"], venv, seed=seed, device="cpu", verbose=0, **algo_kwargs(cfg))
+        model = build_model(cfg, venv, seed=seed)
         if cfg.get("action_bias"):
             init_action_bias(model, float(cfg["action_bias"]))
-        venv.seed(env_seed(seed, 0))        # the constructor seeded the envs with `seed`; distinct per seed
+        venv.seed(env_seed(seed))        # the constructor seeded the envs with `seed`; distinct per seed
         wall0, episodes0, curve = 0.0, 0, []
         _write_curve(run_dir / "progress.csv", curve)
+        log(f"{run_dir}: training {env_id} seed {seed} for {total} timesteps")
     remaining = total - model.num_timesteps
     per_rollout = int(cfg["n_envs"]) * int(cfg.get("n_steps", 2048))
     bar_total = model.num_timesteps + per_rollout * math.ceil(max(remaining, 0) / per_rollout)
@@ -347,14 +452,16 @@ def train(env_id: str, seed: int, cfg: dict, run_dir: Path, progress: bool = Tru
         model.learn(remaining, callback=callback, reset_num_timesteps=False)
         callback.checkpoint()
     wall = callback.wall() if remaining > 0 else wall0
-    model.save(str(run_dir / "model.zip"))
+    tmp = run_dir / "model.saving.zip"
+    model.save(str(tmp))
+    os.replace(tmp, run_dir / "model.zip")
     meta = {"env_id": env_id, "seed": seed, "config": cfg, "timesteps": int(model.num_timesteps),
             "wall_s": wall, "beats_per_s": model.num_timesteps / wall if wall > 0 else None,
             "command": command, "versions": versions(), "torch_threads_after": torch.get_num_threads(),
             "numba_threads": _numba_threads(), "algo_class": f"{Algo.__module__}.{Algo.__name__}"}
     _atomic_json(final_meta, meta)
     venv.close()
-    log(f"{run_dir}: {meta['timesteps']} timesteps in {wall:.0f} s ({meta['beats_per_s']:.0f} beats/s)")
+    log(f"{run_dir}: {meta['timesteps']} timesteps in {wall:.0f} s ({meta['beats_per_s'] or 0:.0f} beats/s)")
     return meta
 
 
@@ -387,23 +494,6 @@ def set_torch_threads(n: int) -> None:
     torch.set_num_threads(n)
 
 
-def _lock(run_dir: Path) -> None:
-    """Refuse to train in a run directory another live process is training in."""
-    import atexit
-
-    lock = run_dir / "train.lock"
-    if lock.exists():
-        try:
-            pid = int(lock.read_text().strip())
-            os.kill(pid, 0)
-        except (ValueError, ProcessLookupError, PermissionError):
-            pid = None
-        if pid is not None and pid != os.getpid():
-            raise SystemExit(f"{run_dir}: process {pid} is training here (remove {lock} if it is not)")
-    lock.write_text(str(os.getpid()))
-    atexit.register(lambda: lock.unlink(missing_ok=True))
-
-
 def _same(a: dict, b: dict) -> bool:
     """Configs equal but for the keys of :data:`EXTENSIBLE`."""
     strip = lambda c: {k: v for k, v in c.items() if k not in EXTENSIBLE}
@@ -429,8 +519,59 @@ def _sigterm(signum, frame):
     raise KeyboardInterrupt
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        """One line (no usage block), exit status 2."""
+        self.exit(2, f"{self.prog}: {message}\n")
+
+
+def _check_args(ap: _Parser, args) -> None:
+    """Refuse bad arguments (one line naming the parameter, exit status 2) before anything is written."""
+    import importlib.util
+
+    if args.algo == "recurrent_ppo" and importlib.util.find_spec("sb3_contrib") is None:
+        ap.error("--algo recurrent_ppo: needs sb3-contrib, which is not installed (pip install sb3-contrib)")
+    path = Path(args.config) if args.config else config_path(args.algo)
+    if not path.is_file():
+        what = f"--config {args.config}" if args.config else f"--algo {args.algo}"
+        ap.error(f"{what}: no hyperparameter file {path}" + ("" if args.config else "; give one with --config FILE"))
+    try:
+        sections = read_sections(path)
+    except SystemExit as exc:
+        ap.error(f"--config: {exc.code}")
+    import gymnasium
+
+    import viscogym  # noqa: F401  (registers the environments)
+
+    allowed = [k for k in sections if k in gymnasium.registry]
+    if args.env not in allowed:
+        ap.error(f"--env {args.env}: not an environment of {path.name}; allowed: {', '.join(allowed) or 'none'}")
+    if args.timesteps is not None:
+        try:
+            _positive_int(args.timesteps, "--timesteps")
+        except SystemExit:
+            ap.error(f"--timesteps {args.timesteps:g}: expected a positive whole number of timesteps "
+                     f"(e.g. 60000 or 6e4)")
+    bad = [s for s in args.seed if not 0 <= s < 2 ** 32]
+    if bad:
+        ap.error(f"--seed {bad[0]}: expected whole numbers from 0 to {2 ** 32 - 1}")
+    if args.run_dir and Path(args.run_dir).exists() and not Path(args.run_dir).is_dir():
+        ap.error(f"--run-dir {args.run_dir}: is a file, expected a directory")
+
+
+def _interrupted(run_dir: Path | None) -> str:
+    """The one line printed on Ctrl-C."""
+    if run_dir is None:
+        return "interrupted before training started"
+    ck = _checkpoints(run_dir)
+    where = f"the last checkpoint is at {ck[-1][0]} timesteps" if ck else "no checkpoint yet"
+    return f"interrupted: {where}; run the same command again to resume"
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m baselines.train", description=__doc__.split("\n\n")[0])
+    signal.signal(signal.SIGTERM, _sigterm)
+    signal.signal(signal.SIGINT, signal.default_int_handler)   # also when started in the background
+    ap = _Parser(prog="python -m baselines.train", description=__doc__.split("\n\n")[0])
     ap.add_argument("--algo", default="ppo", choices=ALGOS, help="algorithm (default ppo): its hyperparameters "
                                                                   "are baselines/hyperparams/<algo>.yml")
     ap.add_argument("--env", default="Viscotaxis-v0", help="environment id (default Viscotaxis-v0)")
@@ -444,33 +585,50 @@ def main(argv=None) -> int:
                                       "<run-dir>/seed<k>)")
     ap.add_argument("--ship", metavar="DIR", help="copy the trained agent to DIR/<env-id>/seed<k>.* "
                                                   "(the shipped ones: baselines/trained)")
-    ap.add_argument("--fresh", action="store_true", help="delete the run directory and start over")
+    ap.add_argument("--fresh", action="store_true", help="delete the run's files and start over (a directory "
+                                                         "holding other files is refused)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
-    args = ap.parse_args(argv)
-    overrides = list(args.set)
-    if args.timesteps is not None:
-        overrides.append(f"n_timesteps={int(args.timesteps)}")
-    cfg = load_config(args.env, args.config, args.budget, overrides, algo=args.algo)
-    signal.signal(signal.SIGTERM, _sigterm)
-    signal.signal(signal.SIGINT, signal.default_int_handler)   # also when started in the background
-    command = "python -m baselines.train " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
-    for seed in args.seed:
-        if args.run_dir:
-            run_dir = Path(args.run_dir) / f"seed{seed}" if len(args.seed) > 1 else Path(args.run_dir)
-        else:
-            run_dir = RUNS_DIR / args.env / f"seed{seed}"
+    run_dir = None
+    try:
+        args = ap.parse_args(argv)
+        _check_args(ap, args)
+        overrides = list(args.set)
+        if args.timesteps is not None:
+            overrides.append(f"n_timesteps={int(args.timesteps)}")
+        cfg = load_config(args.env, args.config, args.budget, overrides, algo=args.algo)
         try:
+            make_env(args.env, cfg, None).close()
+        except (TypeError, ValueError) as exc:
+            ap.error(f"env_kwargs {cfg.get('env_kwargs')!r} (--set or the config): {str(exc).splitlines()[0]}")
+        command = "python -m baselines.train " + " ".join(
+            shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
+        for seed in args.seed:
+            if args.run_dir:
+                run_dir = Path(args.run_dir) / f"seed{seed}" if len(args.seed) > 1 else Path(args.run_dir)
+            else:
+                run_dir = RUNS_DIR / args.env / f"seed{seed}"
             train(args.env, seed, cfg, run_dir, progress=not args.no_progress, fresh=args.fresh, command=command)
-        except KeyboardInterrupt:
-            ck = _checkpoints(run_dir)
-            where = f"the last checkpoint is at {ck[-1][0]} timesteps" if ck else "no checkpoint yet"
-            print(f"\ninterrupted: {where}; run the same command again to resume", file=sys.stderr)
-            return 130
-        if args.ship:
-            stem = ship(run_dir, Path(args.ship) / args.env, seed)
-            print(f"shipped {stem}.zip")
+            if args.ship:
+                stem = ship(run_dir, Path(args.ship) / args.env, seed)
+                print(f"shipped {stem}.zip")
+    except KeyboardInterrupt:
+        print(_interrupted(run_dir), file=sys.stderr)
+        return 130
+    except SystemExit as exc:
+        if isinstance(exc.code, str):      # a refusal: a bad argument or run directory, a busy lock
+            print(exc.code, file=sys.stderr)
+            return 2
+        return exc.code or 0               # argparse's own exit (--help, a bad option)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    status = main()
+    # done: a Ctrl-C during the interpreter's teardown of torch and numba (over a second) changes nothing
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    if status == 130:     # interrupted: stop now, without that teardown
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)

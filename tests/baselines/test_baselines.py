@@ -8,7 +8,6 @@ import csv
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -273,67 +272,41 @@ def test_agents_play_the_same_episodes_as_the_hand_made_policies():
 
 
 # -------------------------------------------------------------------------------- training runs
-def _train(run_dir, timesteps, cwd):
-    cmd = [sys.executable, "-m", "baselines.train", "--env", "Viscotaxis-v0", "--seed", "3", "--no-progress",
+def _train_cmd(run_dir, timesteps):
+    return [sys.executable, "-m", "baselines.train", "--env", "Viscotaxis-v0", "--seed", "3", "--no-progress",
            "--run-dir", str(run_dir), "--timesteps", str(timesteps), "--set", "n_envs=4", "--set", "n_steps=16",
            "--set", "batch_size=32", "--set", "n_epochs=1", "--set", "checkpoint_every=64",
            "--set", "env_kwargs={max_beats: 20}"]
-    return subprocess.Popen(cmd, cwd=cwd, env=_env_without_pythonpath(), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
 
 
-@pytest.mark.slow
-def test_training_resumes_from_the_last_checkpoint(tmp_path):
-    run_dir = tmp_path / "run"
-    proc = _train(run_dir, 100_000, tmp_path)              # far more than we let it do
-    ckpts = run_dir / "checkpoints"
-    deadline = time.time() + 180
-    def saved():
-        return [int(p.stem.split("_")[1]) for p in ckpts.glob("ckpt_*.zip") if p.stem.split("_")[1].isdigit()]
-
-    while time.time() < deadline and len(saved()) < 2:
-        assert proc.poll() is None, proc.stdout.read()
-        time.sleep(0.2)
-    proc.send_signal(signal.SIGKILL)                    # a hard kill: no chance to clean up
-    proc.wait()
-    steps = max(saved())
-    assert steps >= 128
-    before = list(csv.DictReader(open(run_dir / "progress.csv")))
-    target = steps + 128
-    proc = _train(run_dir, target, tmp_path)
-    out, _ = proc.communicate(timeout=300)
-    assert proc.returncode == 0, out
-    assert f"resuming from ckpt_{steps}.zip at {steps} timesteps" in out
-    meta = json.loads((run_dir / "model.json").read_text())
-    assert meta["timesteps"] == target
-    assert {"python", "numpy", "torch", "stable_baselines3", "gymnasium", "viscogym", "numba"} <= set(meta["versions"])
-    assert meta["seed"] == 3
-    rows = list(csv.DictReader(open(run_dir / "progress.csv")))
-    t = [int(r["timesteps"]) for r in rows]
-    w = [float(r["wall_s"]) for r in rows]
-    assert t == sorted(t) and len(set(t)) == len(t) and t[-1] == target
-    assert w == sorted(w)
-    kept = [r for r in before if int(r["timesteps"]) <= steps]
-    assert rows[:len(kept)] == kept                    # the curve up to the checkpoint is kept as it was
+def _train(run_dir, timesteps, cwd):
+    return subprocess.Popen(_train_cmd(run_dir, timesteps), cwd=cwd, env=_env_without_pythonpath(),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
 @pytest.mark.slow
 def test_training_lock_refuses_a_second_trainer(tmp_path):
+    """A second trainer on a live trainer's run directory, even with --fresh, refuses with one line
+    naming the first one's pid and touches nothing; the first trains on. (Resume after kills:
+    tests/reliability/test_train_faults.py.)"""
     run_dir = tmp_path / "run"
     first = _train(run_dir, 100_000, tmp_path)
     lock = run_dir / "train.lock"
+    ckpts = run_dir / "checkpoints"
     try:
         deadline = time.time() + 180
-        while time.time() < deadline and not (lock.exists() and lock.read_text().strip()):
+        while time.time() < deadline and not list(ckpts.glob("ckpt_*.zip")):
             assert first.poll() is None, first.stdout.read()
             time.sleep(0.1)
-        assert lock.read_text().strip() == str(first.pid)
-        second = _train(run_dir, 100_000, tmp_path)
-        out, _ = second.communicate(timeout=180)
-        assert second.returncode != 0, out
-        assert f"process {first.pid} is training here" in out
-        assert first.poll() is None                    # the first one trains on
-        assert lock.read_text().strip() == str(first.pid)
+        assert json.loads(lock.read_text())["pid"] == first.pid
+        second = subprocess.run(_train_cmd(run_dir, 100_000) + ["--fresh"], cwd=tmp_path,
+                                env=_env_without_pythonpath(), capture_output=True, text=True, timeout=180)
+        assert second.returncode == 2, second.stderr
+        assert second.stderr.count("\n") == 1 and f"process {first.pid} is training here" in second.stderr
+        assert first.poll() is None                    # the first one trains on, its files in place
+        assert (run_dir / "run.json").exists() and (run_dir / "progress.csv").exists()
+        assert list(ckpts.glob("ckpt_*.zip"))
+        assert json.loads(lock.read_text())["pid"] == first.pid
     finally:
         first.kill()
         first.wait()

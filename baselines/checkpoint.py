@@ -1,0 +1,233 @@
+"""Trained models and training checkpoints, loaded without unpickling.
+
+A stable-baselines3 zip keeps most of the model in its ``data`` entry, where everything that is not
+plain JSON is a cloudpickle: ``PPO.load`` unpickles it, so loading a crafted zip runs the code it
+names. This project never reads that entry. A model is rebuilt from the project's own JSON config
+(``seed<k>.json``, ``model.json``, ``run.json``) and the spaces of its env, and only the zip's
+tensors are read, with ``torch.load(..., weights_only=True)``: ``policy.pth``, and to resume
+training ``policy.optimizer.pth`` (:func:`load_model`, :func:`read_checkpoint`).
+
+A checkpoint is an SB3 zip (``model.save``) with two more entries written by :func:`save_checkpoint`:
+``viscogym/state.json`` and ``viscogym/arrays.npz`` (read with ``allow_pickle=False``). They hold
+what a resume needs to continue exactly where the run stopped: the counters, the random generators
+of python, numpy and torch, the last observations, and the whole state of the training VecEnv, so
+the episodes in flight go on. The env's state is every numpy array, numpy generator and plain value
+(number, string, None, list of them) in the attributes of the wrapper stack and of the viscogym,
+baselines and SB3 vec_env objects it reaches (:func:`env_state`).
+"""
+from __future__ import annotations
+
+import io
+import json
+import os
+import random
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+STATE_JSON = "viscogym/state.json"
+STATE_ARRAYS = "viscogym/arrays.npz"
+FORMAT = 1
+_WALKED = ("viscogym.", "baselines.", "stable_baselines3.common.vec_env.")
+_PLAIN = (bool, int, float, str, type(None))
+
+
+# ------------------------------------------------------------------------------------ tensors
+def read_tensors(path: str | Path, names=("policy",), device: str = "cpu") -> dict:
+    """The state dicts ``<name>.pth`` of the SB3 zip ``path``, read with ``weights_only=True``."""
+    import torch
+
+    with zipfile.ZipFile(path) as zf:
+        return {name: torch.load(io.BytesIO(zf.read(f"{name}.pth")), map_location=device, weights_only=True)
+                for name in names}
+
+
+def build_model(cfg: dict, venv, seed: int | None = None, device: str = "cpu"):
+    """A new model of the config's algorithm and policy on ``venv`` (its spaces and env count)."""
+    from .train import algo_class, algo_kwargs
+
+    return algo_class(cfg)(cfg["policy"], venv, seed=seed, device=device, verbose=0, **algo_kwargs(cfg))
+
+
+def load_model(path: str | Path, env_id: str, cfg: dict, device: str = "cpu"):
+    """The trained model of ``path`` (.zip) rebuilt from its training config: a new model on the
+    config's wrapper stack of ``env_id`` with the zip's ``policy.pth`` loaded; nothing unpickled."""
+    from .wrappers import make_vec_env
+
+    params = read_tensors(path, device=device)["policy"]
+    venv = make_vec_env(env_id, cfg)
+    try:
+        model = build_model(cfg, venv, device=device)
+    finally:
+        venv.close()
+    model.policy.load_state_dict(params)
+    model.env = None                       # as PPO.load(path) without an env
+    return model
+
+
+# -------------------------------------------------------------------------------- env state
+def _namedtuple(value) -> bool:
+    return isinstance(value, tuple) and hasattr(value, "_fields")
+
+
+def _walked(value) -> bool:
+    module = type(value).__module__ or ""
+    return (module.startswith(_WALKED) and not hasattr(type(value), "model_fields")     # not a pydantic scene
+            and (_namedtuple(value) or hasattr(value, "__dict__")))
+
+
+def _leaf(value) -> bool:
+    if isinstance(value, (np.ndarray, np.generic)):
+        return value.dtype != object
+    if isinstance(value, (np.random.Generator, *_PLAIN)):
+        return True
+    return isinstance(value, list) and all(isinstance(v, (np.random.Generator, *_PLAIN)) for v in value)
+
+
+def _slots(root) -> dict:
+    """key -> (owner, attribute name, value) of every state value reachable from ``root``
+    (attribute paths, each object visited once, depth first)."""
+    seen, out = set(), {}
+
+    def walk(obj, prefix):
+        if id(obj) in seen:
+            return
+        seen.add(id(obj))
+        items = obj._asdict().items() if _namedtuple(obj) else list(vars(obj).items())
+        for name, value in items:
+            if _leaf(value) and (not _namedtuple(obj) or isinstance(value, np.ndarray)):
+                out[prefix + name] = (obj, name, value)
+            elif _walked(value):
+                walk(value, f"{prefix}{name}.")
+
+    walk(root, "")
+    return out
+
+
+def _generator_state(g):
+    return None if g is None else {"generator": g.bit_generator.state}
+
+
+def _generator(state: dict, current=None):
+    if isinstance(current, np.random.Generator) and type(current.bit_generator).__name__ == state["bit_generator"]:
+        current.bit_generator.state = state
+        return current
+    g = np.random.Generator(getattr(np.random, state["bit_generator"])())
+    g.bit_generator.state = state
+    return g
+
+
+def env_state(venv) -> tuple[dict, dict]:
+    """(JSON values, arrays) of the state of the VecEnv ``venv`` (see the module docstring)."""
+    values, arrays = {}, {}
+    for key, (_, _, value) in _slots(venv).items():
+        if isinstance(value, (np.ndarray, np.generic)):
+            arrays[key] = np.array(value)
+        elif isinstance(value, list):
+            values[key] = [_generator_state(v) if isinstance(v, np.random.Generator) else v for v in value]
+        elif isinstance(value, np.random.Generator):
+            values[key] = _generator_state(value)
+        else:
+            values[key] = value
+    return values, arrays
+
+
+def set_env_state(venv, values: dict, arrays: dict) -> None:
+    """Put the state of :func:`env_state` back into ``venv``, a VecEnv built from the same config."""
+    slots = _slots(venv)
+    differ = sorted(set(slots) ^ (set(values) | set(arrays)))
+    if differ:
+        raise ValueError(f"the saved env state does not fit this env (differs in {', '.join(differ[:3])})")
+    for key, (owner, name, current) in slots.items():
+        if key in arrays:
+            saved = arrays[key]
+            if isinstance(current, np.ndarray) and current.shape == saved.shape and current.dtype == saved.dtype:
+                current[...] = saved
+                continue
+            new = saved[()] if saved.ndim == 0 and not isinstance(current, np.ndarray) else saved.copy()
+        else:
+            saved = values[key]
+            if isinstance(saved, dict):
+                new = _generator(saved["generator"], current)
+            elif isinstance(saved, list):
+                old = current if isinstance(current, list) and len(current) == len(saved) else [None] * len(saved)
+                new = [_generator(v["generator"], o) if isinstance(v, dict) else v for v, o in zip(saved, old)]
+                if old is current:
+                    current[:] = new
+                    continue
+            else:
+                new = saved
+        if _namedtuple(owner):
+            raise ValueError(f"the saved env state does not fit this env ({key})")
+        setattr(owner, name, new)
+
+
+# ------------------------------------------------------------------------------ checkpoints
+def _flat_tensors(x) -> list:
+    return [t for part in x for t in _flat_tensors(part)] if isinstance(x, tuple) else [x]
+
+
+def save_checkpoint(model, path: Path, info: dict) -> None:
+    """Write checkpoint ``path`` of ``model`` (SB3 zip + the resume state), atomically: to a
+    temporary file renamed when complete. ``info``: the trainer's own counters (JSON)."""
+    import torch
+
+    tmp = path.with_name("saving.zip")
+    model.save(str(tmp))
+    name, keys, pos, has_gauss, cached = np.random.get_state()
+    env_values, env_arrays = env_state(model.get_env())
+    state = {"format": FORMAT, "info": info, "env": env_values,
+             "model": {"num_timesteps": int(model.num_timesteps), "_n_updates": int(model._n_updates),
+                       "_episode_num": int(model._episode_num)},
+             "python_random": random.getstate(), "numpy_random": [name, int(pos), int(has_gauss), float(cached)]}
+    arrays = {"numpy_random_keys": keys, "torch_rng": torch.get_rng_state().numpy(),
+              "last_obs": model._last_obs, "last_episode_starts": model._last_episode_starts}
+    lstm = getattr(model, "_last_lstm_states", None)         # sb3-contrib's RecurrentPPO
+    if lstm is not None:
+        arrays.update({f"lstm.{i}": t.cpu().numpy() for i, t in enumerate(_flat_tensors(lstm))})
+    arrays.update({f"env.{k}": v for k, v in env_arrays.items()})
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    with zipfile.ZipFile(tmp, "a") as zf:
+        zf.writestr(STATE_JSON, json.dumps(state))
+        zf.writestr(STATE_ARRAYS, buf.getvalue())
+    os.replace(tmp, path)
+
+
+def read_checkpoint(path: Path, device: str = "cpu") -> dict:
+    """Everything a resume needs from checkpoint ``path``, read without unpickling (``state``,
+    ``arrays``, ``tensors``); raises if the file is damaged or not a checkpoint of this format."""
+    with zipfile.ZipFile(path) as zf:
+        state = json.loads(zf.read(STATE_JSON))
+        with np.load(io.BytesIO(zf.read(STATE_ARRAYS)), allow_pickle=False) as npz:
+            arrays = {k: npz[k] for k in npz.files}
+    if state.get("format") != FORMAT:
+        raise ValueError(f"checkpoint format {state.get('format')!r}, expected {FORMAT}")
+    tensors = read_tensors(path, ("policy", "policy.optimizer"), device)
+    return {"state": state, "arrays": arrays, "tensors": tensors}
+
+
+def restore(model, ckpt: dict) -> None:
+    """Put checkpoint ``ckpt`` (:func:`read_checkpoint`) into ``model``, a new model of the same
+    config on a new env of it (:func:`build_model`): weights, optimizer, counters, env, generators."""
+    import torch
+
+    state, arrays = ckpt["state"], ckpt["arrays"]
+    model.policy.load_state_dict(ckpt["tensors"]["policy"])
+    model.policy.optimizer.load_state_dict(ckpt["tensors"]["policy.optimizer"])
+    for key, value in state["model"].items():
+        setattr(model, key, value)
+    model._last_obs = arrays["last_obs"].copy()
+    model._last_episode_starts = arrays["last_episode_starts"].copy()
+    lstm = getattr(model, "_last_lstm_states", None)
+    if lstm is not None:
+        for i, t in enumerate(_flat_tensors(lstm)):
+            t.copy_(torch.from_numpy(arrays[f"lstm.{i}"]))
+    set_env_state(model.get_env(), state["env"],
+                  {k[4:]: v for k, v in arrays.items() if k.startswith("env.")})
+    version, internal, gauss = state["python_random"]
+    random.setstate((version, tuple(internal), gauss))
+    name, pos, has_gauss, cached = state["numpy_random"]
+    np.random.set_state((name, arrays["numpy_random_keys"], pos, has_gauss, cached))
+    torch.set_rng_state(torch.from_numpy(arrays["torch_rng"].copy()))

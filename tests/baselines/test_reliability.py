@@ -1,0 +1,314 @@
+"""Training and agent loading under faults (findings of the reliability review, each pinned here):
+``--fresh`` and the lock, models and checkpoints loaded without unpickling, a torn checkpoint, bad
+arguments. The random kills with resume are in ``tests/reliability/test_train_faults.py``."""
+import base64
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+import torch  # noqa: E402
+
+from baselines import compare  # noqa: E402
+from baselines import train as T  # noqa: E402
+from baselines.checkpoint import read_tensors  # noqa: E402
+from baselines.policies import SB3Agent  # noqa: E402
+
+ENV_ID = "Viscotaxis-v0"
+TINY = ["n_envs=2", "n_steps=8", "batch_size=16", "n_epochs=2", "checkpoint_every=32",
+        "env_kwargs={max_beats: 12, beads: 10}"]
+"""16 timesteps per rollout, a checkpoint every 2 rollouts, episodes of 12 beats (some in flight at
+every checkpoint), 10 beads."""
+TOTAL = 128
+
+
+def _env():
+    return {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+
+
+def _tiny_cfg():
+    return T.load_config(ENV_ID, overrides=TINY + [f"n_timesteps={TOTAL}"])
+
+
+def _weights(path):
+    """The policy's and the optimizer's tensors of a model zip, flattened (name -> tensor)."""
+    t = read_tensors(path, ("policy", "policy.optimizer"))
+    out = {f"policy.{k}": v for k, v in t["policy"].items()}
+    for i, state in t["policy.optimizer"]["state"].items():
+        out.update({f"adam.{i}.{k}": v for k, v in state.items()})
+    return out
+
+
+def assert_same_weights(a, b):
+    wa, wb = _weights(a), _weights(b)
+    assert wa.keys() == wb.keys()
+    for k in wa:
+        assert torch.equal(wa[k], wb[k]), k
+
+
+def _curve(run_dir):
+    """progress.csv without its timings (wall_s, beats_per_s), which no rerun can repeat."""
+    lines = (Path(run_dir) / "progress.csv").read_text().splitlines()
+    return [",".join(line.split(",")[:4]) for line in lines]
+
+
+class _Touch:
+    """Unpickling this creates ``path``: the side effect a crafted model zip would have."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+
+    def __reduce__(self):
+        return (Path.touch, (self.path,))
+
+
+def crafted(src: Path, dst: Path, marker: Path) -> Path:
+    """A copy of the SB3 zip ``src`` whose ``data`` holds a cloudpickled object that creates ``marker``."""
+    import cloudpickle
+
+    evil = {":type:": "<class 'object'>", ":serialized:": base64.b64encode(cloudpickle.dumps(_Touch(marker))).decode()}
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            content = zin.read(item.filename)
+            if item.filename == "data":
+                data = json.loads(content)
+                data["evil"] = evil
+                content = json.dumps(data).encode()
+            zout.writestr(item.filename, content)
+    return dst
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory):
+    """An uninterrupted tiny run (in-process): checkpoints at 32, 64, 96, 128, the last two kept."""
+    run_dir = tmp_path_factory.mktemp("uninterrupted") / "run"
+    T.train(ENV_ID, 3, _tiny_cfg(), run_dir, progress=False, log=lambda *a: None)
+    assert [t for t, _ in T._checkpoints(run_dir)] == [96, 128]
+    return run_dir
+
+
+def _interrupted_copy(finished_run, dest):
+    """``finished_run`` as a run killed just after its checkpoint at 96 timesteps (the curve a
+    little ahead of it, as a kill leaves it); returns the remaining checkpoint at 96."""
+    shutil.copytree(finished_run, dest)
+    for name in ("model.zip", "model.json"):
+        (dest / name).unlink()
+    return dest / "checkpoints" / "ckpt_96.zip"
+
+
+# ------------------------------------------------------------------------------ loading agents
+@pytest.mark.parametrize("env_id", compare.ENVS)
+def test_the_safe_loader_acts_bit_for_bit_as_sb3s_loader_on_the_shipped_agents(env_id):
+    """The shipped seed0, rebuilt from seed0.json with only policy.pth read, has the weights of
+    PPO.load and the same deterministic actions on 300 observations (compare --shipped's guard)."""
+    from stable_baselines3 import PPO
+
+    zip_path = compare.SHIPPED_DIR / env_id / "seed0.zip"
+    safe = SB3Agent.load(zip_path).model
+    ref = PPO.load(str(zip_path), device="cpu")
+    assert type(safe.policy) is type(ref.policy) and safe.observation_space == ref.observation_space
+    ps, pr = safe.policy.state_dict(), ref.policy.state_dict()
+    assert ps.keys() == pr.keys() and all(torch.equal(ps[k], pr[k]) for k in ps)
+    space = ref.observation_space
+    rng = np.random.default_rng(7)
+    obs = np.clip(rng.normal(0.0, 1.0, (300, *space.shape)), space.low, space.high).astype(np.float32)
+    a_safe, _ = safe.predict(obs, deterministic=True)
+    a_ref, _ = ref.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(a_safe, a_ref)
+    assert 0.1 < np.mean(np.abs(a_ref) < 1.0)         # not all saturated: the actions say something
+
+
+def test_a_crafted_model_zip_runs_no_code_unless_pickles_are_trusted(tmp_path):
+    shipped = compare.SHIPPED_DIR / ENV_ID / "seed0.zip"
+    marker = tmp_path / "code-ran"
+    run = tmp_path / "runs" / ENV_ID / "seed0"
+    crafted(shipped, run / "model.zip", marker)
+    shutil.copyfile(shipped.with_suffix(".json"), run / "model.json")
+    obs = np.random.default_rng(0).normal(size=(50, 3)).astype(np.float32)
+    # the safe path (SB3Agent.load, compare --runs): the metadata rebuilds the model, no pickle is read
+    agent = compare.load_ppo("ppo seed0", run / "model.zip")
+    reference = SB3Agent.load(shipped)
+    np.testing.assert_array_equal(agent.model.predict(obs, deterministic=True)[0],
+                                  reference.model.predict(obs, deterministic=True)[0])
+    assert not marker.exists()
+    # a zip without the project's metadata is refused without the opt-in...
+    foreign = crafted(shipped, tmp_path / "foreign" / "agent.zip", marker)
+    with pytest.raises(ValueError, match="trust_pickle"):
+        SB3Agent.load(foreign)
+    assert not marker.exists()
+    # ...and with it, SB3's loader unpickles the file: the crafted code really runs
+    SB3Agent.load(foreign, trust_pickle=True)
+    assert marker.exists()
+
+
+# ------------------------------------------------------------------------------------ resume
+def test_resume_from_a_checkpoint_is_bit_exact_and_reads_no_pickle(finished_run, tmp_path, capsys):
+    """Resumed at 96 timesteps (the env's episodes in flight), the run ends with the weights, the
+    optimizer state and the learning curve of the uninterrupted one; the checkpoint's pickles
+    (here a crafted ``data``) are never read."""
+    run = tmp_path / "run"
+    ckpt = _interrupted_copy(finished_run, run)
+    (run / "checkpoints" / "ckpt_128.zip").unlink()
+    marker = tmp_path / "code-ran"
+    crafted(ckpt, tmp_path / "evil.zip", marker)
+    os.replace(tmp_path / "evil.zip", ckpt)
+    T.train(ENV_ID, 3, _tiny_cfg(), run, progress=False)
+    assert "resuming from ckpt_96.zip at 96 timesteps" in capsys.readouterr().out
+    assert_same_weights(run / "model.zip", finished_run / "model.zip")
+    assert _curve(run) == _curve(finished_run)
+    assert not marker.exists()
+
+
+def test_a_finished_run_trained_further_equals_a_run_trained_that_long(finished_run, tmp_path):
+    """n_timesteps may grow on a finished run (constant learning rate and clip range here): from its
+    last checkpoint it goes on exactly as the longer run did."""
+    run = tmp_path / "run"
+    T.train(ENV_ID, 3, T.load_config(ENV_ID, overrides=TINY + ["n_timesteps=96"]), run, progress=False)
+    assert json.loads((run / "model.json").read_text())["timesteps"] == 96
+    T.train(ENV_ID, 3, _tiny_cfg(), run, progress=False)
+    assert_same_weights(run / "model.zip", finished_run / "model.zip")
+    assert _curve(run) == _curve(finished_run)
+
+
+def test_a_torn_newest_checkpoint_falls_back_to_the_previous_one(finished_run, tmp_path, capsys):
+    run = tmp_path / "run"
+    _interrupted_copy(finished_run, run)
+    newest = run / "checkpoints" / "ckpt_128.zip"
+    newest.write_bytes(newest.read_bytes()[: newest.stat().st_size // 2])      # torn: half written
+    T.train(ENV_ID, 3, _tiny_cfg(), run, progress=False)
+    out, err = capsys.readouterr()
+    assert err.count("\n") == 1 and "warning:" in err and str(newest) in err
+    assert "resuming from ckpt_96.zip" in out
+    assert_same_weights(run / "model.zip", finished_run / "model.zip")
+    assert zipfile.is_zipfile(newest)                   # rewritten whole when the run got there again
+
+
+# ------------------------------------------------------------------------------ --fresh, lock
+LOCK_HOLDER = """
+import sys, time
+from viscogym.utils.locks import FolderLock
+FolderLock(sys.argv[1], "train.lock", what="training").acquire()
+print("locked", flush=True)
+time.sleep(600)
+"""
+
+
+def _hold_lock(run_dir):
+    proc = subprocess.Popen([sys.executable, "-c", LOCK_HOLDER, str(run_dir)], stdout=subprocess.PIPE, text=True,
+                            env=_env())
+    assert proc.stdout.readline().strip() == "locked"
+    return proc
+
+
+def _fake_run(run_dir):
+    """Files as a trainer leaves them (contents do not matter to --fresh)."""
+    (run_dir / "checkpoints").mkdir(parents=True)
+    for name in ("model.zip", "model.json", "run.json", "progress.csv", "checkpoints/ckpt_16.zip",
+                 "checkpoints/ckpt_32.zip", "checkpoints/saving.zip", "progress.csv.tmp"):
+        (run_dir / name).write_text("x")
+    return sorted(p.relative_to(run_dir) for p in run_dir.rglob("*"))
+
+
+@pytest.fixture
+def restore_signals():
+    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    yield
+    for s, handler in saved.items():
+        signal.signal(s, handler)
+
+
+TRAIN_ARGS = ["--env", ENV_ID, "--seed", "3", "--no-progress", "--timesteps", "16"] + \
+    [a for kv in TINY for a in ("--set", kv)]
+
+
+def test_fresh_never_touches_a_directory_another_process_holds(tmp_path, capsys, restore_signals):
+    run = tmp_path / "run"
+    _fake_run(run)
+    holder = _hold_lock(run)
+    files = sorted(p.relative_to(run) for p in run.rglob("*"))
+    try:
+        assert T.main(["--run-dir", str(run), "--fresh"] + TRAIN_ARGS) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"process {holder.pid} is training here" in err
+        assert sorted(p.relative_to(run) for p in run.rglob("*")) == files      # nothing deleted
+        assert json.loads((run / "train.lock").read_text())["pid"] == holder.pid
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_fresh_takes_over_a_killed_trainers_lock_and_deletes_only_its_files(tmp_path, capsys, restore_signals):
+    run = tmp_path / "run"
+    _fake_run(run)
+    holder = _hold_lock(run)
+    holder.send_signal(signal.SIGKILL)                 # no chance to clean up: its lock file stays
+    holder.wait()
+    assert json.loads((run / "train.lock").read_text())["pid"] == holder.pid
+    assert T.main(["--run-dir", str(run), "--fresh"] + TRAIN_ARGS) == 0
+    assert capsys.readouterr().err == ""
+    assert json.loads((run / "model.json").read_text())["timesteps"] == 16
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["ckpt_16.zip"]    # the old ones gone
+    assert zipfile.is_zipfile(run / "checkpoints" / "ckpt_16.zip")
+    assert not (run / "train.lock").exists() and not (run / "progress.csv.tmp").exists()
+
+
+def test_fresh_refuses_a_directory_that_is_not_a_run_directory(tmp_path, capsys, restore_signals):
+    for i, extra in enumerate(("notes.txt", "checkpoints/best.zip", "data/")):
+        run = tmp_path / str(i) / "run"
+        _fake_run(run)
+        if extra.endswith("/"):
+            (run / extra).mkdir()
+        else:
+            (run / extra).write_text("mine")
+        files = sorted(p.relative_to(run) for p in run.rglob("*"))
+        assert T.main(["--run-dir", str(run), "--fresh"] + TRAIN_ARGS) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "not a run directory" in err and extra.rstrip("/") in err
+        assert sorted(p.relative_to(run) for p in run.rglob("*")) == files
+
+
+# ----------------------------------------------------------------------------- bad arguments
+@pytest.mark.parametrize("argv, words", [
+    (["--timesteps", "-5"], ["--timesteps -5", "positive whole number"]),
+    (["--env", "Nope-v0"], ["--env Nope-v0", "Viscotaxis-v0, ViscotaxisRandomGradient-v0"]),
+])
+def test_bad_arguments_exit_2_with_one_line_before_writing_anything(tmp_path, argv, words):
+    res = subprocess.run([sys.executable, "-m", "baselines.train", "--no-progress", *argv], cwd=tmp_path,
+                         env=_env(), capture_output=True, text=True, timeout=300)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.count("\n") == 1, res.stderr
+    for word in words:
+        assert word in res.stderr
+    assert list(tmp_path.iterdir()) == []              # no runs/ folder, no run.json, no model.json
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--timesteps", "nan"], ["--timesteps nan"]),
+    (["--timesteps", "2.5"], ["--timesteps 2.5"]),
+    (["--seed", "-1"], ["--seed -1", "4294967295"]),
+    (["--seed", "x"], ["--seed", "invalid int"]),
+    (["--config", "missing.yml"], ["--config missing.yml", "no hyperparameter file"]),
+    (["--algo", "recurrent_ppo"], ["--algo recurrent_ppo"]),
+    (["--set", "n_envs=0"], ["n_envs = 0", "positive whole number"]),
+    (["--set", "env_kwargs={beads: many}"], ["env_kwargs", "flagellum.beads"]),
+    (["--run-dir", "afile"], ["--run-dir afile", "is a file"]),
+])
+def test_more_bad_arguments_exit_2_with_one_line(tmp_path, monkeypatch, capsys, restore_signals, argv, words):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "afile").write_text("")
+    assert T.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    for word in words:
+        assert word in err
+    assert [p.name for p in tmp_path.iterdir()] == ["afile"]
