@@ -56,3 +56,20 @@ def test_reset_seeds_choose_the_streams():
     ta, tb = a.advance(2).theta, b.advance(2).theta
     np.testing.assert_array_equal(ta[0], tb[1])
     np.testing.assert_array_equal(ta[1], tb[0])
+
+
+@pytest.mark.slow
+def test_measure_reports_the_rotational_diffusion_it_was_given():
+    """The estimator of analysis.measure.rotational_diffusion (increments of beat averages) against
+    the set D_r: 100 swimmers x 38 increments, relative standard error sqrt(2 / 36) / 10 = 2.4 %;
+    allowed 4 of them. Noise-free scenes do not report it."""
+    from viscogym.analysis.measure import measure_angles
+
+    scene = load_scene("paper-symmetric", {"flagellum.beads": 10, "integrator.kind": "implicit",
+                                           "field.kind": "uniform", "noise.rotational_diffusion": D_R,
+                                           "run.beats": 40, "run.transient": 0})
+    rows = measure_angles(scene, np.linspace(-math.pi, math.pi, 100, endpoint=False))
+    d = np.array([r["rotational_diffusion"] for r in rows])
+    assert d.mean() == pytest.approx(D_R, rel=4 * math.sqrt(2 / 36) / 10)
+    quiet = measure_angles(load_scene("paper-symmetric", {"flagellum.beads": 10, "run.beats": 4}), [0.0])[0]
+    assert "rotational_diffusion" not in quiet

@@ -46,7 +46,8 @@ def gradient_cosine(theta, direction: float = math.pi / 2):
 def measure(scene: Scene, series: bool = False) -> dict:
     """Run ``scene`` (one swimmer at ``initial.theta``, ``initial.x/y``) and measure it.
 
-    Returns a dict with exactly the keys of :data:`KEYS` (see :func:`measure_angles`); with
+    Returns a dict with the keys of :data:`KEYS` (see :func:`measure_angles`), plus
+    ``rotational_diffusion`` for a scene with noise (:func:`rotational_diffusion`); with
     ``series=True`` also the per-beat series ``theta_beats``, ``com_beats`` and ``theta_mid``.
     """
     return measure_angles(scene, [scene.initial.theta], series=series)[0]
@@ -171,6 +172,7 @@ def summarise_beats(scene: Scene, theta_beats: np.ndarray, ends: np.ndarray, sha
     if nbeats - transient >= 2 and np.any(denom != 0.0):
         _warn_if_turned(theta_beats[:, transient], theta_beats[:, -1], fld.direction)
 
+    diffusion = rotational_diffusion(theta_beats[:, transient:], scene.run.samples_per_beat)
     out = []
     for i in range(batch):
         w = _finite_or_none(omega[i])
@@ -182,12 +184,27 @@ def summarise_beats(scene: Scene, theta_beats: np.ndarray, ends: np.ndarray, sha
             "beats": int(scene.run.beats),
             "wall_s": float(wall_s),
         }
+        if scene.noise.rotational_diffusion > 0.0:
+            row["rotational_diffusion"] = _finite_or_none(diffusion[i])
         if series:
             row["theta_beats"] = theta_beats[i].tolist()
             row["com_beats"] = ends[i].tolist()
             row["theta_mid"] = float(theta_mid[i])
         out.append(row)
     return out
+
+
+def rotational_diffusion(theta_beats: np.ndarray, samples_per_beat: int) -> np.ndarray:
+    """D_r (1 / tau) of each swimmer from its beat-averaged angles (B, K): the variance of the
+    increments between consecutive beat averages, about their mean (the deterministic turning, taken
+    as constant over the window), over its value for rotational diffusion, 2 D_r tau (2 n^2 + 1) / (3 n^2)
+    for averages of n samples (2/3 of the variance of point increments). Relative standard error
+    about sqrt(2 / (K - 2)); NaN for K < 3."""
+    inc = np.diff(theta_beats, axis=-1)
+    if inc.shape[-1] < 2:
+        return np.full(theta_beats.shape[0], np.nan)
+    n = samples_per_beat
+    return inc.var(axis=-1, ddof=1) / (2.0 * (2.0 * n * n + 1.0) / (3.0 * n * n))
 
 
 def _warn_if_turned(theta_first, theta_last, direction: float) -> None:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
 HELP = "run a scene and report rotation rate, Omega1, speed and amplitude"
 
@@ -23,7 +24,7 @@ def run(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene, args.overrides)
     result = measure(scene)
     if args.json:
-        print(json.dumps({k: result[k] for k in KEYS}))
+        print(json.dumps({k: result[k] for k in KEYS + ("rotational_diffusion",) if k in result}))
         return 0
     f, fld = scene.flagellum, scene.field
     field = "uniform" if fld.kind == "uniform" else f"{fld.kind}, alpha = {fld.alpha:g}"
@@ -34,6 +35,9 @@ def run(args: argparse.Namespace) -> int:
         ("Omega1 tau", result["omega1_tau"], "Omega / (alpha cos theta)"),
         ("speed", result["speed"], "L / tau"),
         ("amplitude", result["amplitude"], "A_b / L"),
+        *([("D_r", result["rotational_diffusion"], f"1 / tau, measured (set: {scene.noise.rotational_diffusion:g}; "
+                  f"+- {math.sqrt(2 / max(scene.run.beats - scene.run.transient - 2, 1)):.0%})")]
+          if "rotational_diffusion" in result else []),
         ("beats", result["beats"], "simulated"),
         ("wall", result["wall_s"], "seconds of simulation, compile excluded"),
     ]
