@@ -73,3 +73,40 @@ def test_measure_reports_the_rotational_diffusion_it_was_given():
     assert d.mean() == pytest.approx(D_R, rel=4 * math.sqrt(2 / 36) / 10)
     quiet = measure_angles(load_scene("paper-symmetric", {"flagellum.beads": 10, "run.beats": 4}), [0.0])[0]
     assert "rotational_diffusion" not in quiet
+
+
+@pytest.mark.slow
+def test_stationary_headings_in_the_comoving_gradient_follow_exp_pe_sin_theta():
+    """Fokker-Planck: d theta = Omega1 alpha cos(theta) dt + sqrt(2 D_r) dW has the stationary density
+    p(theta) ~ exp(Pe sin theta), Pe = Omega1 alpha / D_r, so <sin theta> = I1(Pe) / I0(Pe) = 0.698
+    at Pe = 2 (gradient along +y: sin theta is the heading's share up the gradient). Omega1 is
+    measured first at the same N and steps without noise (the cos-harmonic of Omega(theta) over 12
+    angles; the next harmonic is 4 % of it at alpha = 0.8). 1000 swimmers start from p, 100 beats;
+    the standard error is that of the 1000 independent per-swimmer means (about 0.01, 1.4 %);
+    allowed 4 of them."""
+    from scipy.special import iv
+
+    from viscogym.analysis.measure import measure_angles
+
+    alpha, batch, beats = 0.8, 1000, 100
+    base = {"flagellum.beads": 10, "integrator.kind": "implicit", "field.alpha": alpha,
+            "run.samples_per_beat": 4}
+    rows = measure_angles(load_scene("paper-symmetric", {**base, "run.beats": 6}),
+                          np.linspace(-math.pi, math.pi, 12, endpoint=False), series=True)
+    mid = np.array([r["theta_mid"] for r in rows])
+    harmonics = np.stack([np.cos(mid), np.sin(mid), np.ones_like(mid), np.cos(2 * mid), np.sin(2 * mid)], 1)
+    omega1 = np.linalg.lstsq(harmonics, np.array([r["omega_tau"] for r in rows]), rcond=None)[0][0] / alpha
+    d_r = omega1 * alpha / 2.0                                        # Pe = 2
+
+    rng = np.random.default_rng(0)                                    # rejection sampling of p
+    starts = []
+    while len(starts) < batch:
+        x = rng.uniform(-math.pi, math.pi)
+        if rng.uniform() < math.exp(2.0 * (math.sin(x) - 1.0)):
+            starts.append(x)
+    sw = Swimmers(load_scene("paper-symmetric", {**base, "noise.rotational_diffusion": d_r}), batch=batch)
+    sw.reset(np.array(starts), np.zeros((batch, 2)))
+    per_swimmer = np.sin(sw.advance(beats, warn_substeps=False).theta).mean(axis=1)
+    se = per_swimmer.std(ddof=1) / math.sqrt(batch)
+    assert se < 0.015
+    assert abs(per_swimmer.mean() - iv(1, 2.0) / iv(0, 2.0)) < 4 * se
