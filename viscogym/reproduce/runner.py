@@ -12,6 +12,7 @@ from pathlib import Path
 from viscogym.cli import UsageError
 from viscogym.reproduce.sweep import SweepConfigError, default_workers, run_sweep
 from viscogym.utils.locks import FolderLock, LockHeld
+from viscogym.utils.paths import output_folder
 from viscogym.utils.tables import format_table
 from . import asymmetric, elasticity, smoke, symmetric
 from .common import Check, Config, Figure
@@ -31,18 +32,6 @@ def select(names: list[str] | None) -> list[Figure]:
     if unknown:
         raise UsageError(f"unknown result(s) {', '.join(unknown)}; expected some of: {', '.join(known)}")
     return [known[n] for n in dict.fromkeys(names)]
-
-
-def output_folder(out: str | Path) -> Path:
-    """``out``, made if missing; a one-line UsageError if it is a file or cannot be made."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out}: is a file; expected a directory (existing or to be made)")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise UsageError(f"--out {out}: cannot make the directory ({err.strerror})") from None
-    return out
 
 
 def lock_folder(out: Path) -> FolderLock:
