@@ -76,7 +76,8 @@ class Policy:
         """New episodes in the environments of the bool mask (their next obs is a reset obs)."""
 
     def act_batch(self, obs, info=None) -> np.ndarray:
-        obs = np.asarray(obs, dtype=np.float32).reshape(-1, 3)
+        obs = np.asarray(obs, dtype=np.float32)
+        obs = obs.reshape(-1, obs.shape[-1])
         if obs.shape[0] != self.num_envs:
             raise ValueError(f"{type(self).__name__}: {obs.shape[0]} observations for num_envs = "
                              f"{self.num_envs}; call reset(num_envs) first")
@@ -221,6 +222,45 @@ class SensingSteering(Policy):
         return np.where(self.trusted, steer(theta, target, self.gain), explore)
 
 
+class Klinotaxis(Policy):
+    """Steering from temporal sensing alone, for ViscotaxisEgocentric-v0 (no compass): obs[3] is the
+    climb of the last beat (100 x its change of ln eta).
+
+    Straight (action 0) while the climb is positive and at least ``keep`` x the best climb
+    remembered (the best fades by ``fade`` per beat, so a gradient that weakens as the swimmer
+    climbs does not set off turns). Otherwise it turns at full rate, and when two turning beats in a
+    row see the climb fall it reverses the turn: the climb is cos(heading - gradient), so turning
+    the way that raises it swings the heading onto the gradient. A run-and-turn rule of the kind
+    cells use (klinotaxis), with three numbers of memory per swimmer.
+    """
+
+    name = "klinotaxis"
+
+    def __init__(self, keep: float = 0.9, fade: float = 0.99):
+        super().__init__()
+        self.keep, self.fade = keep, fade
+
+    def reset(self, num_envs: int = 1) -> None:
+        super().reset(num_envs)
+        self.best = np.zeros(self.num_envs)
+        self.previous = np.zeros(self.num_envs)
+        self.turn = np.zeros(self.num_envs)         # the action of the last beat: -1, 0 or +1
+
+    def reset_envs(self, mask) -> None:
+        mask = np.asarray(mask, dtype=bool)
+        self.best[mask], self.previous[mask], self.turn[mask] = 0.0, 0.0, 0.0
+
+    def _act(self, obs, info):
+        climb = obs[:, 3].astype(np.float64)
+        self.best = np.maximum(self.best * self.fade, climb)
+        straight = (climb > 0.0) & (climb >= self.keep * self.best)
+        worse = (self.turn != 0.0) & (climb < self.previous)
+        turn = np.where(self.turn == 0.0, -1.0, np.where(worse, -self.turn, self.turn))
+        self.turn = np.where(straight, 0.0, turn)
+        self.previous = climb
+        return self.turn.copy()
+
+
 class SB3Agent:
     """A trained stable-baselines3 (or sb3-contrib RecurrentPPO) model with the hyperparameters it
     was trained with; deterministic actions.
@@ -299,8 +339,10 @@ class SB3Agent:
 
 
 def make(name: str) -> Policy:
-    """A hand-made policy by name: ``passive``, ``heuristic`` (towards +y), ``sensing``, ``oracle``."""
-    table = {"passive": Passive, "heuristic": HeadingSteering, "sensing": SensingSteering, "oracle": OracleSteering}
+    """A hand-made policy by name: ``passive``, ``heuristic`` (towards +y), ``sensing``, ``oracle``,
+    ``klinotaxis`` (ViscotaxisEgocentric-v0)."""
+    table = {"passive": Passive, "heuristic": HeadingSteering, "sensing": SensingSteering, "oracle": OracleSteering,
+             "klinotaxis": Klinotaxis}
     if name not in table:
         raise ValueError(f"unknown policy {name!r}; choose from {', '.join(table)}")
     return table[name]()

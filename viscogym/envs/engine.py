@@ -97,9 +97,22 @@ def real_actions(actions, num: int) -> np.ndarray:
     return a
 
 
-def observation_space() -> spaces.Box:
-    """(cos theta, sin theta, ln(eta / eta0)) as float32."""
-    bound = np.array([1.0, 1.0, LOG_ETA_BOUND], dtype=np.float32)
+EGOCENTRIC_QUARTERS = 4
+"""Sensing times per beat of the egocentric observation (at the ends of the beat's quarters)."""
+EGOCENTRIC_SCALE = 100.0
+"""The egocentric observation's changes of ln eta are in per cent (100 x the change of ln eta)."""
+EGOCENTRIC_BOUND = 50.0
+"""... clipped to +-50 % per beat (a swimmer in the shipped fields climbs about 2 % per beat)."""
+
+
+def observation_space(kind: str = "compass") -> spaces.Box:
+    """compass: (cos theta, sin theta, ln(eta / eta0)); egocentric: (4 changes of ln eta since the
+    start of the beat, in per cent, at its quarters; the action applied; the turn of the body over
+    the beat, rad). float32."""
+    if kind == "egocentric":
+        bound = np.array([EGOCENTRIC_BOUND] * EGOCENTRIC_QUARTERS + [1.0, math.pi], dtype=np.float32)
+    else:
+        bound = np.array([1.0, 1.0, LOG_ETA_BOUND], dtype=np.float32)
     return spaces.Box(-bound, bound, dtype=np.float32)
 
 
@@ -160,7 +173,9 @@ class EpisodeEngine:
         self.c0_max, self.max_beats, self.noise = env.c0_max, env.max_beats, env.sensing_noise
         self.log_target = None if env.target_eta is None else math.log(env.target_eta)
         self.rngs: list[np.random.Generator | None] = [None] * num
-        self.obs = np.zeros((num, 3), dtype=np.float32)
+        self.egocentric = env.observation == "egocentric"
+        self.obs = np.zeros((num, observation_space(env.observation).shape[0]), dtype=np.float32)
+        self.action = np.zeros(num)     # the last action applied, clipped to [-1, 1]
         self.log_eta = np.zeros(num)
         self.com = np.zeros((num, 2))
         self.theta = np.zeros(num)
@@ -274,7 +289,11 @@ class EpisodeEngine:
             for i in failed:
                 self.reasons[i] = "warm-up beat: " + self._reason(int(i))
         self.diverged[idx] = bad
+        start_log_eta = self.swimmers.log_viscosity(self.start_com[idx], idx) if self.egocentric else None
+        self.action[idx] = 0.0
         self._observe(idx, theta, cos, sin, x, y, log_eta, self._noise(idx))
+        if self.egocentric:
+            self._sense(idx, samples, start_log_eta, self.start_theta[idx], ok)
         if self.trails is not None:
             for i in idx:
                 self.trails[i] = [self.start_com[i].copy(), self.com[i].copy()]
@@ -287,10 +306,12 @@ class EpisodeEngine:
             a = float(actions.flat[0])      # the same IEEE operations as below, without the arrays
             if not math.isfinite(a):
                 raise ValueError(f"actions must be finite, got {one_line(actions)}")
-            c0[0] = self.c0_max * min(max(a, -1.0), 1.0)
+            self.action[0] = min(max(a, -1.0), 1.0)
+            c0[0] = self.c0_max * self.action[0]
             return
         a = real_actions(actions, len(idx))
-        c0[idx] = self.c0_max * np.minimum(np.maximum(a, -1.0), 1.0)
+        self.action[idx] = np.minimum(np.maximum(a, -1.0), 1.0)
+        c0[idx] = self.c0_max * self.action[idx]
 
     def _finish_step(self, idx: np.ndarray, samples: Samples):
         """Rewards, terminated and truncated (arrays over idx) of the beat just advanced."""
@@ -310,7 +331,10 @@ class EpisodeEngine:
                 self.reasons[i] = self._reason(int(i))
         good = np.flatnonzero(ok)
         if good.size:
+            before = self.log_eta[idx[good]], self.theta[idx[good]]      # the start of this beat
             self._observe(idx[good], *(s[k][good] for k in ("theta", "cos", "sin", "x", "y", "log_eta")), noise[good])
+            if self.egocentric:
+                self._sense(idx[good], samples, *before, np.ones(good.size, bool))
             if self.trails is not None:
                 for i in idx[good]:
                     self.trails[i].append(self.com[i].copy())
@@ -329,10 +353,31 @@ class EpisodeEngine:
         self.com[idx, 0] = x
         self.com[idx, 1] = y
         self.log_eta[idx] = log_eta
+        if self.egocentric:
+            return                          # the observation is made by _sense
         sensed = log_eta + self.noise * noise
         self.obs[idx, 0] = cos
         self.obs[idx, 1] = sin
         self.obs[idx, 2] = np.clip(sensed, -LOG_ETA_BOUND, LOG_ETA_BOUND)
+
+    def _sense(self, idx, samples: Samples, start_log_eta, start_theta, ok) -> None:
+        """Egocentric observations of the envs idx after a beat: ln eta at the centre at the end of
+        each quarter of the beat minus its value at the start (per cent, with ``sensing_noise`` per
+        sample), the action applied, the turn of the beat-averaged angle (rad); zeros where not ok."""
+        sw = self.swimmers
+        spb = samples.samples_per_beat
+        ends = [(q + 1) * spb // EGOCENTRIC_QUARTERS - 1 for q in range(EGOCENTRIC_QUARTERS)]
+        com = samples.com[idx][:, ends]                                           # (n, 4, 2)
+        rows = np.repeat(idx, EGOCENTRIC_QUARTERS)
+        log_eta = sw.log_viscosity(com.reshape(-1, 2), rows).reshape(len(idx), EGOCENTRIC_QUARTERS)
+        change = EGOCENTRIC_SCALE * (log_eta - np.asarray(start_log_eta)[:, None])
+        if self.noise > 0.0:
+            change += EGOCENTRIC_SCALE * self.noise * np.array(
+                [self.rngs[i].standard_normal(EGOCENTRIC_QUARTERS) for i in idx])
+        turn = self.theta[idx] - start_theta
+        obs = np.concatenate([np.clip(change, -EGOCENTRIC_BOUND, EGOCENTRIC_BOUND), self.action[idx, None],
+                              np.clip(turn, -math.pi, math.pi)[:, None]], axis=1)
+        self.obs[idx] = np.where(np.asarray(ok)[:, None] & np.isfinite(obs), obs, 0.0)
 
     def _reason(self, i: int) -> str:
         sw = self.swimmers

@@ -30,6 +30,7 @@ class ViscotaxisEnv(gym.Env):
     | `ViscotaxisRandomGradient-v0` | `viscotaxis-random-gradient` | the same along a direction drawn per episode       |
     | `ViscotaxisPaper-v0`          | `viscotaxis-paper`           | the paper's comoving gradient, alpha = 0.4, N = 50 |
     | `ViscotaxisNoisy-v0`          | `viscotaxis-noisy`           | as Viscotaxis-v0, rotational noise at Pe = 2       |
+    | `ViscotaxisEgocentric-v0`     | `viscotaxis-egocentric`      | random direction; egocentric observation (no angle)|
 
     ## Action Space
 
@@ -148,7 +149,7 @@ class ViscotaxisEnv(gym.Env):
                             f"max_episode_steps={self.scene.env.max_beats} to gym.make as well")
         self.render_mode = render_mode
         self.action_space = action_space()
-        self.observation_space = observation_space()
+        self.observation_space = observation_space(self.scene.env.observation)
         self.engine = EpisodeEngine(self.scene, 1, keep_trails=render_mode is not None)
         self._renderer = Renderer(render_size) if render_mode is not None else None
         self._idx = np.zeros(1, dtype=np.intp)

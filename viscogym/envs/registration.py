@@ -22,6 +22,7 @@ ENVIRONMENTS: dict[str, str] = {
     "ViscotaxisRandomGradient-v0": "viscotaxis-random-gradient",
     "ViscotaxisPaper-v0": "viscotaxis-paper",
     "ViscotaxisNoisy-v0": "viscotaxis-noisy",
+    "ViscotaxisEgocentric-v0": "viscotaxis-egocentric",
 }
 """Registered id -> scene file stem in ``envs/`` (shipped as package data ``viscogym.envs_data``)."""
 

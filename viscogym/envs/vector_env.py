@@ -58,7 +58,7 @@ class ViscotaxisVectorEnv(VectorEnv):
         self.num_envs = num_envs
         self.render_mode = render_mode
         self.single_action_space = action_space()
-        self.single_observation_space = observation_space()
+        self.single_observation_space = observation_space(self.scene.env.observation)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.engine = EpisodeEngine(self.scene, num_envs, keep_trails=render_mode is not None)

@@ -192,6 +192,8 @@ class Env(_Section):
     random_direction: bool = False
     random_theta: bool = True
     sensing_noise: float = Field(0.0, ge=0.0, le=5.0, description="std of ln-normal noise on observed eta")
+    observation: Literal["compass", "egocentric"] = Field(
+        "compass", description="compass: (cos theta, sin theta, ln eta); egocentric: what a cell senses (no angle)")
 
 
 class Scene(_Section):
