@@ -59,6 +59,8 @@ def plot(rows: list[dict], path: Path) -> Path:
             ax.axhline(quiet[0][f"{name}_mean"], ls=":", lw=0.8, color=ax.lines[-1].get_color())
     if finite:
         ax.set_xscale("log")
+        ax.set_xticks([r["pe"] for r in finite], [f"{r['pe']:g}" for r in finite])
+        ax.minorticks_off()
     ax.set_xlabel("Pe = Omega1 alpha / D_r (dotted: no noise)")
     ax.set_ylabel(f"mean return, {ENV_ID} (ln eta climbed)")
     ax.legend()
