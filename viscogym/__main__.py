@@ -1,6 +1,4 @@
 """``python -m viscogym ...`` is ``viscogym ...``."""
-import sys
+from viscogym.cli import entry
 
-from viscogym.cli import main
-
-sys.exit(main())
+entry()

@@ -80,17 +80,34 @@ def test_passive_out_that_is_a_file_is_refused_before_the_run(tmp_path, capsys):
     assert afile.read_text() == "not a folder"
 
 
+def _wait_until_numpy_is_loading(pid: int) -> None:
+    """Until numpy's extension is mapped into process pid (Linux): the package's own code runs by
+    then (Python's start-up before it is outside any program's control)."""
+    import time
+    from pathlib import Path
+
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            if "numpy" in Path(f"/proc/{pid}/maps").read_text():
+                return
+        except OSError:          # the process is gone
+            return
+        time.sleep(0.005)
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("delay", [0.2, 0.6, 1.0, 1.6])
+@pytest.mark.parametrize("delay", [0.0, 0.2, 0.5, 0.8, 1.2])
 def test_ctrl_c_at_any_moment_of_start_up_is_one_line(delay):
-    """SIGINT while Python still imports numpy, numba and gymnasium, or later: one line and 130
-    (or, on a fast machine, the command was already done: 0)."""
+    """SIGINT while the package still imports numpy, numba and gymnasium, during the command, or
+    while the interpreter shuts down: one line and 130 (or, once the command is done, 0)."""
     import signal
     import subprocess
     import time
 
     proc = subprocess.Popen([sys.executable, "-m", "viscogym", "scenes"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
+    _wait_until_numpy_is_loading(proc.pid)
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)

@@ -20,9 +20,10 @@ from viscogym.simulation.swimmers import Samples, Swimmers
 KEYS = ("omega_tau", "omega1_tau", "speed", "amplitude", "beats", "wall_s")
 """The keys of a measurement, in the order ``viscogym measure`` prints them."""
 
-ALIGNMENT_TOLERANCE = 0.05
-"""Largest relative change of the gradient cosine over the fit window for which Omega1 is reported
-without a warning (Omega1 assumes a constant rate Omega1 alpha cos over the window)."""
+TURN_TOLERANCE = 0.5
+"""Largest turn (rad) over the fit window for which Omega1 is reported without a warning. Omega1
+takes the fitted mean rate for Omega1 alpha cos(theta_mid); for a heading that sweeps an angle D
+at a steady pace the mean of cos is cos(theta_mid) sin(D/2) / (D/2), low by D^2 / 24: 1 % at 0.5 rad."""
 
 
 class FitWarning(UserWarning):
@@ -170,7 +171,7 @@ def summarise_beats(scene: Scene, theta_beats: np.ndarray, ends: np.ndarray, sha
         denom = fld.alpha * gradient_cosine(theta_mid, fld.direction)
     amplitude = analysis.beat_amplitude(shapes) if shapes is not None else np.full(batch, np.nan)
     if nbeats - transient >= 2 and np.any(denom != 0.0):
-        _warn_if_turned(theta_beats[:, transient], theta_beats[:, -1], fld.direction)
+        _warn_if_turned(theta_beats[:, transient], theta_beats[:, -1])
 
     diffusion = rotational_diffusion(theta_beats[:, transient:], scene.run.samples_per_beat)
     out = []
@@ -207,20 +208,17 @@ def rotational_diffusion(theta_beats: np.ndarray, samples_per_beat: int) -> np.n
     return inc.var(axis=-1, ddof=1) / (2.0 * (2.0 * n * n + 1.0) / (3.0 * n * n))
 
 
-def _warn_if_turned(theta_first, theta_last, direction: float) -> None:
-    """FitWarning for the swimmers whose gradient cosine changed by more than ALIGNMENT_TOLERANCE
-    (relative) between the first and the last beat of the fit: they turned towards the gradient, the
-    rate was not constant, and Omega1 = Omega / (alpha cos) is not the swimmer's Omega1."""
-    c0, c1 = gradient_cosine(theta_first, direction), gradient_cosine(theta_last, direction)
-    scale = np.maximum(np.abs(c0), np.abs(c1))
-    change = np.abs(c1 - c0) / np.where(scale > 0.0, scale, 1.0)
-    bad = np.flatnonzero(~(change <= ALIGNMENT_TOLERANCE))
+def _warn_if_turned(theta_first, theta_last) -> None:
+    """FitWarning for the swimmers that turned by more than TURN_TOLERANCE between the first and
+    the last beat of the fit (towards the gradient, after long runs): their rate was not constant,
+    and Omega1 = Omega / (alpha cos theta_mid) is biased (by turn^2 / 24 and more)."""
+    turn = np.abs(np.asarray(theta_last) - np.asarray(theta_first))
+    bad = np.flatnonzero(~(turn <= TURN_TOLERANCE))
     if bad.size:
         i = int(bad[0])
-        warnings.warn(f"Omega1 is not meaningful for {bad.size} of {change.size} swimmers: swimmer {i} turned "
-                      f"over the fit window (the gradient cosine went from {c0[i]:.3f} to {c1[i]:.3f}, a change "
-                      f"of {change[i]:.0%}, above {ALIGNMENT_TOLERANCE:.0%}); use fewer run.beats or a smaller "
-                      f"field.alpha", FitWarning, stacklevel=3)
+        warnings.warn(f"Omega1 is not meaningful for {bad.size} of {turn.size} swimmers: swimmer {i} turned by "
+                      f"{turn[i]:.2f} rad over the fit window (above {TURN_TOLERANCE:g} rad, where the bias of "
+                      f"Omega1 reaches 1 %); use fewer run.beats or a smaller field.alpha", FitWarning, stacklevel=3)
 
 
 def _finite_or_none(x) -> float | None:

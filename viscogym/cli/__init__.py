@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+import threading
 import warnings
 
 from viscogym import __version__
@@ -49,10 +51,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``viscogym`` console script; returns the exit status."""
-    from viscogym.simulation import SceneError, SimulationDiverged
-    from viscogym.utils.paths import OutputPathError
+    try:
+        if signal.getsignal(signal.SIGINT) is not signal.default_int_handler and \
+                threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.default_int_handler)   # Ctrl-C is KeyboardInterrupt again
+        from viscogym.simulation import SceneError, SimulationDiverged
+        from viscogym.utils.paths import OutputPathError
 
-    args = build_parser().parse_args(argv)
+        args = build_parser().parse_args(argv)
+    except KeyboardInterrupt:
+        print("viscogym: interrupted", file=sys.stderr)
+        return INTERRUPTED
 
     def one_line(message, category, *rest, **kw):
         print(f"viscogym {args.command}: warning: {' '.join(str(message).split())}", file=sys.stderr)
@@ -71,5 +80,13 @@ def main(argv: list[str] | None = None) -> int:
         warnings.showwarning = shown
 
 
+def entry(argv: list[str] | None = None) -> None:
+    """The console script and ``python -m viscogym``: :func:`main`, then exit with its status,
+    ignoring Ctrl-C while the interpreter shuts down (the command is done by then)."""
+    status = main(argv)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sys.exit(status)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

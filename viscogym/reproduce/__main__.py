@@ -1,7 +1,7 @@
 """``python -m viscogym.reproduce ...`` is ``viscogym reproduce ...``."""
 import sys
 
-from viscogym.cli import main
+from viscogym.cli import entry
 
 if __name__ == "__main__":
-    sys.exit(main(["reproduce", *sys.argv[1:]]))
+    entry(["reproduce", *sys.argv[1:]])

@@ -1,8 +1,9 @@
 """``smoke``: a tiny sweep that exercises ``viscogym reproduce`` itself; not a result of the paper.
 
-24 start angles, one point each, N = 12 beads, 64 beats at alpha = 0.02 (about 0.2 s of one core
-per point once the workers are up, so a killed run is often caught in the middle of its sweep; the
-weak gradient keeps the turn within the fit window small enough for Omega to be meaningful). Its
+24 start angles, one point each, N = 12 beads, 512 beats at alpha = 0.01 (about 0.6 s of one core
+per point, so the sweep streams its results for several seconds once the workers are up and a
+killed run is caught in the middle of it; measured: 11 s for the whole command with 2 workers; the
+weak gradient keeps the turn within the fit window below 0.15 rad, where Omega is meaningful). Its
 one check is only that the cosine fit gives Omega1 > 0. It is not in the default set (run it by name): the
 fault-injection tests kill and resume it.
 """
@@ -15,7 +16,7 @@ import numpy as np
 
 from .common import Check, Config, Figure, comoving, fit_cosine, label_omega_theta, pyplot, save, write_csv
 
-ANGLES, BEADS, BEATS, ALPHA = 24, 12, 64, 0.02
+ANGLES, BEADS, BEATS, ALPHA = 24, 12, 512, 0.01
 
 
 def smoke_points(cfg: Config) -> list[dict]:
