@@ -173,7 +173,8 @@ def summarise_beats(scene: Scene, theta_beats: np.ndarray, ends: np.ndarray, sha
     if nbeats - transient >= 2 and np.any(denom != 0.0):
         _warn_if_turned(theta_beats[:, transient], theta_beats[:, -1])
 
-    diffusion = rotational_diffusion(theta_beats[:, transient:], scene.run.samples_per_beat)
+    noisy = scene.noise.rotational_diffusion > 0.0
+    diffusion = rotational_diffusion(theta_beats[:, transient:], scene.run.samples_per_beat) if noisy else None
     out = []
     for i in range(batch):
         w = _finite_or_none(omega[i])
@@ -185,7 +186,7 @@ def summarise_beats(scene: Scene, theta_beats: np.ndarray, ends: np.ndarray, sha
             "beats": int(scene.run.beats),
             "wall_s": float(wall_s),
         }
-        if scene.noise.rotational_diffusion > 0.0:
+        if noisy:
             row["rotational_diffusion"] = _finite_or_none(diffusion[i])
         if series:
             row["theta_beats"] = theta_beats[i].tolist()
@@ -199,13 +200,19 @@ def rotational_diffusion(theta_beats: np.ndarray, samples_per_beat: int) -> np.n
     """D_r (1 / tau) of each swimmer from its beat-averaged angles (B, K): the variance of the
     increments between consecutive beat averages, about their mean (the deterministic turning, taken
     as constant over the window), over its value for rotational diffusion, 2 D_r tau (2 n^2 + 1) / (3 n^2)
-    for averages of n samples (2/3 of the variance of point increments). Relative standard error
-    about sqrt(2 / (K - 2)); NaN for K < 3."""
+    for averages of n samples (2/3 of the variance of point increments). Relative standard error:
+    :func:`rotational_diffusion_error`; NaN for K < 3."""
     inc = np.diff(theta_beats, axis=-1)
     if inc.shape[-1] < 2:
         return np.full(theta_beats.shape[0], np.nan)
     n = samples_per_beat
     return inc.var(axis=-1, ddof=1) / (2.0 * (2.0 * n * n + 1.0) / (3.0 * n * n))
+
+
+def rotational_diffusion_error(beats_fitted: int) -> float:
+    """Relative standard error of :func:`rotational_diffusion` from ``beats_fitted`` beat averages
+    (K - 1 increments about their mean: sqrt(2 / (K - 2)))."""
+    return math.sqrt(2.0 / max(beats_fitted - 2, 1))
 
 
 def _warn_if_turned(theta_first, theta_last) -> None:

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 
 HELP = "run a scene and report rotation rate, Omega1, speed and amplitude"
 
@@ -18,7 +17,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from viscogym.analysis.measure import KEYS, measure
+    from viscogym.analysis.measure import KEYS, measure, rotational_diffusion_error
     from viscogym.simulation import load_scene
 
     scene = load_scene(args.scene, args.overrides)
@@ -36,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
         ("speed", result["speed"], "L / tau"),
         ("amplitude", result["amplitude"], "A_b / L"),
         *([("D_r", result["rotational_diffusion"], f"1 / tau, measured (set: {scene.noise.rotational_diffusion:g}; "
-                  f"+- {math.sqrt(2 / max(scene.run.beats - scene.run.transient - 2, 1)):.0%})")]
+                  f"+- {rotational_diffusion_error(scene.run.beats - scene.run.transient):.0%})")]
           if "rotational_diffusion" in result else []),
         ("beats", result["beats"], "simulated"),
         ("wall", result["wall_s"], "seconds of simulation, compile excluded"),

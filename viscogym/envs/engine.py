@@ -341,8 +341,9 @@ class EpisodeEngine:
         return reward, terminated, truncated
 
     def _noise(self, idx) -> np.ndarray:
-        """Standard normal sensing noise: one draw per env of idx and beat, from that env's generator."""
-        if self.noise > 0.0:
+        """Standard normal sensing noise of the compass observation: one draw per env of idx and
+        beat, from that env's generator (the egocentric observation draws its own in _sense)."""
+        if self.noise > 0.0 and not self.egocentric:
             return np.array([self.rngs[i].standard_normal() for i in idx])
         return np.zeros(len(idx))
 

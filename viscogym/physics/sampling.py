@@ -47,7 +47,7 @@ def viscosity_in_range(field, bi, pos):
         return True
     fp = field.params[bi]
     for i in range(pos.shape[0]):
-        if not abs(fp.alpha * (pos[i, 0] * fp.dx + pos[i, 1] * fp.dy)) <= LOG_ETA_RUN_LIMIT:
+        if not abs(log_viscosity_at(EXPONENTIAL, fp, pos[i, 0], pos[i, 1])) <= LOG_ETA_RUN_LIMIT:
             return False
     return True
 

@@ -144,16 +144,9 @@ not run. The verlet default reaches it at N = 150 (N = 50: 3e7, N = 100: 1.9e8).
 def beat_work(scene: Scene) -> float:
     """Bead-steps of one beat of one swimmer: the steps per beat that :class:`Swimmers` will take
     (the integrator's default when unset, rounded up to a multiple of run.samples_per_beat) x beads."""
-    from viscogym.simulation.model import chain_from_scene, verlet_dt_bound
-    from viscogym.simulation.swimmers import IMPLICIT_DEFAULT_STEPS
+    from viscogym.simulation.model import steps_per_beat
 
-    steps = scene.integrator.steps_per_beat
-    if steps is None and scene.integrator.kind == "verlet":
-        steps = 2 * math.ceil(1.0 / verlet_dt_bound(chain_from_scene(scene)))
-    elif steps is None:
-        steps = IMPLICIT_DEFAULT_STEPS
-    spb = scene.run.samples_per_beat
-    return float(spb * math.ceil(steps / spb) * scene.flagellum.beads)
+    return float(steps_per_beat(scene) * scene.flagellum.beads)
 
 
 def beat_work_error(scene: Scene, swimmers: int = 1) -> str | None:

@@ -21,13 +21,11 @@ from viscogym.physics.params import Noise, Record, State, Steps
 from viscogym.physics.sampling import OK, SKIPPED, SUMMARY_COLUMNS, beat_summary
 from viscogym.physics.verlet import verlet_advance, verlet_advance_serial
 from viscogym.simulation.errors import SimulationDiverged, SubdividedStepWarning, status_reason
-from viscogym.simulation.model import chain_from_scene, field_from_scene, verlet_dt_bound
+from viscogym.simulation.model import (IMPLICIT_DEFAULT_STEPS, chain_from_scene, field_from_scene, steps_per_beat,
+                                      verlet_dt_bound)
 from viscogym.simulation.scene import Scene, SceneError
 from viscogym.simulation.threads import parallel_allowed
 
-IMPLICIT_DEFAULT_STEPS = 128
-"""Steps per beat of the implicit integrator by default: Omega1 within 1 % of converged at
-N = 20..80 (``viscogym bench``)."""
 
 __all__ = ["Samples", "Swimmers", "SimulationDiverged", "SubdividedStepWarning", "straight_rod",
            "IMPLICIT_DEFAULT_STEPS"]
@@ -49,20 +47,12 @@ class Samples:
     samples_per_beat: int
 
 
-def noise_from_scene(scene: Scene) -> Noise:
-    """The kernels' noise bundle of a scene (no noise section: none)."""
-    noise = getattr(scene, "noise", None)
-    return Noise(float(noise.rotational_diffusion) if noise is not None else 0.0)
-
-
 def noise_streams(scene: Scene, indices: np.ndarray, seeds=None) -> np.ndarray:
     """Start states (uint64) of the noise streams of swimmers ``indices``: from ``seeds`` (one int
     each) or, by default, from (noise.seed, index), so swimmer i's noise does not depend on the batch."""
     indices = np.atleast_1d(indices)
     if seeds is None:
-        noise = getattr(scene, "noise", None)
-        base = int(noise.seed) if noise is not None else 0
-        seeds = [(base, int(i)) for i in indices]
+        seeds = [(scene.noise.seed, int(i)) for i in indices]
     else:
         seeds = [int(s) for s in np.broadcast_to(np.asarray(seeds, dtype=object), indices.shape)]
     return np.array([np.random.SeedSequence(s).generate_state(1, np.uint64)[0] for s in seeds], dtype=np.uint64)
@@ -85,29 +75,25 @@ class Swimmers:
         self.chain = chain_from_scene(scene)
         self.field = field_from_scene(scene, self.batch)
         self.integrator = scene.integrator.kind
-        self.noise = noise_from_scene(scene)
+        self.noise = Noise(scene.noise.rotational_diffusion)
         self._kernels = ((verlet_advance_serial, verlet_advance) if self.integrator == "verlet"
                          else (implicit_advance_serial, implicit_advance))   # (serial, parallel)
-        spb = scene.run.samples_per_beat
-        # every recorded sample falls on a step: steps per beat are a multiple of the samples
-        self.steps_per_beat = spb * math.ceil(self._choose_steps_per_beat(scene.integrator.steps_per_beat) / spb)
+        self._check_verlet_step(scene.integrator.steps_per_beat)
+        self.steps_per_beat = steps_per_beat(scene, self.chain)
         ini = scene.initial
         self.reset(np.full(self.batch, ini.theta), np.tile([ini.x, ini.y], (self.batch, 1)))
 
     # -- set-up -------------------------------------------------------------------------------
-    def _choose_steps_per_beat(self, requested: int | None) -> int:
-        if self.integrator == "verlet":
+    def _check_verlet_step(self, requested: int | None) -> None:
+        """SceneError if a requested verlet step exceeds this flagellum's stability bound."""
+        if self.integrator == "verlet" and requested is not None:
             bound = verlet_dt_bound(self.chain)
             minimum = math.ceil(1.0 / bound)
-            if requested is None:
-                return 2 * minimum
             if requested < minimum:
                 raise SceneError(
                     f"integrator.steps_per_beat = {requested}: the verlet step dt = {1 / requested:.3g} tau "
                     f"exceeds the stability bound sqrt(m / (4k + 16 kappa/b^3)) = {bound:.3g} tau of this "
                     f"flagellum (k = {self.chain.k:.4g}, m = {self.chain.mass:.3g}); allowed: >= {minimum}")
-            return requested
-        return IMPLICIT_DEFAULT_STEPS if requested is None else requested
 
     def reset(self, theta, xy, which=None, seeds=None):
         """Straight rods at angles theta (B,) and centres xy (B, 2), at t = 0; ``which`` a mask or
@@ -126,8 +112,9 @@ class Swimmers:
             self.newton_iters = np.zeros(self.batch, dtype=np.int64)
             self.substeps = np.zeros(self.batch, dtype=np.int64)  # backward-Euler fallbacks (implicit)
             self.max_strain = np.zeros(self.batch)  # largest |l - b| / b seen at any sample since reset
-            self.rng = np.zeros(self.batch, dtype=np.uint64)
-            self.rng[:] = noise_streams(self.scene, np.arange(self.batch), seeds)
+            self.rng = np.zeros(self.batch, dtype=np.uint64)     # unused without noise
+            if self.noise.rotational_diffusion > 0.0:
+                self.rng[:] = noise_streams(self.scene, np.arange(self.batch), seeds)
         else:
             self.pos[which] = rods
             self.vel[which] = 0.0
@@ -136,7 +123,8 @@ class Swimmers:
             self.theta[which] = np.asarray(theta, dtype=float)
             self.status[which] = OK
             self.max_strain[which] = 0.0
-            self.rng[which] = noise_streams(self.scene, np.arange(self.batch)[which], seeds)
+            if self.noise.rotational_diffusion > 0.0:
+                self.rng[which] = noise_streams(self.scene, np.arange(self.batch)[which], seeds)
 
     @property
     def dt(self) -> float:
