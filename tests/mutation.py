@@ -46,8 +46,8 @@ class Mutation:
 MUTATIONS = (
     # ---- the ten mistakes of the tests issue ----------------------------------------------------
     Mutation("gradient-mirrored-in-drag", "viscogym/physics/fields.py",
-             "eta[i] = bead_viscosity(kind, fp, pos[i, 0], pos[i, 1], xc, yc)",
-             "eta[i] = bead_viscosity(kind, fp, 2.0 * xc - pos[i, 0], 2.0 * yc - pos[i, 1], xc, yc)",
+             "eta[i] = _gradient_viscosity(kind, fp, dx, dy, pos[i, 0], pos[i, 1], xc, yc)",
+             "eta[i] = _gradient_viscosity(kind, fp, dx, dy, 2.0 * xc - pos[i, 0], 2.0 * yc - pos[i, 1], xc, yc)",
              why="the friction sees the field mirrored through the centre of mass"),
     Mutation("bending-force-1.01", "viscogym/physics/forces.py",
              "    kb3 = chain.kb3\n    u = 0.0", "    kb3 = 1.01 * chain.kb3\n    u = 0.0",

@@ -48,13 +48,14 @@ def test_log_viscosity_matches_the_kernel_field():
     rng = np.random.default_rng(0)
     xy = rng.normal(scale=5.0, size=(20, 2))
     directions = rng.uniform(-math.pi, math.pi, 20)
-    for name, kind in FIELD_KINDS.items():
+    for name in ("uniform", "comoving", "linear", "exponential"):    # grids: tests/simulation/test_grid_fields.py
+        kind = FIELD_KINDS[name]
         sw = Swimmers(load_scene("viscotaxis", {"field.kind": name}), batch=20)
         sw.set_direction(np.arange(20), directions)
         got = sw.log_viscosity(xy, np.arange(20))
         # a comoving field is eta0 at the swimmer's own centre: evaluate it there
-        want = [math.log(bead_viscosity(kind, sw.field.params[i], xy[i, 0], xy[i, 1], xy[i, 0], xy[i, 1]))
-                for i in range(20)]
+        want = [math.log(bead_viscosity(kind, sw.field.params[i], sw.field.grids[0], float(sw.t[i]),
+                                        xy[i, 0], xy[i, 1], xy[i, 0], xy[i, 1])) for i in range(20)]
         np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
         s = xy[:, 0] * np.cos(directions) + xy[:, 1] * np.sin(directions)
         written = {"uniform": np.zeros(20), "comoving": np.zeros(20),

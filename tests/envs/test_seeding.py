@@ -73,7 +73,7 @@ def test_reset_options_set_the_start_exactly():
     assert env.engine.start_theta[0] == theta0 and tuple(env.engine.start_com[0]) == xy
     assert info["beat"] == 0
     x, y = s.com[0, -1]
-    assert info["eta"] == pytest.approx(bead_viscosity(FIELD_KINDS["linear"], sw.field.params[0], x, y, x, y),
+    assert info["eta"] == pytest.approx(bead_viscosity(FIELD_KINDS["linear"], sw.field.params[0], sw.field.grids[0], 0.0, x, y, x, y),
                                         rel=1e-14)
     assert info["eta"] == pytest.approx(max(0.05, 1.0 + 0.4 * y), rel=1e-14)   # the scene's field, written out
     # the direction option of the random-gradient variant

@@ -15,7 +15,9 @@ import pytest
 
 from viscogym.physics.fields import (CLIP_ETA, bead_viscosity, fill_viscosity, log_viscosity_at, log_viscosity_grid,
                                      log_viscosity_points)
-from viscogym.physics.params import COMOVING, EXPONENTIAL, FIELD_KINDS, LINEAR, UNIFORM, Field, field_params
+from viscogym.physics.params import COMOVING, EXPONENTIAL, FIELD_KINDS, GRID, LINEAR, NO_GRIDS, UNIFORM, Field, field_params
+
+NO_GRID = NO_GRIDS[0]
 
 DIRECTIONS = (math.pi / 2, 0.0, 3 * math.pi / 4, -2.3, 5.5)
 KINDS = ("uniform", "comoving", "linear", "exponential")
@@ -48,9 +50,9 @@ def _points(seed=0, m=40):
 
 
 def test_kind_codes_and_records():
-    assert (FIELD_KINDS["uniform"], FIELD_KINDS["comoving"], FIELD_KINDS["linear"], FIELD_KINDS["exponential"]) == \
-        (UNIFORM, COMOVING, LINEAR, EXPONENTIAL)
-    assert len(set(FIELD_KINDS.values())) == 4
+    assert (FIELD_KINDS["uniform"], FIELD_KINDS["comoving"], FIELD_KINDS["linear"], FIELD_KINDS["exponential"],
+            FIELD_KINDS["grid"]) == (UNIFORM, COMOVING, LINEAR, EXPONENTIAL, GRID)
+    assert len(set(FIELD_KINDS.values())) == 5
     for phi in DIRECTIONS:
         rec = field_params(3, -0.7, phi, 0.2)
         assert rec.shape == (3,)
@@ -68,7 +70,7 @@ def test_bead_viscosity_matches_the_formula(kind, alpha, phi):
     fp = field_params(1, alpha, phi, floor)[0]
     xcm, ycm = 0.7, -1.1
     pts = _points()
-    got = np.array([bead_viscosity(FIELD_KINDS[kind], fp, x, y, xcm, ycm) for x, y in pts])
+    got = np.array([bead_viscosity(FIELD_KINDS[kind], fp, NO_GRID, 0.0, x, y, xcm, ycm) for x, y in pts])
     want = eta_by_hand(kind, alpha, phi, floor, pts[:, 0], pts[:, 1], xcm, ycm)
     np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-15)
     if kind == "linear":
@@ -86,13 +88,13 @@ def test_fill_viscosity_uses_the_centre_of_mass(kind, phi):
     pos = np.cumsum(rng.uniform(-0.1, 0.1, (15, 2)), axis=0) + np.array([2.0, -3.0])
     fp = field_params(1, alpha, phi, floor)[0]
     eta = np.empty(15)
-    fill_viscosity(FIELD_KINDS[kind], fp, pos, eta)
+    fill_viscosity(FIELD_KINDS[kind], fp, NO_GRID, 0.0, pos, eta)
     xcm, ycm = pos.mean(axis=0)
     want = eta_by_hand(kind, alpha, phi, floor, pos[:, 0], pos[:, 1], xcm, ycm)
     np.testing.assert_allclose(eta, want, rtol=1e-13, atol=1e-15)
     if kind == "comoving":
         moved = np.empty(15)
-        fill_viscosity(COMOVING, fp, pos + np.array([40.0, -25.0]), moved)
+        fill_viscosity(COMOVING, fp, NO_GRID, 0.0, pos + np.array([40.0, -25.0]), moved)
         np.testing.assert_allclose(moved, eta, rtol=1e-12)
         assert eta.mean() == pytest.approx(1.0, rel=1e-12)
 
@@ -103,11 +105,11 @@ def test_log_viscosity_at_points(kind, phi):
     alpha, floor = -0.8, 0.1
     pts = _points(2)
     params = field_params(len(pts), alpha, phi, floor)
-    got_at = np.array([log_viscosity_at(FIELD_KINDS[kind], params[0], x, y) for x, y in pts])
+    got_at = np.array([log_viscosity_at(Field(FIELD_KINDS[kind], params), 0, 0.0, x, y) for x, y in pts])
     want = log_eta_by_hand(kind, alpha, phi, floor, pts[:, 0], pts[:, 1])
     np.testing.assert_allclose(got_at, want, rtol=1e-13, atol=1e-15)
     out = np.empty(len(pts))
-    log_viscosity_points(Field(FIELD_KINDS[kind], params), np.arange(len(pts)), pts, out)
+    log_viscosity_points(Field(FIELD_KINDS[kind], params), np.arange(len(pts)), np.zeros(len(pts)), pts, out)
     np.testing.assert_allclose(out, want, rtol=1e-13, atol=1e-15)
 
 
@@ -120,17 +122,17 @@ def test_log_viscosity_points_reads_each_swimmers_record():
     idx = np.array([2, 0, 1, 1, 2, 0])
     for kind in ("linear", "exponential"):
         out = np.empty(6)
-        log_viscosity_points(Field(FIELD_KINDS[kind], params), idx, pts, out)
+        log_viscosity_points(Field(FIELD_KINDS[kind], params), idx, np.zeros(6), pts, out)
         want = [log_eta_by_hand(kind, 0.6, phis[i], 0.05, x, y) for i, (x, y) in zip(idx, pts)]
         np.testing.assert_allclose(out, want, rtol=1e-13, atol=1e-15)
 
 
 def test_exponential_log_viscosity_has_no_overflow():
     """ln eta = alpha r . d exactly, far beyond exp's range (alpha r . d = 1e5)."""
-    fp = field_params(1, 100.0, math.pi, 0.05)[0]
-    assert log_viscosity_at(EXPONENTIAL, fp, -1000.0, 3.0) == pytest.approx(1e5, rel=1e-14)
+    field = Field(EXPONENTIAL, field_params(1, 100.0, math.pi, 0.05))
+    assert log_viscosity_at(field, 0, 0.0, -1000.0, 3.0) == pytest.approx(1e5, rel=1e-14)
     out = np.empty((1, 2))
-    log_viscosity_grid(Field(EXPONENTIAL, field_params(1, 100.0, math.pi, 0.05)), 0,
+    log_viscosity_grid(field, 0, 0.0,
                        np.array([-1000.0, 1000.0]), np.array([0.0]), 0.0, 0.0, out)
     np.testing.assert_allclose(out[0], [1e5, -1e5], rtol=1e-14)
 
@@ -145,7 +147,7 @@ def test_log_viscosity_grid(kind, phi):
     xs, ys = np.linspace(-2.0, 2.5, 7), np.linspace(-1.5, 3.0, 5)
     xcm, ycm = 0.4, -0.3
     out = np.empty((ys.size, xs.size))
-    log_viscosity_grid(Field(FIELD_KINDS[kind], params), 1, xs, ys, xcm, ycm, out)
+    log_viscosity_grid(Field(FIELD_KINDS[kind], params), 1, 0.0, xs, ys, xcm, ycm, out)
     gx, gy = np.meshgrid(xs, ys)
     if kind == "exponential":
         want = alpha * (gx * math.cos(phi) + gy * math.sin(phi))

@@ -16,7 +16,7 @@ from viscogym.physics.forces import conservative_forces
 from viscogym.physics.friction import friction_blocks
 from viscogym.physics.implicit import (MAX_SUBSTEPS, NEWTON_TOL, assemble_jacobian, bdf2_step, new_work,
                                        newton_solve)
-from viscogym.physics.params import COMOVING, EXPONENTIAL, LINEAR, field_params
+from viscogym.physics.params import COMOVING, EXPONENTIAL, LINEAR, NO_GRIDS, field_params
 from viscogym.simulation.scene import load_scene
 from viscogym.simulation.swimmers import Swimmers
 
@@ -74,7 +74,7 @@ def test_jacobian_with_friction_is_the_residual_derivative(c):
     chain, pos, c0, t = _bent_chain(seed=5)
     n = chain.n
     eta = np.empty(n)
-    fill_viscosity(LINEAR, field_params(1, 3.0, 2.0, 0.05)[0], pos, eta)
+    fill_viscosity(LINEAR, field_params(1, 3.0, 2.0, 0.05)[0], NO_GRIDS[0], 0.0, pos, eta)
     assert eta.max() / eta.min() > 1.5
     xi = np.empty((n, 3))
     friction_blocks(chain, pos, eta, xi)
@@ -118,7 +118,7 @@ def test_newton_solves_the_step_equation():
     hist = rod(n, b, 1.1, 0.3, 0.2) + 0.02 * b * rng.standard_normal((n, 2))
     w = new_work(n)
     eta = np.empty(n)
-    fill_viscosity(COMOVING, field_params(1, 0.4, math.pi / 2, 0.05)[0], hist, eta)
+    fill_viscosity(COMOVING, field_params(1, 0.4, math.pi / 2, 0.05)[0], NO_GRIDS[0], 0.0, hist, eta)
     friction_blocks(chain, hist, eta, w.xi)
     w.hist[:] = hist
     w.pos[:] = hist
@@ -147,7 +147,7 @@ def running_swimmer():
 def _step(chain, field, p, v, vprev, t_new, dt, kind=None, fp=None):
     p, v, vprev = p.copy(), v.copy(), vprev.copy()
     its, subs = bdf2_step(chain, field.kind if kind is None else kind, field.params[0] if fp is None else fp,
-                          p, v, vprev, t_new, 0.0, dt, NEWTON_TOL * chain.b, new_work(chain.n))
+                          field.grids[0], p, v, vprev, t_new, 0.0, dt, NEWTON_TOL * chain.b, new_work(chain.n))
     return its, subs, p, v, vprev
 
 
@@ -169,7 +169,7 @@ def test_failed_first_guess_is_retaken_as_two_backward_euler_substeps(running_sw
     r = p.copy()
     eta = np.empty(chain.n)
     for j in range(2):
-        fill_viscosity(field.kind, field.params[0], r, eta)
+        fill_viscosity(field.kind, field.params[0], field.grids[0], t + (j + 1) * h, r, eta)
         xi_dense = np.zeros((2 * chain.n, 2 * chain.n))
         for i, blk in enumerate(rft_tensors(r, eta, chain.xi_perp, chain.xi_par)):
             xi_dense[2 * i:2 * i + 2, 2 * i:2 * i + 2] = blk

@@ -185,7 +185,7 @@ def test_viscosity_range_predicate_matches_ln_eta_at_every_bead():
         centre = rng.choice([-1.0, 1.0]) * LOG_ETA_RUN_LIMIT / alpha * rng.uniform(0.9, 1.1)
         pos = centre * np.array([math.cos(d), math.sin(d)]) + rng.normal(0.0, 0.3, (8, 2))
         ln_eta = alpha * (pos @ np.array([math.cos(d), math.sin(d)]))
-        assert viscosity_in_range(field, 0, pos) == bool(np.all(np.abs(ln_eta) <= LOG_ETA_RUN_LIMIT))
+        assert viscosity_in_range(field, 0, 0.0, pos) == bool(np.all(np.abs(ln_eta) <= LOG_ETA_RUN_LIMIT))
 
 
 @pytest.mark.parametrize("integrator", ["implicit", "verlet"])

@@ -4,7 +4,7 @@ Prints, for N in {20, 30, 50} and a sweep of steps per beat: Omega1 tau, its err
 converged value at that N, the speed error, beats per second on one core (compile time excluded
 and reported separately), and the observed order of convergence in dt. Then the discretisation
 error against N with the extrapolated N -> infinity value, the batch throughput on 1 and 2
-threads, and the headline ratio implicit (<= 1 % Omega1 error) / verlet (converged) in beats/s.
+threads, the cost of each field kind against the linear one, and the headline ratio implicit (<= 1 % Omega1 error) / verlet (converged) in beats/s.
 
 Reference ("converged") value at each N: the implicit integrator at REFERENCE_STEPS steps per
 beat; its change from half that many steps is printed beside it. Both integrators are compared
@@ -18,6 +18,7 @@ import time
 import warnings
 
 import numba
+import numpy as np
 
 from viscogym.analysis.measure import measure_angles
 from viscogym.physics import profile as pieces
@@ -146,6 +147,47 @@ def batch_throughput(n: int = 30, steps: int | None = None, batches=BATCHES) -> 
     return rows
 
 
+FIELD_SCENES = {
+    "uniform": {"field.kind": "uniform"},
+    "linear": {"field.kind": "linear", "field.alpha": 0.4},
+    "linear, rotating": {"field.kind": "linear", "field.alpha": 0.4, "field.rotation_rate": 0.05},
+    "grid holding the linear field": {"field.kind": "grid"},
+    "grid (patches)": {"field.kind": "grid", "field.generator": "patches"},
+}
+"""The fields whose cost per beat :func:`field_costs` compares (against the linear one). The grid
+that holds the linear field (ln(1 + 0.4 y) at its nodes) moves the swimmer along the same path as
+the linear field itself, so its extra cost is the interpolation's alone; in the patches the
+swimmer meets other viscosities, which change the Newton work."""
+
+
+def _field_swimmer(n: int, name: str) -> Swimmers:
+    sw = Swimmers(_scene(n, "implicit", None, **FIELD_SCENES[name]))
+    if name == "grid holding the linear field":
+        f = sw.field
+        ny, nx = f.grids.shape[1:]
+        y = f.params[0]["y0"] + f.params[0]["h"] * np.arange(ny)
+        f.grids[0] = np.log(np.maximum(0.05, 1.0 + 0.4 * y))[:, None] * np.ones(nx)
+    sw.warm_up()
+    return sw
+
+
+def field_costs(n: int = 30, rounds: int = 5, beats: int = 20) -> list[dict]:
+    """Beats per second of one swimmer in each field of FIELD_SCENES, the kinds timed in turn for
+    ``rounds`` rounds of ``beats`` beats (so a change of machine load hits them alike); median per
+    kind, and the cost per beat relative to the linear field."""
+    swimmers = {name: _field_swimmer(n, name) for name in FIELD_SCENES}
+    rates = {name: [] for name in swimmers}
+    for _ in range(rounds):
+        for name, sw in swimmers.items():
+            t0 = time.perf_counter()
+            sw.advance(beats, warn_substeps=False)
+            rates[name].append(beats / (time.perf_counter() - t0))
+    med = {name: sorted(r)[len(r) // 2] for name, r in rates.items()}
+    return [{"field": name, "beats_per_s": med[name], "cost_vs_linear": med["linear"] / med[name] - 1.0,
+             "newton_per_step": float(sw.newton_iters[0]) / (float(sw.t[0]) * sw.steps_per_beat)}
+            for name, sw in swimmers.items()]
+
+
 def profile(n: int = 30, steps: int | None = None) -> dict:
     """Where a beat of the implicit integrator goes: microseconds per call of each piece of a
     Newton iteration, the iterations and refactorisations per step, and the measured beat."""
@@ -206,7 +248,8 @@ def run(quick: bool = False, as_json: bool = False) -> int:
     batch = batch_throughput(batches=(1, 16) if quick else BATCHES)
     head = headline(rows, ns=(30,) if quick else (30, 50))
     prof = profile(30, head[0]["implicit_steps"] if head else None)
-    result = {"profile": prof, "compile_s": comp, "reference": {str(k): v for k, v in refs.items()}, "sweep": rows,
+    fields = field_costs(30)
+    result = {"profile": prof, "fields": fields, "compile_s": comp, "reference": {str(k): v for k, v in refs.items()}, "sweep": rows,
               "n_convergence": conv, "batch": batch, "headline": head,
               "settings": {"beats": BEATS, "transient": TRANSIENT, "reference_steps": REFERENCE_STEPS,
                            "scene": SCENE, "threads_for_sweep": 1}}
@@ -243,6 +286,11 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                               ("verlet_steps", "verlet steps", None),
                               ("verlet_beats_per_s", "verlet beats/s", ".3f"), ("ratio", "RATIO", ".0f")],
                        f"Headline: implicit at <= {ACCURACY:.0%} Omega1 error vs verlet at its converged setting"))
+    print()
+    print(format_table(fields, [("field", "field", None), ("beats_per_s", "beats/s (1 core)", ".0f"),
+                                ("cost_vs_linear", "cost per beat vs linear", "+.1%"),
+                                ("newton_per_step", "Newton its/step", ".2f")],
+                       "Field cost, implicit, N = 30, default steps/beat, one swimmer (median of 5 interleaved rounds)"))
     print()
     u = prof["us_per_call"]
     print(f"Profile, implicit, N = {prof['N']}, {prof['steps_per_beat']} steps/beat: "

@@ -370,7 +370,8 @@ class EpisodeEngine:
         ends = [(q + 1) * spb // EGOCENTRIC_QUARTERS - 1 for q in range(EGOCENTRIC_QUARTERS)]
         com = samples.com[idx][:, ends]                                           # (n, 4, 2)
         rows = np.repeat(idx, EGOCENTRIC_QUARTERS)
-        log_eta = sw.log_viscosity(com.reshape(-1, 2), rows).reshape(len(idx), EGOCENTRIC_QUARTERS)
+        times = sw.t[idx, None] - 1.0 + (np.array(ends) + 1.0) / spb                # (n, 4), tau
+        log_eta = sw.log_viscosity(com.reshape(-1, 2), rows, times.reshape(-1)).reshape(len(idx), EGOCENTRIC_QUARTERS)
         change = EGOCENTRIC_SCALE * (log_eta - np.asarray(start_log_eta)[:, None])
         if self.noise > 0.0:
             change += EGOCENTRIC_SCALE * self.noise * np.array(
@@ -403,11 +404,15 @@ class EpisodeEngine:
         return samples
 
     # -- info ---------------------------------------------------------------------------------
+    def present_direction(self) -> np.ndarray:
+        """The gradient direction of every env now (rad; it turns at field.rotation_rate)."""
+        return self.direction + self.scene.field.rotation_rate * self.swimmers.t
+
     def info(self, i: int) -> dict[str, Any]:
         """The info dict of env i (see :class:`ViscotaxisEnv`)."""
         out = {"com": self.com[i].copy(), "theta": float(self.theta[i]),
                "eta": float(math.exp(self.log_eta[i])), "beat": int(self.beat[i]),
-               "direction": float(self.direction[i]), "substeps": int(self.substeps[i]),
+               "direction": float(self.present_direction()[i]), "substeps": int(self.substeps[i]),
                "diverged": bool(self.diverged[i])}
         if self.diverged[i]:
             out["reason"] = self.reasons[i]
@@ -418,7 +423,7 @@ class EpisodeEngine:
         n = self.num
         everyone = np.ones(n, dtype=bool)
         out = {"com": self.com.copy(), "theta": self.theta.copy(), "eta": np.exp(self.log_eta),
-               "beat": self.beat.copy(), "direction": self.direction.copy(), "substeps": self.substeps.copy(),
+               "beat": self.beat.copy(), "direction": self.present_direction(), "substeps": self.substeps.copy(),
                "diverged": self.diverged.copy()}
         for key in list(out):
             out["_" + key] = everyone.copy()

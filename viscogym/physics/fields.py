@@ -1,34 +1,111 @@
-"""Viscosity fields eta(r) / eta0 (numba), one swimmer's parameters ``fp`` a FIELD_DTYPE record.
+"""Viscosity fields eta(r, t) / eta0 (numba), one swimmer's parameters ``fp`` a FIELD_DTYPE record.
 
 kind UNIFORM: 1.
 kind COMOVING (the paper): 1 + alpha (r - r_cm) . d, r_cm the instantaneous centre of mass.
 kind LINEAR: max(floor, 1 + alpha r . d).
 kind EXPONENTIAL: exp(alpha r . d).
-d = (fp.dx, fp.dy) is the unit gradient direction; positions in L. The integrators skip the
-viscosity update entirely for the uniform field (a branch per step, measured by ``viscogym
-bench``). Specialising the kernels on ``kind`` with ``numba.literally`` was tried and made them 3x
-slower.
+kind GRID: exp(g(r)), g the bicubic (Catmull-Rom) interpolant of ln eta at the nodes of a grid.
+d(t) = (fp.dx, fp.dy) rotated by fp.rate * t is the unit gradient direction; positions in L, t in
+tau. The integrators skip the viscosity update entirely for the uniform field (a branch per step,
+measured by ``viscogym bench``). Specialising the kernels on ``kind`` with ``numba.literally`` was
+tried and made them 3x slower.
+
+The grid interpolant reproduces the node values and any field whose ln eta is linear or quadratic
+in x and y, has a continuous gradient inside the grid, and converges as h^3. Boundary rule: a
+periodic grid repeats with period (nx h, ny h); a clamped grid continues beyond its edge with the
+value at the nearest edge point (flat outside, continuous across the edge).
 """
+import math
+
 import numpy as np
 
 from viscogym.physics.jit import kernel
-from viscogym.physics.params import COMOVING, EXPONENTIAL, UNIFORM
+from viscogym.physics.params import COMOVING, EXPONENTIAL, GRID, UNIFORM
 
 CLIP_ETA = 1e-6
 """Lowest eta / eta0 drawn by :func:`log_viscosity_grid` (a comoving field is negative far away)."""
 
 
 @kernel(inline="always")
-def bead_viscosity(kind, fp, x, y, xcm, ycm):
-    """eta / eta0 at (x, y) of a swimmer centred at (xcm, ycm)."""
+def direction_at(fp, t):
+    """The unit gradient direction (dx, dy) at time t (tau)."""
+    if fp.rate == 0.0:
+        return fp.dx, fp.dy
+    c = math.cos(fp.rate * t)
+    s = math.sin(fp.rate * t)
+    return fp.dx * c - fp.dy * s, fp.dx * s + fp.dy * c
+
+
+@kernel(inline="always")
+def _catmull_rom(u):
+    """Weights of the nodes -1, 0, 1, 2 at the fraction u in [0, 1] between nodes 0 and 1."""
+    u2 = u * u
+    u3 = u2 * u
+    return (0.5 * (-u3 + 2.0 * u2 - u), 0.5 * (3.0 * u3 - 5.0 * u2 + 2.0),
+            0.5 * (-3.0 * u3 + 4.0 * u2 + u), 0.5 * (u3 - u2))
+
+
+@kernel(inline="always")
+def _node(i, n, periodic):
+    """Node index i of an axis of n nodes under the boundary rule (wrapped or clamped)."""
+    if periodic:
+        return i % n
+    return min(max(i, 0), n - 1)
+
+
+@kernel(inline="always")
+def _grid_coordinate(g, n, periodic):
+    """(node index, fraction) of the grid coordinate g (in units of h from node 0)."""
+    if periodic:
+        g -= n * math.floor(g / n)
+    else:
+        g = min(max(g, 0.0), n - 1.0)
+    i = min(int(math.floor(g)), n - 1)
+    return i, g - i
+
+
+@kernel
+def grid_log_viscosity(grid, fp, x, y):
+    """ln(eta / eta0) at (x, y) from the node values ``grid`` (ny, nx) of a grid field (NaN at a
+    non-finite point)."""
+    gx = (x - fp.x0) / fp.h
+    gy = (y - fp.y0) / fp.h
+    if not (math.isfinite(gx) and math.isfinite(gy)):
+        return math.nan
+    ny, nx = grid.shape
+    periodic = fp.periodic != 0
+    i, u = _grid_coordinate(gx, nx, periodic)
+    j, v = _grid_coordinate(gy, ny, periodic)
+    u0, u1, u2, u3 = _catmull_rom(u)
+    v0, v1, v2, v3 = _catmull_rom(v)
+    c0, c2, c3 = _node(i - 1, nx, periodic), _node(i + 1, nx, periodic), _node(i + 2, nx, periodic)
+    r0, r2, r3 = _node(j - 1, ny, periodic), _node(j + 1, ny, periodic), _node(j + 2, ny, periodic)
+    return (v0 * (u0 * grid[r0, c0] + u1 * grid[r0, i] + u2 * grid[r0, c2] + u3 * grid[r0, c3])
+            + v1 * (u0 * grid[j, c0] + u1 * grid[j, i] + u2 * grid[j, c2] + u3 * grid[j, c3])
+            + v2 * (u0 * grid[r2, c0] + u1 * grid[r2, i] + u2 * grid[r2, c2] + u3 * grid[r2, c3])
+            + v3 * (u0 * grid[r3, c0] + u1 * grid[r3, i] + u2 * grid[r3, c2] + u3 * grid[r3, c3]))
+
+
+@kernel(inline="always")
+def _gradient_viscosity(kind, fp, dx, dy, x, y, xcm, ycm):
+    """eta / eta0 at (x, y) in a gradient field (not GRID) along (dx, dy), swimmer centred at (xcm, ycm)."""
     if kind == UNIFORM:
         return 1.0
-    s = x * fp.dx + y * fp.dy
+    s = x * dx + y * dy
     if kind == COMOVING:
-        return 1.0 + fp.alpha * (s - (xcm * fp.dx + ycm * fp.dy))
+        return 1.0 + fp.alpha * (s - (xcm * dx + ycm * dy))
     if kind == EXPONENTIAL:
         return np.exp(fp.alpha * s)
     return max(fp.floor, 1.0 + fp.alpha * s)
+
+
+@kernel
+def bead_viscosity(kind, fp, grid, t, x, y, xcm, ycm):
+    """eta / eta0 at (x, y) and time t of a swimmer centred at (xcm, ycm); ``grid`` its grid (GRID)."""
+    if kind == GRID:
+        return math.exp(grid_log_viscosity(grid, fp, x, y))
+    dx, dy = direction_at(fp, t)
+    return _gradient_viscosity(kind, fp, dx, dy, x, y, xcm, ycm)
 
 
 @kernel(inline="always")
@@ -43,40 +120,52 @@ def centre_of_mass(pos):
 
 
 @kernel
-def fill_viscosity(kind, fp, pos, eta):
-    """eta[i] = eta(r_i) / eta0 for one flagellum pos (N, 2)."""
+def fill_viscosity(kind, fp, grid, t, pos, eta):
+    """eta[i] = eta(r_i, t) / eta0 for one flagellum pos (N, 2); ``grid`` its grid (GRID)."""
+    if kind == GRID:
+        for i in range(pos.shape[0]):
+            eta[i] = math.exp(grid_log_viscosity(grid, fp, pos[i, 0], pos[i, 1]))
+        return
+    dx, dy = direction_at(fp, t)
     xc, yc = centre_of_mass(pos)
     for i in range(pos.shape[0]):
-        eta[i] = bead_viscosity(kind, fp, pos[i, 0], pos[i, 1], xc, yc)
+        eta[i] = _gradient_viscosity(kind, fp, dx, dy, pos[i, 0], pos[i, 1], xc, yc)
 
 
 @kernel
-def log_viscosity_at(kind, fp, x, y):
-    """ln(eta / eta0) at an absolute point; 0 for the comoving field (the swimmer's own centre).
-    The exponential field's logarithm is taken exactly (no overflow)."""
-    if kind == UNIFORM or kind == COMOVING:
-        return 0.0
-    if kind == EXPONENTIAL:
-        return fp.alpha * (x * fp.dx + y * fp.dy)
-    return np.log(bead_viscosity(kind, fp, x, y, x, y))
-
-
-@kernel
-def log_viscosity_points(field, idx, xy, out):
-    """out[j] = ln(eta / eta0) at xy[j] in the field of swimmer idx[j]."""
-    for j in range(xy.shape[0]):
-        out[j] = log_viscosity_at(field.kind, field.params[idx[j]], xy[j, 0], xy[j, 1])
-
-
-@kernel
-def log_viscosity_grid(field, i, xs, ys, xcm, ycm, out):
-    """out[j, m] = ln(eta / eta0) at (xs[m], ys[j]) in the field of swimmer i, centred at (xcm, ycm)
-    (a comoving field is evaluated relative to that centre; eta below CLIP_ETA is clipped)."""
+def log_viscosity_at(field, i, t, x, y):
+    """ln(eta / eta0) at an absolute point and time t in the field of swimmer i; 0 for the
+    comoving field (the swimmer's own centre). The exponential field's logarithm is taken exactly
+    (no overflow)."""
     kind = field.kind
     fp = field.params[i]
+    if kind == UNIFORM or kind == COMOVING:
+        return 0.0
+    if kind == GRID:
+        return grid_log_viscosity(field.grids[fp.grid], fp, x, y)
+    dx, dy = direction_at(fp, t)
+    if kind == EXPONENTIAL:
+        return fp.alpha * (x * dx + y * dy)
+    return np.log(_gradient_viscosity(kind, fp, dx, dy, x, y, x, y))
+
+
+@kernel
+def log_viscosity_points(field, idx, t, xy, out):
+    """out[j] = ln(eta / eta0) at xy[j] and time t[j] in the field of swimmer idx[j]."""
+    for j in range(xy.shape[0]):
+        out[j] = log_viscosity_at(field, idx[j], t[j], xy[j, 0], xy[j, 1])
+
+
+@kernel
+def log_viscosity_grid(field, i, t, xs, ys, xcm, ycm, out):
+    """out[j, m] = ln(eta / eta0) at (xs[m], ys[j]) and time t in the field of swimmer i, centred at
+    (xcm, ycm) (a comoving field is evaluated relative to that centre; eta below CLIP_ETA is clipped)."""
+    kind = field.kind
+    fp = field.params[i]
+    dx, dy = direction_at(fp, t)
     for j in range(ys.shape[0]):
         for m in range(xs.shape[0]):
-            if kind == EXPONENTIAL:
-                out[j, m] = fp.alpha * (xs[m] * fp.dx + ys[j] * fp.dy)
+            if kind == EXPONENTIAL or kind == GRID:
+                out[j, m] = log_viscosity_at(field, i, t, xs[m], ys[j])
             else:
-                out[j, m] = np.log(max(CLIP_ETA, bead_viscosity(kind, fp, xs[m], ys[j], xcm, ycm)))
+                out[j, m] = np.log(max(CLIP_ETA, _gradient_viscosity(kind, fp, dx, dy, xs[m], ys[j], xcm, ycm)))

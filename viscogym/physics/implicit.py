@@ -157,9 +157,9 @@ def _accept(its, r, b):
 
 
 @kernel
-def bdf2_step(chain, kind, fp, p, v, vprev, t_new, c0, dt, tol, w):
+def bdf2_step(chain, kind, fp, grid, p, v, vprev, t_new, c0, dt, tol, w):
     """One BDF2 step of one swimmer (p = r_n, v = (r_n - r_{n-1})/dt, field ``kind`` with
-    parameters ``fp``) to t_new, in place; ``w`` is its :class:`Work` scratch.
+    parameters ``fp`` and grid ``grid``) to t_new, in place; ``w`` is its :class:`Work` scratch.
 
     vprev = (r_{n-1} - r_{n-2})/dt gives Newton a quadratic first guess. If Newton fails, the
     step is retaken as 2, 4, ... 64 backward-Euler substeps; so is a step whose answer has a bond
@@ -173,7 +173,7 @@ def bdf2_step(chain, kind, fp, p, v, vprev, t_new, c0, dt, tol, w):
         for d in range(2):
             work_pos[i, d] = p[i, d] + dt * v[i, d]
             hist[i, d] = p[i, d] + dt * v[i, d] / 3.0   # (4 r_n - r_{n-1}) / 3
-    fill_viscosity(kind, fp, work_pos, eta)
+    fill_viscosity(kind, fp, grid, t_new, work_pos, eta)
     friction_blocks(chain, work_pos, eta, xi)
     for i in range(n):  # quadratic predictor 3 r_n - 3 r_{n-1} + r_{n-2}
         for d in range(2):
@@ -194,9 +194,10 @@ def bdf2_step(chain, kind, fp, p, v, vprev, t_new, c0, dt, tol, w):
             for i in range(n):
                 for d in range(2):
                     hist[i, d] = work_pos[i, d]
-            fill_viscosity(kind, fp, work_pos, eta)
+            t_sub = t_new - dt + (j + 1) * h
+            fill_viscosity(kind, fp, grid, t_sub, work_pos, eta)
             friction_blocks(chain, work_pos, eta, xi)
-            sub = newton_solve(chain, w, 1.0 / h, t_new - dt + (j + 1) * h, c0, tol)
+            sub = newton_solve(chain, w, 1.0 / h, t_sub, c0, tol)
             if not _accept(sub, work_pos, b):
                 its = -1
                 break
@@ -221,6 +222,7 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
     tol = NEWTON_TOL * chain.b
     kind = field.kind
     fp = field.params[bi]
+    grid = field.grids[fp.grid]
     p = state.pos[bi]
     v = state.vel[bi]
     vprev = state.vel_prev[bi]
@@ -230,7 +232,7 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
     step = 0
     for si in range(steps.n_samples):
         for _ in range(steps.steps_per_sample):
-            its, subs = bdf2_step(chain, kind, fp, p, v, vprev, (k0 + step + 1) * dt, c0, dt, tol, w)
+            its, subs = bdf2_step(chain, kind, fp, grid, p, v, vprev, (k0 + step + 1) * dt, c0, dt, tol, w)
             rec.substeps[bi] += subs
             if its < 0:
                 rec.status[bi] = NEWTON_FAILED
@@ -240,7 +242,7 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
             rotational_kick(noise, state.rng, bi, dt, p, v, vprev)
         if rec.status[bi] != OK:
             break
-        if not take_sample(chain, field, p, state, rec, bi, si):
+        if not take_sample(chain, field, p, (k0 + step) * dt, state, rec, bi, si):
             break
     state.t[bi] = (k0 + step) * dt
 

@@ -5,7 +5,8 @@ type or name error, not a silent wrong result. numba compiles them as typed tupl
 read by name at no cost). Units: lengths in L, times in tau, friction in xi_perp L at eta0.
 
 - :class:`Chain`: the flagellum (geometry, beat, elasticity, friction): one per batch.
-- :class:`Field`: the viscosity field: its kind and one :data:`FIELD_DTYPE` record per swimmer.
+- :class:`Field`: the viscosity field: its kind, one :data:`FIELD_DTYPE` record per swimmer and the
+  node values of the grid fields.
 - :class:`Noise`: the noise acting on every swimmer (rotational diffusion).
 - :class:`Steps`: how one kernel call steps (dt, samples, steps per sample).
 - :class:`State`: the batch state, arrays over the B swimmers.
@@ -34,36 +35,52 @@ class Chain(NamedTuple):
     mass: float       # bead mass, xi_perp L tau (verlet only)
 
 
-FIELD_KINDS = {"uniform": 0, "comoving": 1, "linear": 2, "exponential": 3}
+FIELD_KINDS = {"uniform": 0, "comoving": 1, "linear": 2, "exponential": 3, "grid": 4}
 """Scene name of a viscosity field -> the kind code the kernels branch on."""
 
-UNIFORM, COMOVING, LINEAR, EXPONENTIAL = (FIELD_KINDS[k] for k in ("uniform", "comoving", "linear", "exponential"))
+UNIFORM, COMOVING, LINEAR, EXPONENTIAL, GRID = (FIELD_KINDS[k] for k in ("uniform", "comoving", "linear",
+                                                                        "exponential", "grid"))
 
 LOG_ETA_RUN_LIMIT = 20.0
 """|ln eta / eta0| at any bead beyond which a run stops (measured: at N = 20 the implicit step's
 speed is within 0.3 % of an 8x finer step at ln eta = -15, and wrong by order one at -20)."""
 
-FIELD_DTYPE = np.dtype([("alpha", np.float64),   # relative gradient L |grad eta| / eta0
-                        ("dx", np.float64),      # unit gradient direction, x
-                        ("dy", np.float64),      # unit gradient direction, y
-                        ("floor", np.float64)],  # lowest eta / eta0 of the linear field
+FIELD_DTYPE = np.dtype([("alpha", np.float64),    # relative gradient L |grad eta| / eta0
+                        ("dx", np.float64),       # unit gradient direction at t = 0, x
+                        ("dy", np.float64),       # unit gradient direction at t = 0, y
+                        ("floor", np.float64),    # lowest eta / eta0 of the linear field
+                        ("rate", np.float64),     # rotation rate of the gradient direction, rad / tau
+                        ("grid", np.int64),       # grid field: index of this swimmer's grid in Field.grids
+                        ("x0", np.float64),       # grid field: position of node [0, 0], L
+                        ("y0", np.float64),
+                        ("h", np.float64),        # grid field: node spacing, L
+                        ("periodic", np.int64)],  # grid field: 1 periodic, 0 clamped at the edge
                        align=True)
 """One swimmer's field parameters (a numpy record; the kernels read them by name)."""
 
+NO_GRIDS = np.zeros((1, 4, 4))
+"""The ``Field.grids`` of the fields that have no grid (never read)."""
+
 
 class Field(NamedTuple):
-    """The viscosity field of a batch: ``kind`` (FIELD_KINDS) and ``params`` (B,) of FIELD_DTYPE."""
+    """The viscosity field of a batch: ``kind`` (FIELD_KINDS), ``params`` (B,) of FIELD_DTYPE and,
+    for the grid field, ``grids`` (G, ny, nx): ln(eta / eta0) at the nodes, node [j, m] at
+    (x0 + m h, y0 + j h); swimmer i reads grids[params[i].grid]."""
     kind: int
     params: np.ndarray
+    grids: np.ndarray = NO_GRIDS
 
 
-def field_params(batch: int, alpha: float, direction: float, floor: float) -> np.ndarray:
-    """(batch,) FIELD_DTYPE records, all with the gradient ``alpha`` along ``direction`` (rad from +x)."""
+def field_params(batch: int, alpha: float, direction: float, floor: float, rate: float = 0.0) -> np.ndarray:
+    """(batch,) FIELD_DTYPE records, all with the gradient ``alpha`` along ``direction`` (rad from +x)
+    at t = 0, turning at ``rate`` rad / tau; no grid."""
     out = np.zeros(batch, dtype=FIELD_DTYPE)
     out["alpha"] = alpha
     out["dx"] = math.cos(direction)
     out["dy"] = math.sin(direction)
     out["floor"] = floor
+    out["rate"] = rate
+    out["h"] = 1.0
     return out
 
 

@@ -40,14 +40,14 @@ def chain_status(pos, b):
 
 
 @kernel
-def viscosity_in_range(field, bi, pos):
-    """Whether |ln eta / eta0| <= LOG_ETA_RUN_LIMIT at every bead of swimmer bi (only the
-    exponential field can leave that range: the linear one is floored, the comoving one bounded)."""
+def viscosity_in_range(field, bi, t, pos):
+    """Whether |ln eta / eta0| <= LOG_ETA_RUN_LIMIT at every bead of swimmer bi at time t (only the
+    exponential field can leave that range: the linear one is floored, the comoving one bounded, a
+    grid's values are checked when it is made)."""
     if field.kind != EXPONENTIAL:
         return True
-    fp = field.params[bi]
     for i in range(pos.shape[0]):
-        if not abs(log_viscosity_at(EXPONENTIAL, fp, pos[i, 0], pos[i, 1])) <= LOG_ETA_RUN_LIMIT:
+        if not abs(log_viscosity_at(field, bi, t, pos[i, 0], pos[i, 1])) <= LOG_ETA_RUN_LIMIT:
             return False
     return True
 
@@ -57,19 +57,19 @@ def may_advance(field, state, rec, bi):
     """Whether swimmer bi is running and starts inside the viscosity range (else its status says why)."""
     if rec.status[bi] != OK:
         return False
-    if not viscosity_in_range(field, bi, state.pos[bi]):
+    if not viscosity_in_range(field, bi, state.t[bi], state.pos[bi]):
         rec.status[bi] = VISCOSITY_RANGE
         return False
     return True
 
 
 @kernel
-def take_sample(chain, field, pos, state, rec, bi, si):
-    """Record sample si of swimmer bi (angle, centre of mass, running maximum strain) and keep its
-    unwrapped angle in ``state.theta``; False (and ``rec.status`` set) if the swimmer failed."""
+def take_sample(chain, field, pos, t, state, rec, bi, si):
+    """Record sample si of swimmer bi at time t (angle, centre of mass, running maximum strain) and
+    keep its unwrapped angle in ``state.theta``; False (and ``rec.status`` set) if the swimmer failed."""
     st, worst = chain_status(pos, chain.b)
     rec.max_strain[bi] = max(rec.max_strain[bi], worst)
-    if st == OK and not viscosity_in_range(field, bi, pos):
+    if st == OK and not viscosity_in_range(field, bi, t, pos):
         st = VISCOSITY_RANGE
     if st != OK:
         rec.status[bi] = st
@@ -84,9 +84,10 @@ def take_sample(chain, field, pos, state, rec, bi, si):
 
 
 @kernel
-def beat_summary(field, theta_s, com_s, status, idx, out):
+def beat_summary(field, t, theta_s, com_s, status, idx, out):
     """The beat just sampled, per swimmer i = idx[j]: out[j] = (mean theta over the beat's samples,
-    cos and sin of it, x and y of the last centre of mass, ln eta / eta0 there, ok), ok = 1 when
+    cos and sin of it, x and y of the last centre of mass, ln eta / eta0 there at the time t[i] of
+    that sample, ok), ok = 1 when
     the swimmer is running and every value is finite (then the rest is meaningful)."""
     n_s = theta_s.shape[1]
     for j in range(idx.shape[0]):
@@ -103,7 +104,7 @@ def beat_summary(field, theta_s, com_s, status, idx, out):
         out[j, 2] = math.sin(th)
         out[j, 3] = cx
         out[j, 4] = cy
-        out[j, 5] = log_viscosity_at(field.kind, field.params[i], cx, cy) if ok else 0.0
+        out[j, 5] = log_viscosity_at(field, i, t[i], cx, cy) if ok else 0.0
         out[j, 6] = 1.0 if ok else 0.0
 
 

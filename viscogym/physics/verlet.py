@@ -26,6 +26,7 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
     hm = dt / chain.mass
     kind = field.kind
     fp = field.params[bi]
+    grid = field.grids[fp.grid]
     p = state.pos[bi]
     v = state.vel[bi]
     c0 = state.c0[bi]
@@ -35,7 +36,7 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
     dec = np.empty((n, 2))
     k0 = round(state.t[bi] / dt)   # steps since reset: times are whole steps, however a run is split
     conservative_forces(chain, p, k0 * dt, c0, rot, f)
-    fill_viscosity(kind, fp, p, eta)
+    fill_viscosity(kind, fp, grid, k0 * dt, p, eta)
     friction_decays(chain, eta, 0.5 * dt, dec)
     exact_friction_step(p, v, dec)
     friction_decays(chain, eta, dt, dec)  # a uniform field keeps these for the whole call
@@ -55,11 +56,11 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
                 v[i, 1] += 0.5 * hm * f[i, 1]
             last = step == total
             if kind != UNIFORM or last:
-                fill_viscosity(kind, fp, p, eta)
+                fill_viscosity(kind, fp, grid, (k0 + step) * dt, p, eta)
                 friction_decays(chain, eta, (0.5 if last else 1.0) * dt, dec)
             exact_friction_step(p, v, dec)
             rotational_kick(noise, state.rng, bi, dt, p, v, f)   # f rotates with the chain
-        if not take_sample(chain, field, p, state, rec, bi, si):
+        if not take_sample(chain, field, p, (k0 + step) * dt, state, rec, bi, si):
             break
     state.t[bi] = (k0 + step) * dt
 

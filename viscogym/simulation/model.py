@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from viscogym.physics.params import FIELD_KINDS, Chain, Field, field_params
+from viscogym.simulation.landscapes import grid_origin, scene_grid
 from viscogym.simulation.scene import Scene
 
 
@@ -30,9 +33,17 @@ def chain_from_scene(scene: Scene, omega: float = 2.0 * math.pi, kappa: float | 
 
 
 def field_from_scene(scene: Scene, batch: int) -> Field:
-    """The viscosity field of ``scene`` for ``batch`` swimmers (each with its own record)."""
+    """The viscosity field of ``scene`` for ``batch`` swimmers (each with its own record; a grid
+    field's swimmers share one grid, read from its file or made by its generator)."""
     fld = scene.field
-    return Field(FIELD_KINDS[fld.kind], field_params(batch, fld.alpha, fld.direction, fld.floor))
+    params = field_params(batch, fld.alpha, fld.direction, fld.floor, fld.rotation_rate)
+    if fld.kind != "grid":
+        return Field(FIELD_KINDS[fld.kind], params)
+    grids = scene_grid(fld)[None]
+    params["h"] = fld.spacing
+    params["x0"], params["y0"] = grid_origin(grids.shape[1:], fld.spacing)
+    params["periodic"] = fld.boundary == "periodic"
+    return Field(FIELD_KINDS["grid"], params, np.ascontiguousarray(grids))
 
 
 def verlet_dt_bound(chain: Chain) -> float:

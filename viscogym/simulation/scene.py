@@ -71,18 +71,57 @@ class Flagellum(_Section):
         return self
 
 
+GRID_NODES_LIMIT = 2048
+"""Most nodes per side of a grid field (2048^2 nodes are 32 MiB per grid)."""
+
+
 class ViscosityField(_Section):
-    kind: Literal["uniform", "comoving", "linear", "exponential"] = "uniform"
+    kind: Literal["uniform", "comoving", "linear", "exponential", "grid"] = "uniform"
     alpha: float = Field(0.0, ge=-100.0, le=100.0, description="relative gradient L |grad eta| / eta0")
     direction: float = Field(math.pi / 2, ge=-2 * math.pi, le=2 * math.pi,
-                             description="gradient direction, radians from +x")
+                             description="gradient direction at t = 0, radians from +x")
     floor: float = Field(0.05, gt=0.0, le=1.0, description="lowest eta / eta0 of the linear field")
+    rotation_rate: float = Field(0.0, ge=-10.0, le=10.0,
+                                 description="rate at which the gradient direction turns, rad / tau "
+                                             "(comoving, linear, exponential)")
+    # grid fields: eta / eta0 from a .npy file, or ln eta from a named generator
+    grid_file: str = Field("", max_length=4096,
+                           description="grid: .npy file of eta / eta0 at the nodes, shape (ny, nx); "
+                                       "relative to the scene file; empty: use the generator")
+    generator: Literal["patches", "random", "peak"] = Field(
+        "patches", description="grid: Gaussian patches, a smooth random field, or a single peak")
+    seed: int = Field(0, ge=0, le=2**63 - 1, description="grid: seed of the generator")
+    nodes: int = Field(96, ge=4, le=GRID_NODES_LIMIT, description="grid: generated nodes per side")
+    spacing: float = Field(0.5, gt=0.0, le=1e3, description="grid: node spacing h, L")
+    contrast: float = Field(1.5, ge=0.0, le=10.0,
+                            description="grid: ln eta scale: peak height (patches, peak), std (random)")
+    correlation_length: float = Field(3.0, gt=0.0, le=1e4,
+                                      description="grid: patch or peak width, or the random field's "
+                                                  "correlation length, L")
+    patches: int = Field(8, ge=1, le=1000, description="grid: number of Gaussian patches")
+    boundary: Literal["clamp", "periodic"] = Field(
+        "clamp", description="grid: beyond the edge, the nearest edge value (clamp) or the grid repeated")
 
     @model_validator(mode="after")
     def _comoving_positive(self):
         if self.kind == "comoving" and abs(self.alpha) >= 2.0:
             raise ValueError(f"field.alpha = {self.alpha}: the comoving field needs |alpha| < 2 "
                              "so that eta stays positive over the flagellum")
+        return self
+
+    @model_validator(mode="after")
+    def _rotation_of_a_gradient(self):
+        if self.rotation_rate != 0.0 and self.kind in ("uniform", "grid"):
+            raise ValueError(f"field.rotation_rate = {self.rotation_rate}: a {self.kind} field has no "
+                             "gradient direction to turn; allowed: 0, or field.kind comoving, linear or exponential")
+        return self
+
+    @model_validator(mode="after")
+    def _grid_resolves_its_features(self):
+        if self.kind == "grid" and not self.grid_file and self.correlation_length < 2.0 * self.spacing:
+            raise ValueError(f"field.correlation_length = {self.correlation_length}: the grid of "
+                             f"field.spacing = {self.spacing} does not resolve it; allowed: >= 2 x spacing "
+                             f"= {2.0 * self.spacing:g}")
         return self
 
 
@@ -336,6 +375,9 @@ def load_scene(name: str | Path, overrides=None) -> Scene:
         raise SceneError(f"{where}: not valid TOML: {' '.join(str(err).split())}") from None
     if not data:
         raise SceneError(f"{where}: empty (no keys); a scene file sets at least one section, e.g. [flagellum]")
+    grid_file = data.get("field", {}).get("grid_file") if isinstance(data.get("field"), dict) else None
+    if isinstance(grid_file, str) and grid_file and not Path(grid_file).is_absolute():
+        data["field"]["grid_file"] = str(path.parent / grid_file)    # relative to the scene file
     try:
         scene = validate_scene(data)
     except SceneError as err:

@@ -23,6 +23,7 @@ from viscogym.physics.verlet import verlet_advance, verlet_advance_serial
 from viscogym.simulation.errors import SimulationDiverged, SubdividedStepWarning, status_reason
 from viscogym.simulation.model import (IMPLICIT_DEFAULT_STEPS, chain_from_scene, field_from_scene, steps_per_beat,
                                       verlet_dt_bound)
+from viscogym.simulation.landscapes import scene_grid
 from viscogym.simulation.scene import Scene, SceneError
 from viscogym.simulation.threads import parallel_allowed
 
@@ -137,20 +138,35 @@ class Swimmers:
         self.field.params["dx"][which] = np.cos(angles)
         self.field.params["dy"][which] = np.sin(angles)
 
-    def log_viscosity(self, xy: np.ndarray, idx=None) -> np.ndarray:
+    def set_landscape(self, which, seeds) -> None:
+        """Give the swimmers ``which`` (indices) new grids made by the scene's generator with
+        ``seeds`` (one int each); the first call gives every swimmer a grid of its own."""
+        fld = self.scene.field
+        if fld.kind != "grid" or fld.grid_file:
+            raise SceneError("set_landscape: needs field.kind = 'grid' with a generator (no field.grid_file)")
+        if self.field.grids.shape[0] != self.batch:
+            grids = np.ascontiguousarray(np.repeat(self.field.grids[:1], self.batch, axis=0))
+            self.field = self.field._replace(grids=grids)
+            self.field.params["grid"] = np.arange(self.batch)
+        for i, seed in zip(np.atleast_1d(which), np.atleast_1d(seeds)):
+            self.field.grids[int(i)] = scene_grid(fld, int(seed))
+
+    def log_viscosity(self, xy: np.ndarray, idx=None, t=None) -> np.ndarray:
         """ln(eta / eta0) at points xy (M, 2), point j in the field of swimmer idx[j] (default: of
-        swimmer j). A comoving field is eta0 at the swimmer's own centre, so its ln eta there is 0."""
+        swimmer j) at time t[j] (default: that swimmer's present time). A comoving field is eta0 at
+        the swimmer's own centre, so its ln eta there is 0."""
         xy = np.ascontiguousarray(xy, dtype=float).reshape(-1, 2)
         idx = np.arange(len(xy)) if idx is None else np.asarray(idx, dtype=np.intp).reshape(len(xy))
+        t = self.t[idx] if t is None else np.ascontiguousarray(np.broadcast_to(t, idx.shape), dtype=float)
         out = np.empty(len(xy))
-        log_viscosity_points(self.field, idx, xy, out)
+        log_viscosity_points(self.field, idx, t, xy, out)
         return out
 
     def log_viscosity_grid(self, i: int, xs: np.ndarray, ys: np.ndarray, centre) -> np.ndarray:
-        """ln(eta / eta0) (len(ys), len(xs)) on the grid xs x ys in the field of swimmer i, whose
-        centre (for a comoving field) is ``centre``."""
+        """ln(eta / eta0) (len(ys), len(xs)) on the grid xs x ys in the field of swimmer i at its
+        present time, whose centre (for a comoving field) is ``centre``."""
         out = np.empty((len(ys), len(xs)))
-        log_viscosity_grid(self.field, int(i), np.ascontiguousarray(xs, dtype=float),
+        log_viscosity_grid(self.field, int(i), float(self.t[int(i)]), np.ascontiguousarray(xs, dtype=float),
                            np.ascontiguousarray(ys, dtype=float), float(centre[0]), float(centre[1]), out)
         return out
 
@@ -234,7 +250,7 @@ class Swimmers:
         ``cos`` and ``sin`` of it, ``x``, ``y`` (the last centre of mass), ``log_eta`` there, and
         ``ok`` (bool: running, and all of these finite)."""
         out = np.empty((len(idx), len(SUMMARY_COLUMNS)))
-        beat_summary(self.field, samples.theta, samples.com, self.status, np.asarray(idx, dtype=np.intp), out)
+        beat_summary(self.field, self.t, samples.theta, samples.com, self.status, np.asarray(idx, dtype=np.intp), out)
         cols = {name: out[:, j] for j, name in enumerate(SUMMARY_COLUMNS)}
         cols["ok"] = cols["ok"] > 0.5
         return cols
