@@ -24,3 +24,14 @@ def test_profile_reports_every_piece_and_a_consistent_beat():
     assert all(v > 0 for v in prof["us_per_call"].values())
     assert 1.0 <= prof["newton_per_step"] <= 20.0          # at least one iteration, at most the cap
     assert prof["beats_per_s"] == pytest.approx(1e6 / prof["us_per_beat_measured"])
+
+
+def test_field_costs_compare_every_kind_and_the_grid_holding_the_linear_field_takes_its_path():
+    """The grid that holds the linear field moves the swimmer as the linear field does (so the
+    cost difference the bench prints is the interpolation's alone): the same Newton work per step."""
+    rows = {r["field"]: r for r in bench.field_costs(10, rounds=1, beats=3)}
+    assert set(rows) == set(bench.FIELD_SCENES)
+    assert rows["linear"]["cost_vs_linear"] == 0.0
+    assert all(r["beats_per_s"] > 0 for r in rows.values())
+    assert rows["grid holding the linear field"]["newton_per_step"] == pytest.approx(rows["linear"]["newton_per_step"],
+                                                                                     rel=1e-3)

@@ -92,7 +92,7 @@ def test_spec_max_episode_steps_is_where_the_env_truncates(env_id):
     truncates by itself, and gym.make's TimeLimit (from the spec) ends the episode at that same step."""
     spec = gym.spec(env_id)
     max_beats = load_scene(ENVIRONMENTS[env_id]).env.max_beats
-    assert spec.max_episode_steps == max_beats == 200
+    assert spec.max_episode_steps == max_beats == (300 if env_id == "ViscotaxisLandscape-v0" else 200)
     env = gym.make(env_id, **CHEAP)
     assert env.unwrapped.engine.max_beats == spec.max_episode_steps
     beat, info = _first_truncation(env.unwrapped, max_beats + 1)          # the env alone, no TimeLimit

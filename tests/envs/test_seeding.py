@@ -16,7 +16,8 @@ from viscogym.simulation.swimmers import Swimmers
 @pytest.mark.parametrize("env_id,kwargs", [("Viscotaxis-v0", {}),
                                            ("ViscotaxisRandomGradient-v0", {"sensing_noise": 0.2}),
                                            ("ViscotaxisNoisy-v0", {}),
-                                           ("ViscotaxisEgocentric-v0", {"sensing_noise": 0.05})])
+                                           ("ViscotaxisEgocentric-v0", {"sensing_noise": 0.05}),
+                                           ("ViscotaxisLandscape-v0", {})])
 def test_same_seed_same_episode_bit_for_bit(env_id, kwargs):
     acts = actions(8)
     runs = []

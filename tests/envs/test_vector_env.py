@@ -27,7 +27,8 @@ def test_make_vec_gives_the_native_env_with_next_step_autoreset():
 @pytest.mark.parametrize("env_id,kwargs", [("Viscotaxis-v0", {}),
                                            ("ViscotaxisRandomGradient-v0", {"sensing_noise": 0.1}),
                                            ("ViscotaxisNoisy-v0", {}),
-                                           ("ViscotaxisEgocentric-v0", {"sensing_noise": 0.05})])
+                                           ("ViscotaxisEgocentric-v0", {"sensing_noise": 0.05}),
+                                           ("ViscotaxisLandscape-v0", {})])
 def test_vector_env_reproduces_the_single_envs(env_id, kwargs):
     """Env i of make_vec(...).reset(seed=s) is make(id).reset(seed=s + i), across autoresets."""
     num, seed, steps = 3, 11, 10

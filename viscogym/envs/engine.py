@@ -180,6 +180,9 @@ class EpisodeEngine:
         self.com = np.zeros((num, 2))
         self.theta = np.zeros(num)
         self.direction = np.full(num, scene.field.direction)
+        self.log_top = np.full(num, np.inf)     # ln eta of the landscape's top region (grid fields)
+        if env.top_region is not None:
+            self.log_top[:] = self._top(self.swimmers.field.grids[0])
         self.beat = np.zeros(num, dtype=np.int64)
         self.diverged = np.zeros(num, dtype=bool)
         self.reasons: list[str | None] = [None] * num
@@ -242,6 +245,7 @@ class EpisodeEngine:
         xys = np.empty((len(idx), 2))
         noisy = scene.noise.rotational_diffusion > 0.0
         noise_seeds = [] if noisy else None
+        landscape_seeds = []
         for j, i in enumerate(idx):
             rng, opt = self.rngs[i], options[j]
             if "theta" in opt:
@@ -262,10 +266,16 @@ class EpisodeEngine:
                 raise ValueError(f"reset options: {error}")
             if noisy:      # the episode's noise stream, from the env's generator (noise-free: no draw)
                 noise_seeds.append(int(rng.integers(2**63)))
+            if scene.env.random_landscape:     # the episode's landscape, last (the draws above keep their order)
+                landscape_seeds.append(int(rng.integers(2**63)))
         self.direction[idx] = dirs
         sw = self.swimmers
         sw.reset(thetas, xys, which=idx, seeds=noise_seeds)
         sw.set_direction(idx, self.direction[idx])
+        if landscape_seeds:
+            sw.set_landscape(idx, landscape_seeds)
+            if scene.env.top_region is not None:
+                self.log_top[idx] = [self._top(sw.field.grids[i]) for i in idx]
         sw.c0[idx] = 0.0
         self.beat[idx] = 0
         self.start_theta[idx] = thetas
@@ -324,6 +334,9 @@ class EpisodeEngine:
             terminated = np.zeros(len(idx), dtype=bool)
         else:
             terminated = ok & (s["log_eta"] >= self.log_target)
+        top = ok & (s["log_eta"] >= self.log_top[idx])
+        reward += np.where(top, self.scene.env.top_bonus, 0.0)
+        terminated |= top
         truncated = ~ok | (self.beat[idx] >= self.max_beats)
         self.diverged[idx] = ~ok
         for i in idx[~ok]:
@@ -402,6 +415,11 @@ class EpisodeEngine:
         else:
             self.substeps[mask] = (sw.substeps - before)[mask]
         return samples
+
+    def _top(self, grid: np.ndarray) -> float:
+        """ln eta above which a landscape's top region begins (env.top_region of its range below its highest node)."""
+        hi, lo = float(grid.max()), float(grid.min())
+        return hi - self.scene.env.top_region * (hi - lo)
 
     # -- info ---------------------------------------------------------------------------------
     def present_direction(self) -> np.ndarray:

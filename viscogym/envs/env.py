@@ -31,6 +31,7 @@ class ViscotaxisEnv(gym.Env):
     | `ViscotaxisPaper-v0`          | `viscotaxis-paper`           | the paper's comoving gradient, alpha = 0.4, N = 50 |
     | `ViscotaxisNoisy-v0`          | `viscotaxis-noisy`           | as Viscotaxis-v0, rotational noise at Pe = 2       |
     | `ViscotaxisEgocentric-v0`     | `viscotaxis-egocentric`      | random direction; egocentric observation (no angle)|
+    | `ViscotaxisLandscape-v0`      | `viscotaxis-landscape`       | a random landscape of patches per episode, 300 beats|
 
     ## Action Space
 
@@ -62,6 +63,8 @@ class ViscotaxisEnv(gym.Env):
 
     ln eta(r_cm) at the end of the beat minus ln eta(r_cm) at its start: the episode return is
     ln(eta_final / eta_start). It is 0 in the comoving field (the paper scene is a benchmark).
+    In a landscape with `top_region` set, the beat that first ends in the top region also earns
+    `top_bonus` (1) and terminates the episode.
 
     ## Starting State
 
@@ -75,7 +78,8 @@ class ViscotaxisEnv(gym.Env):
 
     ## Episode End
 
-    1. Termination: `target_eta` is set and eta(r_cm) >= `target_eta`.
+    1. Termination: `target_eta` is set and eta(r_cm) >= `target_eta`; or (landscapes) ln eta(r_cm)
+       is in the top region: within `top_region` of the landscape's ln eta range below its highest node.
     2. Truncation: `max_beats` beats (200 by default) have been stepped. The registered spec
        carries the same number as `max_episode_steps` (so tools that read the spec see it, and the
        TimeLimit of `gym.make` coincides with it). Shorter episodes: `max_beats=K`; longer ones:
@@ -151,7 +155,7 @@ class ViscotaxisEnv(gym.Env):
         self.action_space = action_space()
         self.observation_space = observation_space(self.scene.env.observation)
         self.engine = EpisodeEngine(self.scene, 1, keep_trails=render_mode is not None)
-        self._renderer = Renderer(render_size) if render_mode is not None else None
+        self._renderer = Renderer.for_scene(self.scene, render_size) if render_mode is not None else None
         self._idx = np.zeros(1, dtype=np.intp)
 
     @property

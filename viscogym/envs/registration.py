@@ -23,6 +23,7 @@ ENVIRONMENTS: dict[str, str] = {
     "ViscotaxisPaper-v0": "viscotaxis-paper",
     "ViscotaxisNoisy-v0": "viscotaxis-noisy",
     "ViscotaxisEgocentric-v0": "viscotaxis-egocentric",
+    "ViscotaxisLandscape-v0": "viscotaxis-landscape",
 }
 """Registered id -> scene file stem in ``envs/`` (shipped as package data ``viscogym.envs_data``)."""
 

@@ -17,13 +17,14 @@ class Renderer:
 
     CONTOUR = 0.1      # ln eta spacing of the contour lines
     LOG_ETA_SPAN = 1.5  # colour scale covers ln eta in [-span, span]
+    LANDSCAPE_VIEW = 5.0  # a grid field's view is this many correlation lengths wide
 
-    def __init__(self, size: int = 400, view: float = 4.0):
+    def __init__(self, size: int = 400, view: float = 4.0, span: float = LOG_ETA_SPAN):
         import matplotlib
 
         if size < 64 or size % 2:
             raise ValueError(f"render_size = {size}: must be an even number >= 64 (video encoders need even sizes)")
-        self.size, self.view = size, view
+        self.size, self.view, self.span = size, view, span
         self.scale = size / view  # pixels per L
         lut = matplotlib.colormaps["RdYlBu_r"](np.linspace(0.0, 1.0, 256))[:, :3]
         self.lut = (255 * (0.55 * lut + 0.45)).astype(np.uint8)   # pale, so the flagellum stands out
@@ -31,13 +32,22 @@ class Renderer:
         self.dx = c[None, :]
         self.dy = -c[:, None]
 
+    @classmethod
+    def for_scene(cls, scene, size: int = 400) -> "Renderer":
+        """The renderer of a scene: 4 L wide; a grid field LANDSCAPE_VIEW correlation lengths wide
+        (at least 4 L), its colours spanning +-contrast, so that its patches and maxima show."""
+        f = scene.field
+        if f.kind != "grid":
+            return cls(size)
+        return cls(size, view=max(4.0, cls.LANDSCAPE_VIEW * f.correlation_length), span=max(f.contrast, 0.1))
+
     def frame(self, swimmers, i: int, trail: Sequence[np.ndarray]) -> np.ndarray:
         """The frame of swimmer i of the :class:`~viscogym.simulation.Swimmers` batch ``swimmers``
         with its centre-of-mass ``trail`` (points, L)."""
         pos = swimmers.pos[i]
         centre = pos.mean(axis=0)
         log_eta = self._log_eta(swimmers, i, centre)
-        idx = np.clip((log_eta / self.LOG_ETA_SPAN + 1.0) * 127.5, 0, 255).astype(np.intp)
+        idx = np.clip((log_eta / self.span + 1.0) * 127.5, 0, 255).astype(np.intp)
         img = self.lut[idx]
         if np.ndim(log_eta) == 2:
             band = np.floor(log_eta / self.CONTOUR)

@@ -62,7 +62,7 @@ class ViscotaxisVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.engine = EpisodeEngine(self.scene, num_envs, keep_trails=render_mode is not None)
-        self._renderer = Renderer(render_size) if render_mode is not None else None
+        self._renderer = Renderer.for_scene(self.scene, render_size) if render_mode is not None else None
         self._all = np.arange(num_envs)
         self._autoreset = np.zeros(num_envs, dtype=bool)
 

@@ -226,6 +226,12 @@ class Env(_Section):
     sensing_noise: float = Field(0.0, ge=0.0, le=5.0, description="std of ln-normal noise on observed eta")
     observation: Literal["compass", "egocentric"] = Field(
         "compass", description="compass: (cos theta, sin theta, ln eta); egocentric: what a cell senses (no angle)")
+    random_landscape: bool = Field(False, description="grid field: a new landscape from field.generator per "
+                                                      "episode, seeded by the environment's generator")
+    top_region: float | None = Field(None, gt=0.0, le=1.0,
+                                     description="grid field: the episode ends once ln eta is within this "
+                                                 "fraction of the landscape's ln eta range below its highest node")
+    top_bonus: float = Field(1.0, ge=0.0, le=100.0, description="reward on reaching the top region")
 
 
 class Scene(_Section):
@@ -237,6 +243,16 @@ class Scene(_Section):
     run: Run = Field(default_factory=Run)
     noise: Noise = Field(default_factory=Noise)
     env: Env = Field(default_factory=Env)
+
+    @model_validator(mode="after")
+    def _landscape_keys_need_a_grid(self):
+        f, e = self.field, self.env
+        if e.random_landscape and (f.kind != "grid" or f.grid_file):
+            raise ValueError("env.random_landscape = true: needs field.kind = 'grid' with a generator "
+                             "(and no field.grid_file)")
+        if e.top_region is not None and f.kind != "grid":
+            raise ValueError(f"env.top_region = {e.top_region}: needs field.kind = 'grid' (a landscape has a top)")
+        return self
 
     @model_validator(mode="after")
     def _start_in_range(self):
