@@ -1,0 +1,143 @@
+"""Replay a policy or a trained agent and write its frames as a video (.mp4), an animation (.gif) or
+a frame strip (.png: ``--strip`` frames evenly spaced in time, side by side).
+
+    python -m baselines.replay --env Viscotaxis-v0 --agent baselines/trained/Viscotaxis-v0/seed0.zip --out seed0.mp4
+    python -m baselines.replay --env ViscotaxisLandscape-v0 --policy passive --episodes 3 --out passive.gif
+
+``--episodes n`` swimmers (episode i reset with seed + i, as in the evaluation) are drawn side by
+side, one frame per beat (the env's rgb_array frames: field, trail, flagellum), for ``--beats``
+beats or until every episode has ended (an ended episode keeps its last frame). A trained agent acts
+on the wrapper stack it was trained on and is loaded without unpickling (``SB3Agent.load``).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+EVAL_SEED = 1_000_000
+"""The first reset seed of the evaluation episodes (baselines.evaluation)."""
+
+
+def _tile(frames) -> np.ndarray:
+    return np.concatenate([np.asarray(f) for f in frames], axis=1)
+
+
+def policy_frames(env_id: str, name: str, episodes: int, seed: int, beats: int | None, size: int) -> list[np.ndarray]:
+    """Frames of the hand-made policy ``name`` on ``episodes`` native-vector-env episodes."""
+    import gymnasium as gym
+
+    import viscogym  # noqa: F401  (registers the ids)
+    from baselines import policies
+
+    env = gym.make_vec(env_id, num_envs=episodes, render_mode="rgb_array", render_size=size)
+    policy = policies.make(name)
+    policy.reset(episodes)
+    obs, info = env.reset(seed=seed)
+    frames, done = [_tile(env.render())], np.zeros(episodes, dtype=bool)
+    last = list(env.render())
+    for _ in range(beats or env.engine.max_beats):
+        obs, _, term, trunc, info = env.step(policy.act_batch(obs, info))
+        now = env.render()
+        last = [last[i] if done[i] else now[i] for i in range(episodes)]
+        done |= term | trunc
+        frames.append(_tile(last))
+        if done.all():
+            break
+    env.close()
+    return frames
+
+
+def agent_frames(env_id: str, path: Path, episodes: int, seed: int, beats: int | None, size: int) -> list[np.ndarray]:
+    """Frames of the trained agent ``path`` on its wrapper stack, ``episodes`` episodes."""
+    from baselines.policies import SB3Agent
+
+    agent = SB3Agent.load(path)
+    venv = agent.make_env(env_id, episodes, seed=seed, render_mode="rgb_array", render_size=size)
+    obs = venv.reset()
+    agent.reset()
+    start = np.ones(episodes, dtype=bool)
+    last = list(venv.get_images())
+    frames, done = [_tile(last)], np.zeros(episodes, dtype=bool)
+    limit = beats or venv.get_attr("engine")[0].max_beats
+    for _ in range(limit):
+        obs, _, dones, _ = venv.step(agent.predict(obs, start))
+        start = dones
+        now = venv.get_images()           # after an autoreset: the new episode's start, kept out below
+        last = [last[i] if (done[i] or dones[i]) else now[i] for i in range(episodes)]
+        done |= dones
+        frames.append(_tile(last))
+        if done.all():
+            break
+    venv.close()
+    return frames
+
+
+def write(frames: list[np.ndarray], out: Path, fps: int, strip: int = 5) -> Path:
+    """Write ``frames`` to ``out`` (.mp4 through moviepy, .gif and the .png strip of ``strip``
+    frames through Pillow), via a temporary name."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.stem + ".part" + out.suffix)
+    if out.suffix == ".png":
+        from PIL import Image
+
+        picks = np.unique(np.round(np.linspace(0, len(frames) - 1, strip)).astype(int))
+        gap = np.full((frames[0].shape[0], 4, 3), 255, dtype=np.uint8)
+        row = [part for k in picks for part in (frames[k], gap)][:-1]
+        Image.fromarray(np.concatenate(row, axis=1)).save(tmp, format="PNG", optimize=True)
+    elif out.suffix == ".gif":
+        from PIL import Image
+
+        images = [Image.fromarray(f) for f in frames]
+        images[0].save(tmp, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0,
+                       optimize=True)
+    else:
+        from moviepy import ImageSequenceClip
+
+        ImageSequenceClip(list(frames), fps=fps).write_videofile(str(tmp), codec="libx264", audio=False,
+                                                                 logger=None)
+    tmp.replace(out)
+    return out
+
+
+def main(argv=None) -> int:
+    from viscogym.envs.registration import ENVIRONMENTS
+
+    p = argparse.ArgumentParser(prog="python -m baselines.replay", description=__doc__.splitlines()[0])
+    p.add_argument("--env", required=True, choices=sorted(ENVIRONMENTS), metavar="ID")
+    who = p.add_mutually_exclusive_group(required=True)
+    who.add_argument("--agent", type=Path, help="a trained agent (.zip with its .json beside it)")
+    who.add_argument("--policy", help="a hand-made policy (passive, heuristic, sensing, oracle, klinotaxis, ...)")
+    p.add_argument("--episodes", type=int, default=1, choices=range(1, 9), metavar="1..8")
+    p.add_argument("--seed", type=int, default=EVAL_SEED)
+    p.add_argument("--beats", type=int, default=None, help="at most this many beats (default: the episode length)")
+    p.add_argument("--size", type=int, default=320, help="pixels per episode (even)")
+    p.add_argument("--fps", type=int, default=10)
+    p.add_argument("--strip", type=int, default=5, choices=range(2, 13), metavar="2..12",
+                   help="frames of a .png strip")
+    p.add_argument("--out", type=Path, required=True, help=".mp4, .gif or .png (a frame strip)")
+    args = p.parse_args(argv)
+    if args.out.suffix not in (".mp4", ".gif", ".png"):
+        p.error(f"--out {args.out}: expected a .mp4, .gif or .png file name")
+    if args.beats is not None and args.beats < 1:
+        p.error(f"--beats {args.beats}: expected a whole number >= 1")
+    try:
+        if args.agent:
+            frames = agent_frames(args.env, args.agent, args.episodes, args.seed, args.beats, args.size)
+        else:
+            frames = policy_frames(args.env, args.policy, args.episodes, args.seed, args.beats, args.size)
+    except ValueError as exc:
+        print(f"baselines.replay: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("baselines.replay: interrupted", file=sys.stderr)
+        return 130
+    write(frames, args.out, args.fps, args.strip)
+    print(f"{args.out}: {len(frames)} frames")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,40 @@
+"""baselines.replay: frames of a policy or a shipped agent written as .gif, .png strip and .mp4."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from baselines import replay
+
+SHIPPED = Path(replay.__file__).parent / "trained" / "Viscotaxis-v0" / "seed0.zip"
+
+
+def test_policy_frames_tile_the_episodes_and_end_with_them():
+    frames = replay.policy_frames("Viscotaxis-v0", "heuristic", episodes=2, seed=5, beats=6, size=64)
+    assert len(frames) == 7 and frames[0].shape == (64, 128, 3)          # start + 6 beats, 2 side by side
+    assert not np.array_equal(frames[0], frames[-1])                       # it moved
+
+
+def test_agent_replay_writes_gif_strip_and_mp4(tmp_path):
+    frames = replay.agent_frames("Viscotaxis-v0", SHIPPED, episodes=1, seed=7, beats=8, size=64)
+    assert len(frames) == 9 and frames[0].shape == (64, 64, 3)
+    gif = replay.write(frames, tmp_path / "a.gif", fps=10)
+    with Image.open(gif) as im:
+        assert im.n_frames == 9 and im.size == (64, 64)
+    png = replay.write(frames, tmp_path / "a.png", fps=10, strip=3)
+    with Image.open(png) as im:
+        assert im.size == (3 * 64 + 2 * 4, 64)
+    mp4 = replay.write(frames, tmp_path / "a.mp4", fps=10)
+    assert mp4.stat().st_size > 1000 and not list(tmp_path.glob("*.part*"))
+
+
+@pytest.mark.parametrize("argv, message", [(["--env", "Viscotaxis-v0", "--policy", "passive", "--out", "x.avi"],
+                                            "expected a .mp4, .gif or .png"),
+                                           (["--env", "Viscotaxis-v0", "--out", "x.gif"], "one of the arguments")])
+def test_bad_arguments_exit_2(argv, message, capsys):
+    with pytest.raises(SystemExit) as err:
+        replay.main(argv)
+    assert err.value.code == 2 and message in capsys.readouterr().err
