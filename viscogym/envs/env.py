@@ -117,6 +117,10 @@ class ViscotaxisEnv(gym.Env):
     | `random_theta`    | True           | random start angle (`env.random_theta`)                           |
     | `random_direction`| False (*)      | random gradient direction (`env.random_direction`)                |
     | `sensing_noise`   | 0              | sigma of the log-normal noise on the observed eta                 |
+    | `observation`     | compass        | "compass" or "egocentric" (`env.observation`)                     |
+    | `random_landscape`| False          | a new grid landscape per episode (`env.random_landscape`)         |
+    | `top_region`      | None           | landscape: top fraction of the ln eta range that ends the episode |
+    | `top_bonus`       | 1.0            | reward on reaching the top region (`env.top_bonus`)               |
     | `beads`           | (scene)        | N (`flagellum.beads`)                                             |
     | `alpha`           | (scene)        | field gradient (`field.alpha`)                                    |
     | `steps_per_beat`  | (integrator)   | time steps per beat (`integrator.steps_per_beat`)                 |
