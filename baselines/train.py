@@ -3,32 +3,38 @@
     python -m baselines.train --env Viscotaxis-v0 --seed 0                 # full budget of the section
     python -m baselines.train --env Viscotaxis-v0 --seed 0 --budget        # the section's small budget
     python -m baselines.train --env Viscotaxis-v0 --seed 0 --ship baselines/trained
+    python -m baselines.train --algo ppo_lstm --env ViscotaxisEgocentric-v0 --seed 0   # RecurrentPPO
 
 The hyperparameters come from the section ``<env-id>`` of ``baselines/hyperparams/<algo>.yml``
-(``--algo ppo``, the default; RL Zoo's layout and keys, plus a few of this project's own that the
+(``--algo ppo``, the default, or ``--algo ppo_lstm``, RL Zoo's name for sb3-contrib's RecurrentPPO,
+``hyperparams/ppo_lstm.yml``; RL Zoo's layout and keys, plus a few of this project's own that the
 file documents at its top; ``--set key=value`` overrides one, YAML syntax; ``--config FILE`` reads
 another file). The file is found next to this module, so the installed package trains from any
 directory. The env is the wrapper stack of :func:`baselines.wrappers.make_vec_env` (the one the
 evaluation of the trained agents uses). The run directory (``runs/<env-id>/seed<k>`` under the
-current directory unless ``--run-dir``) holds:
+current directory unless ``--run-dir``; ``runs/<env-id>/ppo_lstm_seed<k>`` for ppo_lstm) holds:
 
 - ``train.lock``: the lock of the process training there (:class:`viscogym.utils.locks.FolderLock`);
 - ``run.json``: env id, seed, config and command of the run;
 - ``checkpoints/ckpt_<timesteps>.zip``, saved every ``checkpoint_every`` timesteps at a rollout
   boundary, after the update (the last 2 kept): the model with everything a resume needs
-  (:mod:`baselines.checkpoint`: optimizer, counters, random generators, the env's episodes in flight);
+  (:mod:`baselines.checkpoint`: optimizer, counters, random generators, the env's episodes in flight,
+  and for ppo_lstm the LSTM states and episode-start flags of the rollout in flight);
 - ``progress.csv``: the learning curve, one row per rollout in which episodes finished:
   timesteps, episodes, mean and std of the training episode returns of that rollout (stochastic
   policy), wall_s (training wall time, summed over resumed segments), beats_per_s;
-- ``model.zip`` and ``model.json`` (seed, config, versions, timings) at the end.
+- ``tensorboard/``: SB3's logger as TensorBoard event files (``tensorboard --logdir runs``): the
+  rollout and train scalars of every update (episode return and length, losses, KL, clip fraction);
+- ``model.zip`` and ``model.json`` (seed, config, versions, timings, the load average at the start
+  and the end) at the end.
 
 Running the same command again after an interruption (Ctrl-C, kill, a tool timeout) resumes from
 the newest checkpoint that loads (a damaged one is skipped with a warning), bit for bit: the final
 weights and the learning curve (but its timings) are those of an uninterrupted run. Checkpoints
 and models are loaded without unpickling. A finished run is not retrained; ``--fresh`` deletes the
 run's files and starts over (a directory holding other files is refused). ``--ship DIR`` copies
-the result to ``DIR/<env-id>/seed<k>.{zip,csv,json}`` (the shipped agents are in
-``baselines/trained``). A second process started on a run directory that a live process is training
+the result to ``DIR/<env-id>/seed<k>.{zip,csv,json}`` (``ppo_lstm_seed<k>.*`` for ppo_lstm; the
+shipped agents are in ``baselines/trained``). A second process started on a run directory that a live process is training
 in refuses to start, naming that process; so does a bad argument, before anything is written (one
 line, exit status 2). Ctrl-C (or SIGTERM) stops within about a second: exit status 130.
 """
@@ -54,8 +60,9 @@ HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 """``<algo>.yml`` per algorithm, one section per env id (RL Zoo's layout); shipped with the package."""
 RUNS_DIR = Path("runs")
 """Default parent of the run directories, relative to the current directory (outputs only)."""
-ALGOS = ("ppo", "recurrent_ppo")
-"""Algorithms: stable-baselines3's PPO, sb3-contrib's RecurrentPPO (RL Zoo calls it ppo_lstm)."""
+ALGOS = ("ppo", "ppo_lstm")
+"""Algorithms, by RL Zoo's names: stable-baselines3's PPO and sb3-contrib's RecurrentPPO (``ppo_lstm``,
+policy ``MlpLstmPolicy``; hyperparameters in ``hyperparams/ppo_lstm.yml``)."""
 CSV_FIELDS = ("timesteps", "episodes", "mean_return", "std_return", "wall_s", "beats_per_s")
 UNSUPPORTED = ("normalize", "env_wrapper", "vec_env_wrapper", "callback", "monitor_kwargs")
 """RL Zoo keys train.py does not implement: a section that sets one (to anything but false / null) is
@@ -66,8 +73,10 @@ META_KEYS = ("algo", "n_envs", "n_timesteps", "frame_stack", "policy", "eta_rate
 KEEP_CHECKPOINTS = 2
 LOCK_NAME = "train.lock"
 RUN_FILES = ("model.zip", "model.json", "run.json", "progress.csv", LOCK_NAME)
-"""What a trainer writes in a run directory (besides ``checkpoints/``); ``--fresh`` deletes only these
-(and their temporary files, ``<name>.tmp``, ``model.saving.zip``)."""
+"""What a trainer writes in a run directory (besides ``checkpoints/`` and ``tensorboard/``); ``--fresh``
+deletes only these (and their temporary files, ``<name>.tmp``, ``model.saving.zip``)."""
+TENSORBOARD_DIR = "tensorboard"
+"""Subfolder of a run directory with SB3's TensorBoard event files (``tensorboard --logdir runs``)."""
 POSITIVE_INTS = ("n_timesteps", "n_envs", "n_steps", "batch_size", "n_epochs", "checkpoint_every", "frame_stack",
                  "torch_threads")
 """Config keys that must be positive whole numbers."""
@@ -106,7 +115,7 @@ def load_config(env_id: str, path: str | Path | None = None, budget: bool = Fals
     cfg.setdefault("frame_stack", 1)
     cfg.setdefault("torch_threads", 1)
     cfg.setdefault("checkpoint_every", 20_000)
-    cfg.setdefault("policy", "MlpPolicy")
+    cfg.setdefault("policy", "MlpLstmPolicy" if cfg["algo"] == "ppo_lstm" else "MlpPolicy")
     for key in POSITIVE_INTS:
         if key in cfg:
             cfg[key] = _positive_int(cfg[key], f"{path} [{env_id}] {key}")
@@ -171,7 +180,7 @@ def algo_class(algo: str | dict):
     if name == "ppo":
         from stable_baselines3 import PPO
         return PPO
-    if name == "recurrent_ppo":
+    if name == "ppo_lstm":
         from sb3_contrib import RecurrentPPO
         return RecurrentPPO
     raise SystemExit(f"algo {name!r}: expected one of {', '.join(ALGOS)}")
@@ -210,6 +219,14 @@ def make_env(env_id: str, cfg: dict, seed: int):
     from .wrappers import make_vec_env
 
     return make_vec_env(env_id, cfg, seed=seed)
+
+
+def agent_stem(algo: str, seed: int) -> str:
+    """The name of a trained agent of ``algo`` and ``seed``: ``seed<k>`` for ``ppo`` (the shipped
+    ``trained/<env-id>/seed<k>.zip`` and run directory ``runs/<env-id>/seed<k>``), ``<algo>_seed<k>``
+    otherwise (``trained/<env-id>/ppo_lstm_seed<k>.zip``, ``runs/<env-id>/ppo_lstm_seed<k>``): one
+    folder per env id, files of every algorithm side by side (the package data is ``trained/*/*``)."""
+    return f"seed{seed}" if algo == "ppo" else f"{algo}_seed{seed}"
 
 
 def env_seed(seed: int) -> int:
@@ -345,6 +362,8 @@ def _trainer_file(rel: Path) -> bool:
     name = parts[-1]
     if len(parts) == 1:
         return name in RUN_FILES or name == "model.saving.zip" or (name.endswith(".tmp") and name[:-4] in RUN_FILES)
+    if len(parts) == 2 and parts[0] == TENSORBOARD_DIR:
+        return name.startswith("events.out.tfevents.")
     if len(parts) == 2 and parts[0] == "checkpoints":
         stem = name.split(".")[0]
         return (name == "saving.zip" or (stem.startswith("ckpt_") and stem[5:].isdigit()
@@ -357,7 +376,7 @@ def clear_run_dir(run_dir: Path) -> None:
     holds anything else is not a run directory and is refused (SystemExit), nothing deleted."""
     ours, other = [], []
     for p in sorted(run_dir.iterdir()):
-        if p.name == "checkpoints" and p.is_dir() and not p.is_symlink():
+        if p.name in ("checkpoints", TENSORBOARD_DIR) and p.is_dir() and not p.is_symlink():
             entries = sorted(p.iterdir())
             for q in entries:
                 rel = q.relative_to(run_dir)
@@ -372,8 +391,9 @@ def clear_run_dir(run_dir: Path) -> None:
     for rel in ours:
         if rel != Path(LOCK_NAME):
             (run_dir / rel).unlink()
-    if (run_dir / "checkpoints").is_dir():
-        (run_dir / "checkpoints").rmdir()
+    for sub in ("checkpoints", TENSORBOARD_DIR):
+        if (run_dir / sub).is_dir():
+            (run_dir / sub).rmdir()
 
 
 # ------------------------------------------------------------------------------------------- train
@@ -444,6 +464,8 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
         wall0, episodes0, curve = 0.0, 0, []
         _write_curve(run_dir / "progress.csv", curve)
         log(f"{run_dir}: training {env_id} seed {seed} for {total} timesteps")
+    model.set_logger(training_logger(run_dir))
+    load_start = os.getloadavg()[0]
     remaining = total - model.num_timesteps
     per_rollout = int(cfg["n_envs"]) * int(cfg.get("n_steps", 2048))
     bar_total = model.num_timesteps + per_rollout * math.ceil(max(remaining, 0) / per_rollout)
@@ -458,11 +480,24 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
     meta = {"env_id": env_id, "seed": seed, "config": cfg, "timesteps": int(model.num_timesteps),
             "wall_s": wall, "beats_per_s": model.num_timesteps / wall if wall > 0 else None,
             "command": command, "versions": versions(), "torch_threads_after": torch.get_num_threads(),
-            "numba_threads": _numba_threads(), "algo_class": f"{Algo.__module__}.{Algo.__name__}"}
+            "numba_threads": _numba_threads(), "algo_class": f"{Algo.__module__}.{Algo.__name__}",
+            "load_average": [round(load_start, 2), round(os.getloadavg()[0], 2)]}
     _atomic_json(final_meta, meta)
     venv.close()
     log(f"{run_dir}: {meta['timesteps']} timesteps in {wall:.0f} s ({meta['beats_per_s'] or 0:.0f} beats/s)")
     return meta
+
+
+def training_logger(run_dir: Path):
+    """SB3's logger, writing its rollout and train scalars (episode return, losses, KL, ...) to
+    TensorBoard event files in ``run_dir/tensorboard`` at every update, beside ``progress.csv``;
+    silent when the tensorboard package is not installed."""
+    import importlib.util
+
+    from stable_baselines3.common.logger import configure
+
+    formats = ["tensorboard"] if importlib.util.find_spec("tensorboard") is not None else []
+    return configure(str(run_dir / TENSORBOARD_DIR), formats)
 
 
 def init_action_bias(model, bias: float) -> None:
@@ -505,10 +540,11 @@ def _numba_threads() -> int:
     return numba.get_num_threads()
 
 
-def ship(run_dir: Path, dest_dir: Path, seed: int) -> Path:
-    """Copy a finished run to ``dest_dir/seed<k>.{zip,csv,json}``."""
+def ship(run_dir: Path, dest_dir: Path, seed: int, algo: str = "ppo") -> Path:
+    """Copy a finished run to ``dest_dir/<stem>.{zip,csv,json}``, stem :func:`agent_stem` (``seed<k>``
+    for ppo)."""
     dest_dir.mkdir(parents=True, exist_ok=True)
-    stem = dest_dir / f"seed{seed}"
+    stem = dest_dir / agent_stem(algo, seed)
     shutil.copyfile(run_dir / "model.zip", stem.with_suffix(".zip"))
     shutil.copyfile(run_dir / "progress.csv", stem.with_suffix(".csv"))
     shutil.copyfile(run_dir / "model.json", stem.with_suffix(".json"))
@@ -529,8 +565,8 @@ def _check_args(ap: _Parser, args) -> None:
     """Refuse bad arguments (one line naming the parameter, exit status 2) before anything is written."""
     import importlib.util
 
-    if args.algo == "recurrent_ppo" and importlib.util.find_spec("sb3_contrib") is None:
-        ap.error("--algo recurrent_ppo: needs sb3-contrib, which is not installed (pip install sb3-contrib)")
+    if args.algo == "ppo_lstm" and importlib.util.find_spec("sb3_contrib") is None:
+        ap.error("--algo ppo_lstm: needs sb3-contrib, which is not installed (pip install \"sb3-contrib>=2.3\")")
     path = Path(args.config) if args.config else config_path(args.algo)
     if not path.is_file():
         what = f"--config {args.config}" if args.config else f"--algo {args.algo}"
@@ -581,10 +617,11 @@ def main(argv=None) -> int:
     ap.add_argument("--budget", action="store_true", help="apply the section's budget sub-section (small, fast)")
     ap.add_argument("--timesteps", type=float, help="override n_timesteps")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
-    ap.add_argument("--run-dir", help="run directory (default runs/<env-id>/seed<k>; with several seeds: "
-                                      "<run-dir>/seed<k>)")
+    ap.add_argument("--run-dir", help="run directory (default runs/<env-id>/seed<k>, runs/<env-id>/ppo_lstm_seed<k> "
+                                      "for ppo_lstm; with several seeds: <run-dir>/seed<k>)")
     ap.add_argument("--ship", metavar="DIR", help="copy the trained agent to DIR/<env-id>/seed<k>.* "
-                                                  "(the shipped ones: baselines/trained)")
+                                                  "(ppo_lstm: DIR/<env-id>/ppo_lstm_seed<k>.*; the shipped "
+                                                  "ones: baselines/trained)")
     ap.add_argument("--fresh", action="store_true", help="delete the run's files and start over (a directory "
                                                          "holding other files is refused)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -606,10 +643,10 @@ def main(argv=None) -> int:
             if args.run_dir:
                 run_dir = Path(args.run_dir) / f"seed{seed}" if len(args.seed) > 1 else Path(args.run_dir)
             else:
-                run_dir = RUNS_DIR / args.env / f"seed{seed}"
+                run_dir = RUNS_DIR / args.env / agent_stem(args.algo, seed)
             train(args.env, seed, cfg, run_dir, progress=not args.no_progress, fresh=args.fresh, command=command)
             if args.ship:
-                stem = ship(run_dir, Path(args.ship) / args.env, seed)
+                stem = ship(run_dir, Path(args.ship) / args.env, seed, args.algo)
                 print(f"shipped {stem}.zip")
     except KeyboardInterrupt:
         print(_interrupted(run_dir), file=sys.stderr)
