@@ -1,16 +1,19 @@
 """Compare every policy on the same seeded episodes: tables (stdout, CSV) and plots (PNG).
 
-    python -m baselines.compare --budget     # train PPO from scratch (small budget), then compare
+    python -m baselines.compare --budget     # train PPO from scratch (small budget) on Viscotaxis-v0 and
+                                             # ViscotaxisRandomGradient-v0, shipped agents elsewhere; compare
     python -m baselines.compare --shipped    # the shipped agents (baselines/trained/): reproduces
                                              # baselines/results/comparison.csv bit for bit
     python -m baselines.compare --runs runs  # the models of python -m baselines.train (runs/<env-id>/seed<k>)
 
 Per environment, every policy runs the same ``--episodes`` (100) episodes: one native vector env
 reset with seed 1000000, so episode i has reset seed 1000000 + i for every policy. Policies:
-passive (action 0), the +y steering heuristic (Viscotaxis-v0), the sensing heuristic (both envs),
-the oracle steering (ViscotaxisRandomGradient-v0 only: privileged, it reads the true gradient
-direction from info) and every PPO seed (deterministic actions), plus a pooled PPO row (the
-per-episode mean over the seeds). The hand-made policies act on the native vector env; a PPO seed
+passive (action 0), the +y steering heuristic (Viscotaxis-v0, ViscotaxisNoisy-v0), the sensing
+heuristic (Viscotaxis-v0, ViscotaxisRandomGradient-v0), the klinotaxis rule (ViscotaxisEgocentric-v0),
+the oracle steering (ViscotaxisRandomGradient-v0, ViscotaxisEgocentric-v0: privileged, it reads the
+true gradient direction, and without a compass the heading, from info) and every seed of every
+trained algorithm (PPO, and RecurrentPPO ``ppo_lstm`` where shipped; deterministic actions), plus a
+pooled row per algorithm (the per-episode mean over its seeds). The hand-made policies act on the native vector env; a PPO seed
 acts on its training wrapper stack (:func:`baselines.wrappers.make_vec_env` of the config recorded
 next to its model) over the same native vector env, seeded the same way, so every policy plays the
 same episodes (:mod:`baselines.evaluation`). Columns:
@@ -24,7 +27,16 @@ same episodes (:mod:`baselines.evaluation`). Columns:
 - beats to 30 deg: beats until the heading is first within 30 degrees of the gradient (0: already at
   the reset observation), mean over the episodes that get there, and how many do.
 
-With ``--shipped`` in the reference setting (100 episodes, the default seed and beats, both envs)
+- ceiling: the physics bound ln(1 + alpha v0 T) on the return (:func:`ceiling`), the same for every
+  row of an env; the printed table shows it as its last row. ViscotaxisLandscape-v0 (:data:`LANDSCAPES`):
+  the per-episode bound ln(eta_max / eta_start) + 1 (:func:`baselines.landscape.ceiling`), its mean
+  over the episodes as ``ceiling`` and the half-width of its 95 % interval as ``ceiling_ci95``;
+- top reached: episodes that ended before their last beat without diverging (reached the landscape's
+  top region, which ends the episode; 0 in the envs that never end early). The landscape's table
+  shows it instead of climb, efficiency and beats to 30 deg, which need a gradient direction (NaN in
+  its CSV rows).
+
+With ``--shipped`` in the reference setting (100 episodes, the default seed and beats, every env)
 the table is checked field by field against ``baselines/results/comparison.csv`` (found next to
 this module); ``--reference FILE`` checks against FILE instead, in any setting. The exit status is
 1 on any difference.
@@ -50,17 +62,32 @@ from viscogym.utils import tables
 from . import policies as P
 from .evaluation import EVAL_SEED, Episodes, mean_ci, rollout
 
-ENVS = ("Viscotaxis-v0", "ViscotaxisRandomGradient-v0")
+ENVS = ("Viscotaxis-v0", "ViscotaxisRandomGradient-v0", "ViscotaxisNoisy-v0", "ViscotaxisEgocentric-v0",
+        "ViscotaxisLandscape-v0")
+LANDSCAPES = ("ViscotaxisLandscape-v0",)
+"""Envs with a new random landscape per episode: a per-episode ceiling, no gradient direction."""
 HAND_MADE = {"Viscotaxis-v0": ("passive", "heuristic", "sensing"),
-             "ViscotaxisRandomGradient-v0": ("passive", "sensing", "oracle")}
+             "ViscotaxisRandomGradient-v0": ("passive", "sensing", "oracle"),
+             "ViscotaxisNoisy-v0": ("passive", "heuristic"),
+             "ViscotaxisEgocentric-v0": ("passive", "klinotaxis", "oracle"),
+             "ViscotaxisLandscape-v0": ("passive", "landscape")}
+REFERENCES = ("passive", "heuristic", "sensing", "klinotaxis", "landscape", "oracle")
+"""The hand-made policies the learned ones are compared with (``oracle`` privileged)."""
+ALGO_LABELS = {"ppo": "PPO", "ppo_lstm": "PPO-LSTM"}
+"""Trained agents per algorithm (:data:`baselines.train.ALGOS`): rows ``<algo> seed<k>`` and
+``<algo> (seeds pooled)``; shipped as ``trained/<env-id>/seed<k>.zip`` (ppo) and
+``trained/<env-id>/<algo>_seed<k>.zip``."""
 SHIPPED_DIR = Path(__file__).parent / "trained"
 """The shipped agents, ``<env-id>/seed<k>.{zip,json,csv}`` (package data)."""
 RESULTS_DIR = Path(__file__).parent / "results"
 """The reference table ``comparison.csv``, ``episodes.csv`` and the plots (package data)."""
 BUDGET_SEEDS = (0, 1)
+BUDGET_TRAINED = ("Viscotaxis-v0", "ViscotaxisRandomGradient-v0")
+"""The envs ``--budget`` trains PPO on from scratch (the README's main job keeps to its time); the
+others are evaluated with their shipped agents."""
 TABLE_FIELDS = ("env_id", "policy", "episodes", "beats", "return_mean", "return_ci95", "return_lo", "return_hi",
                 "climb_mean", "climb_ci95", "efficiency", "beats_to_30deg_mean", "reached_30deg", "diverged",
-                "passive_speed")
+                "passive_speed", "ceiling", "ceiling_ci95", "top_reached")
 SAMPLE_PATHS = 8
 
 
@@ -72,9 +99,31 @@ def passive_speed(env_id: str) -> float:
     from viscogym.analysis.measure import measure
 
     scene = gym.make(env_id).unwrapped.scene
-    scene = scene.with_overrides({"field.kind": "uniform", "field.alpha": 0.0, "flagellum.c0": 0.0,
-                                  "run.beats": 12, "run.transient": 2})
-    return float(measure(scene)["speed"])
+    overrides = {"field.kind": "uniform", "field.alpha": 0.0, "flagellum.c0": 0.0, "run.beats": 12, "run.transient": 2}
+    if scene.noise.rotational_diffusion:
+        overrides["noise.rotational_diffusion"] = 0.0   # the swimming speed, not the diffusing displacement
+    if scene.field.kind == "grid":                       # a uniform field has no landscape to draw, nor a top
+        overrides.update({"env.random_landscape": False, "env.top_region": None})
+    return float(measure(scene.with_overrides(overrides))["speed"])
+
+
+def ceiling(env_id: str, v0: float, beats: int | None = None) -> float:
+    """The physics bound on the episode return of the linear-gradient tasks, ln(1 + alpha v0 T).
+
+    The field is eta = eta0 (1 + alpha s), s the position along the gradient (L), and the swimmer
+    starts at s = 0. Its speed never exceeds v0, the passive speed at eta0, where eta >= eta0
+    (it falls with eta: Sp^4 grows, the beat's amplitude shrinks; baselines/README.md has the
+    measurements). After the last time t* it is at s = 0 it stays where eta > eta0, so
+    s(T) <= v0 (T - t*) <= v0 T and ln(eta_end / eta0) <= ln(1 + alpha v0 T), whatever it does
+    (below eta0 it may swim faster, but it must come back to s = 0 first). alpha is the field's,
+    T = ``beats`` (default the env's max_beats, 200). The reward counts from the end of the reset's
+    warm-up beat, whose centre is within ~0.05 L of the start: a correction of order alpha x 0.05 =
+    0.02 at most, and of either sign (baselines/README.md)."""
+    import gymnasium as gym
+
+    env = gym.make(env_id).unwrapped
+    T = int(beats or env.engine.max_beats)
+    return math.log1p(env.scene.field.alpha * v0 * T)
 
 
 def episode_speed(ep: Episodes, beats: int = 10) -> float:
@@ -84,7 +133,8 @@ def episode_speed(ep: Episodes, beats: int = 10) -> float:
     return float(step.mean())
 
 
-def summarise(ep: Episodes, v0: float, returns=None, climb=None, name=None) -> dict:
+def summarise(ep: Episodes, v0: float, returns=None, climb=None, name=None, bound: float = float("nan"),
+              bound_ci: float = float("nan")) -> dict:
     returns = ep.returns() if returns is None else returns
     climb = ep.climb() if climb is None else climb
     m, h = mean_ci(returns)
@@ -95,7 +145,13 @@ def summarise(ep: Episodes, v0: float, returns=None, climb=None, name=None) -> d
             "return_mean": m, "return_ci95": h, "return_lo": m - h, "return_hi": m + h,
             "climb_mean": cm, "climb_ci95": ch, "efficiency": cm / v0,
             "beats_to_30deg_mean": float(t30[reached].mean()) if reached.any() else float("nan"),
-            "reached_30deg": int(reached.sum()), "diverged": int(ep.diverged.sum()), "passive_speed": v0}
+            "reached_30deg": int(reached.sum()), "diverged": int(ep.diverged.sum()), "passive_speed": v0,
+            "ceiling": bound, "ceiling_ci95": bound_ci, "top_reached": int(top_reached(ep).sum())}
+
+
+def top_reached(ep: Episodes) -> np.ndarray:
+    """Per episode: it ended before its last beat without diverging (terminated: the landscape's top)."""
+    return (ep.length < ep.com.shape[1] - 1) & ~ep.diverged
 
 
 # ------------------------------------------------------------------------------------------ tables
@@ -105,6 +161,16 @@ def format_table(rows: list[dict]) -> str:
               "climb": r["climb_mean"], "efficiency": r["efficiency"],
               "t30": None if math.isnan(r["beats_to_30deg_mean"]) else r["beats_to_30deg_mean"],
               "reached": f"{r['reached_30deg']}/{r['episodes']}"} for r in rows]
+    bound = rows[0].get("ceiling", float("nan")) if rows else float("nan")
+    if rows and rows[0]["env_id"] in LANDSCAPES:
+        for c, r in zip(cells, rows):
+            c["top"] = f"{r['top_reached']}/{r['episodes']}"
+        h = rows[0].get("ceiling_ci95", float("nan"))
+        cells.append({"policy": "ceiling (per-episode bound)", "return": f"{bound:.3f} [{bound - h:.3f}, {bound + h:.3f}]"})
+        return tables.format_table(cells, [("policy", "policy", None), ("return", "return (95% CI)", None),
+                                           ("top", "top reached", None)])
+    if math.isfinite(bound):
+        cells.append({"policy": "ceiling (physics bound)", "return": f"{bound:.3f}"})
     return tables.format_table(cells, [("policy", "policy", None), ("return", "return (95% CI)", None),
                                        ("climb", "climb L/tau", ".4f"), ("efficiency", "efficiency", ".3f"),
                                        ("t30", "beats to 30deg", ".1f"), ("reached", "reached", None)])
@@ -114,22 +180,26 @@ def verdicts(rows: list[dict]) -> list[str]:
     """The issue's checks, in words: PPO against passive and the heuristics."""
     by = {r["policy"]: r for r in rows}
     out = []
-    ppo = by.get("ppo (seeds pooled)")
-    if ppo is None:
-        return out
-    for name in ("passive", "heuristic", "sensing", "oracle"):
-        r = by.get(name)
-        if r is None:
+    for algo, label in ALGO_LABELS.items():
+        ppo = by.get(f"{algo} (seeds pooled)")
+        if ppo is None:
             continue
-        overlap = not (ppo["return_lo"] > r["return_hi"] or r["return_lo"] > ppo["return_hi"])
-        ratio = ppo["return_mean"] / r["return_mean"] if r["return_mean"] else float("nan")
-        rel = "beats" if ppo["return_mean"] > r["return_mean"] else "is below"
-        out.append(f"PPO (pooled) {rel} {name}: {ppo['return_mean']:.3f} vs {r['return_mean']:.3f} "
-                   f"(ratio {ratio:.3f}); 95% intervals {'overlap' if overlap else 'do not overlap'}")
-    seeds = [r for r in rows if r["policy"].startswith("ppo seed")]
-    if seeds and "passive" in by:
-        every = all(s["return_lo"] > by["passive"]["return_hi"] for s in seeds)
-        out.append(f"every PPO seed beats passive with non-overlapping intervals: {'yes' if every else 'no'}")
+        for name in REFERENCES:
+            r = by.get(name)
+            if r is None:
+                continue
+            overlap = not (ppo["return_lo"] > r["return_hi"] or r["return_lo"] > ppo["return_hi"])
+            ratio = ppo["return_mean"] / r["return_mean"] if r["return_mean"] else float("nan")
+            rel = "beats" if ppo["return_mean"] > r["return_mean"] else "is below"
+            out.append(f"{label} (pooled) {rel} {name}: {ppo['return_mean']:.3f} vs {r['return_mean']:.3f} "
+                       f"(ratio {ratio:.3f}); 95% intervals {'overlap' if overlap else 'do not overlap'}")
+        seeds = [r for r in rows if r["policy"].startswith(f"{algo} seed")]
+        if seeds and "passive" in by:
+            every = all(s["return_lo"] > by["passive"]["return_hi"] for s in seeds)
+            out.append(f"every {label} seed beats passive with non-overlapping intervals: {'yes' if every else 'no'}")
+        bound = ppo.get("ceiling", float("nan"))
+        if math.isfinite(bound):
+            out.append(f"{label} (pooled) reaches {ppo['return_mean'] / bound:.3f} of the ceiling {bound:.3f}")
     return out
 
 
@@ -161,16 +231,33 @@ def check_against(reference: Path, path: Path, episodes_path: Path | None = None
 
 
 # ------------------------------------------------------------------------------------------ models
+def _seed_of(stem: str, algo: str) -> int | None:
+    """k of the agent name ``seed<k>`` (ppo) or ``<algo>_seed<k>`` (:func:`baselines.train.agent_stem`)."""
+    prefix = "seed" if algo == "ppo" else f"{algo}_seed"
+    rest = stem[len(prefix):] if stem.startswith(prefix) else ""
+    return int(rest) if rest.isdigit() else None
+
+
 def ppo_models(env_id: str, mode: str, root: Path) -> list[tuple[str, Path, Path]]:
-    """(name, model zip, learning-curve csv) of the PPO seeds of ``env_id``."""
+    """(name, model zip, learning-curve csv) of the trained agents of ``env_id``, algorithm by
+    algorithm (:data:`ALGO_LABELS`), seed by seed: ``<algo> seed<k>``. Shipped: ``root/<env-id>/seed<k>.zip``
+    (ppo), ``root/<env-id>/<algo>_seed<k>.zip``; runs: the run directories ``root/<env-id>/seed<k>``,
+    ``root/<env-id>/<algo>_seed<k>`` that hold a ``model.zip``."""
     out = []
-    if mode == "shipped":
-        for z in sorted((root / env_id).glob("seed*.zip"), key=lambda p: int(p.stem[4:])):
-            out.append((f"ppo {z.stem}", z, z.with_suffix(".csv")))
-    else:
-        for d in sorted((root / env_id).glob("seed*"), key=lambda p: int(p.name[4:])):
-            if (d / "model.zip").exists():
-                out.append((f"ppo {d.name}", d / "model.zip", d / "progress.csv"))
+    folder = root / env_id
+    for algo in ALGO_LABELS:
+        found = []
+        if mode == "shipped":
+            for z in folder.glob("*.zip"):
+                k = _seed_of(z.stem, algo)
+                if k is not None:
+                    found.append((k, z, z.with_suffix(".csv")))
+        else:
+            for d in folder.glob("*"):
+                k = _seed_of(d.name, algo)
+                if k is not None and (d / "model.zip").exists():
+                    found.append((k, d / "model.zip", d / "progress.csv"))
+        out += [(f"{algo} seed{k}", z, c) for k, z, c in sorted(found)]
     return out
 
 
@@ -195,25 +282,31 @@ def plot_learning_curves(curves: dict[str, list[tuple[str, Path]]], refs: dict[s
     import matplotlib.pyplot as plt
 
     envs = [e for e in curves if curves[e]]
-    fig, axes = plt.subplots(1, max(1, len(envs)), figsize=(6.0 * max(1, len(envs)), 4.2), squeeze=False)
-    for ax, env_id in zip(axes[0], envs):
-        data = []
-        for name, csv_path in curves[env_id]:
-            if not csv_path.exists():
-                continue
-            with open(csv_path, newline="") as fh:
-                rows = list(csv.DictReader(fh))
-            if rows:
-                t = np.array([float(r["timesteps"]) for r in rows])
-                y = np.array([float(r["mean_return"]) for r in rows])
-                data.append((name, t, y))
-                ax.plot(t, y, lw=0.7, alpha=0.45)
-        if data:
-            grid = np.linspace(max(d[1][0] for d in data), min(d[1][-1] for d in data), 100)
-            ys = np.array([np.interp(grid, t, y) for _, t, y in data])
-            ax.plot(grid, ys.mean(axis=0), color="k", lw=2, label=f"PPO mean of {len(data)} seeds")
-            ax.fill_between(grid, ys.min(axis=0), ys.max(axis=0), color="0.6", alpha=0.35, label="min-max over seeds")
-        for (label, value), ls in zip(refs.get(env_id, {}).items(), ("--", ":", "-.", (0, (5, 1)))):
+    ncols = min(len(envs), 2) if len(envs) > 2 else max(1, len(envs))
+    nrows = math.ceil(max(1, len(envs)) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(6.0 * ncols, 4.2 * nrows), squeeze=False)
+    for ax in axes.flat[len(envs):]:
+        ax.set_visible(False)
+    for ax, env_id in zip(axes.flat, envs):
+        for (algo, label), color, fill in zip(ALGO_LABELS.items(), ("k", "C0"), ("0.6", "C0")):
+            data = []
+            for name, csv_path in curves[env_id]:
+                if name.split(" ")[0] != algo or not csv_path.exists():
+                    continue
+                with open(csv_path, newline="") as fh:
+                    rows = list(csv.DictReader(fh))
+                if rows:
+                    t = np.array([float(r["timesteps"]) for r in rows])
+                    y = np.array([float(r["mean_return"]) for r in rows])
+                    data.append((name, t, y))
+                    ax.plot(t, y, lw=0.7, alpha=0.45, color=color)
+            if data:
+                grid = np.linspace(max(d[1][0] for d in data), min(d[1][-1] for d in data), 100)
+                ys = np.array([np.interp(grid, t, y) for _, t, y in data])
+                ax.plot(grid, ys.mean(axis=0), color=color, lw=2, label=f"{label} mean of {len(data)} seeds")
+                ax.fill_between(grid, ys.min(axis=0), ys.max(axis=0), color=fill, alpha=0.3,
+                                label=f"{label} min-max over seeds")
+        for (label, value), ls in zip(refs.get(env_id, {}).items(), ("--", ":", "-.", (0, (5, 1)), (0, (1, 3)))):
             ax.axhline(value, ls=ls, color="C3" if label == "passive" else "C2", lw=1.2, label=f"{label} (evaluation)")
         ax.set_title(env_id)
         ax.set_xlabel("training beats (timesteps)")
@@ -305,6 +398,11 @@ def plot_actions(env_id: str, eps: list[Episodes], path: Path):
 def compare_env(env_id: str, models: list[tuple[str, Path, Path]], episodes: int, seed: int, beats: int | None,
                 log=print, trust_pickle: bool = False) -> tuple[list[dict], list[Episodes], list[dict]]:
     v0 = passive_speed(env_id)
+    bound, bound_ci = ceiling(env_id, v0, beats), float("nan")
+    if env_id in LANDSCAPES:
+        from .landscape import ceiling as landscape_ceiling
+
+        bound, bound_ci = mean_ci(landscape_ceiling(env_id, episodes, seed, beats))
     eps: list[Episodes] = []
     for name in HAND_MADE[env_id]:
         eps.append(rollout(P.make(name), env_id, episodes, seed, beats))
@@ -313,27 +411,55 @@ def compare_env(env_id: str, models: list[tuple[str, Path, Path]], episodes: int
     for name, path, _ in models:
         ppo_eps.append(rollout(load_ppo(name, path, trust_pickle), env_id, episodes, seed, beats))
         log(f"  {env_id} {name}: {ppo_eps[-1].wall_s:.1f} s")
-    rows = [summarise(ep, v0) for ep in eps + ppo_eps]
-    if len(ppo_eps) > 1:
-        pooled_ret = np.mean([ep.returns() for ep in ppo_eps], axis=0)
-        pooled_climb = np.mean([ep.climb() for ep in ppo_eps], axis=0)
-        row = summarise(ppo_eps[0], v0, pooled_ret, pooled_climb, name="ppo (seeds pooled)")
-        t30 = [ep.beats_to_heading() for ep in ppo_eps]
-        reached = np.concatenate([t[np.isfinite(t)] for t in t30])
-        row["beats_to_30deg_mean"] = float(reached.mean()) if reached.size else float("nan")
-        row["reached_30deg"] = int(round(sum(np.isfinite(t).sum() for t in t30) / len(t30)))
-        row["diverged"] = int(sum(ep.diverged.sum() for ep in ppo_eps))
-        rows.append(row)
-    elif len(ppo_eps) == 1:
-        rows.append({**rows[-1], "policy": "ppo (seeds pooled)"})
+    rows = [summarise(ep, v0, bound=bound, bound_ci=bound_ci) for ep in eps]
+    for algo in ALGO_LABELS:
+        runs = [ep for ep in ppo_eps if ep.policy.split(" ")[0] == algo]
+        rows += [summarise(ep, v0, bound=bound, bound_ci=bound_ci) for ep in runs]
+        if len(runs) > 1:
+            pooled_ret = np.mean([ep.returns() for ep in runs], axis=0)
+            pooled_climb = np.mean([ep.climb() for ep in runs], axis=0)
+            row = summarise(runs[0], v0, pooled_ret, pooled_climb, name=f"{algo} (seeds pooled)", bound=bound,
+                            bound_ci=bound_ci)
+            row["top_reached"] = int(round(sum(top_reached(ep).sum() for ep in runs) / len(runs)))
+            t30 = [ep.beats_to_heading() for ep in runs]
+            reached = np.concatenate([t[np.isfinite(t)] for t in t30])
+            row["beats_to_30deg_mean"] = float(reached.mean()) if reached.size else float("nan")
+            row["reached_30deg"] = int(round(sum(np.isfinite(t).sum() for t in t30) / len(t30)))
+            row["diverged"] = int(sum(ep.diverged.sum() for ep in runs))
+            rows.append(row)
+        elif len(runs) == 1:
+            rows.append({**rows[-1], "policy": f"{algo} (seeds pooled)"})
+    if env_id in LANDSCAPES:      # no gradient direction: climb, efficiency and heading would be meaningless
+        for r in rows:
+            r.update(climb_mean=float("nan"), climb_ci95=float("nan"), efficiency=float("nan"),
+                     beats_to_30deg_mean=float("nan"), reached_30deg=0)
     per_episode = []
     for ep in eps + ppo_eps:
         for i, (r, c) in enumerate(zip(ep.returns(), ep.climb())):
             per_episode.append({"env_id": env_id, "policy": ep.policy, "episode": i, "reset_seed": seed + i,
                                 "return": float(r), "climb": float(c), "length": int(ep.length[i])})
     log(f"  passive speed v0 = {v0:.5f} L/tau (physics); passive episodes, first 10 beats: "
-        f"{episode_speed(eps[0]):.5f} L/tau")
+        f"{episode_speed(eps[0]):.5f} L/tau; " + (f"ceiling (per-episode ln(eta_max / eta_start) + 1, mean) = {bound:.4f} "
+                                                  f"+- {bound_ci:.4f}" if env_id in LANDSCAPES else
+                                                  f"ceiling ln(1 + alpha v0 T) = {bound:.4f}"))
     return rows, eps + ppo_eps, per_episode
+
+
+def budget_algos(env_id: str) -> list[str]:
+    """The algorithms ``--budget`` trains on ``env_id``: those whose hyperparameter file has a section
+    for it (ppo_lstm only with sb3-contrib installed)."""
+    import importlib.util
+
+    from . import train as T
+
+    out = []
+    for algo in ALGO_LABELS:
+        path = T.config_path(algo)
+        if algo == "ppo_lstm" and importlib.util.find_spec("sb3_contrib") is None:
+            continue
+        if path.is_file() and env_id in T.read_sections(path):
+            out.append(algo)
+    return out
 
 
 def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path, root: Path,
@@ -352,17 +478,22 @@ def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path,
 
         root = out / "runs"
         for env_id in envs:
-            cfg = T.load_config(env_id, budget=True)
-            t1 = time.perf_counter()
-            for s in train_seeds:
-                meta = T.train(env_id, s, cfg, root / env_id / f"seed{s}", progress=progress, fresh=True,
-                               command=f"python -m baselines.compare --budget (seed {s})")
-            timings[f"train {env_id}"] = time.perf_counter() - t1
-            print(f"trained {len(train_seeds)} PPO seed(s) on {env_id}: {cfg['n_timesteps']} beats each, "
-                  f"{timings[f'train {env_id}']:.0f} s ({meta['beats_per_s']:.0f} beats/s for the last seed)")
+            if env_id not in BUDGET_TRAINED:
+                continue
+            for algo in budget_algos(env_id):
+                cfg = T.load_config(env_id, budget=True, algo=algo)
+                t1 = time.perf_counter()
+                for s in train_seeds:
+                    meta = T.train(env_id, s, cfg, root / env_id / T.agent_stem(algo, s), progress=progress,
+                                   fresh=True, command=f"python -m baselines.compare --budget ({algo} seed {s})")
+                key = f"train {env_id}" + ("" if algo == "ppo" else f" {algo}")
+                timings[key] = time.perf_counter() - t1
+                print(f"trained {len(train_seeds)} {ALGO_LABELS[algo]} seed(s) on {env_id}: {cfg['n_timesteps']} "
+                      f"beats each, {timings[key]:.0f} s ({meta['beats_per_s']:.0f} beats/s for the last seed)")
     all_rows, all_episodes, curves, refs = [], [], {}, {}
     for env_id in envs:
-        models = ppo_models(env_id, mode, root)
+        trained_here = mode != "budget" or env_id in BUDGET_TRAINED
+        models = ppo_models(env_id, mode, root) if trained_here else ppo_models(env_id, "shipped", SHIPPED_DIR)
         if not models:
             print(f"{env_id}: no PPO models under {root}", file=sys.stderr)
         t1 = time.perf_counter()
@@ -371,7 +502,7 @@ def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path,
         all_rows += rows
         all_episodes += per_episode
         curves[env_id] = [(name, c) for name, _, c in models]
-        refs[env_id] = {r["policy"]: r["return_mean"] for r in rows if r["policy"] in ("passive", "heuristic", "sensing", "oracle")}
+        refs[env_id] = {r["policy"]: r["return_mean"] for r in rows if r["policy"] in REFERENCES}
         print(f"\n{env_id}: {episodes} episodes (reset seeds {seed}..{seed + episodes - 1}), "
               f"{rows[0]['beats']} beats each; v0 = {rows[0]['passive_speed']:.5f} L/tau")
         print(format_table(rows))
@@ -397,7 +528,7 @@ def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path,
             print(("OK: " if ok else "MISMATCH:\n") + msg)
             status = 0 if ok else 1
         else:
-            print("(not the reference setting: 100 episodes, default seed and beats, both envs; no check)")
+            print("(not the reference setting: 100 episodes, default seed and beats, every env; no check)")
     return status
 
 
@@ -407,7 +538,7 @@ def main(argv=None) -> int:
     mode.add_argument("--shipped", action="store_true", help="the shipped agents of baselines/trained (default)")
     mode.add_argument("--budget", action="store_true", help="train PPO from scratch (budget) first")
     mode.add_argument("--runs", metavar="DIR", help="the models of DIR/<env-id>/seed<k>/model.zip")
-    ap.add_argument("--env", action="append", choices=ENVS, help="environment(s) (default both)")
+    ap.add_argument("--env", action="append", choices=ENVS, help="environment(s) (default all)")
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--seed", type=int, default=EVAL_SEED, help="reset seed of the first episode")
     ap.add_argument("--beats", type=int, help="episode length (default: the env's, 200)")

@@ -128,8 +128,11 @@ class HeadingSteering(Policy):
 class OracleSteering(HeadingSteering):
     """:class:`HeadingSteering` towards the TRUE gradient direction read from ``info["direction"]``.
 
-    Privileged (it sees what the agent cannot): an upper reference for ViscotaxisRandomGradient-v0,
-    not a baseline of what can be learnt.
+    Privileged (it sees what the agent cannot): an upper reference for ViscotaxisRandomGradient-v0
+    and ViscotaxisEgocentric-v0, not a baseline of what can be learnt. The heading comes from the
+    observation when it is the compass observation (cos theta, sin theta, ln eta: 3 values), else
+    (the egocentric observation, which has no angle) from ``info["theta"]``, the beat-averaged
+    heading the compass observation is made of: privileged as well.
     """
 
     name = "oracle"
@@ -138,6 +141,15 @@ class OracleSteering(HeadingSteering):
         if info is None or "direction" not in info:
             raise ValueError("OracleSteering needs the env's info (its 'direction')")
         return np.asarray(info["direction"], dtype=np.float64).reshape(-1)
+
+    def _act(self, obs, info):
+        if obs.shape[1] == 3:
+            theta = heading(obs)
+        elif info is not None and "theta" in info:
+            theta = np.asarray(info["theta"], dtype=np.float64).reshape(-1)
+        else:
+            raise ValueError("OracleSteering: an observation without a compass needs the env's info ('theta')")
+        return steer(theta, self._target(obs, info), self.gain, self.deadband)
 
 
 class SensingSteering(Policy):
@@ -339,10 +351,13 @@ class SB3Agent:
 
 
 def make(name: str) -> Policy:
-    """A hand-made policy by name: ``passive``, ``heuristic`` (towards +y), ``sensing``, ``oracle``,
-    ``klinotaxis`` (ViscotaxisEgocentric-v0)."""
+    """A hand-made policy by name: ``passive``, ``heuristic`` (towards +y), ``sensing``, ``oracle``
+    (privileged), ``klinotaxis`` (ViscotaxisEgocentric-v0), ``landscape`` (ViscotaxisLandscape-v0,
+    :mod:`baselines.landscape`)."""
+    from .landscape import LandscapeClimbing
+
     table = {"passive": Passive, "heuristic": HeadingSteering, "sensing": SensingSteering, "oracle": OracleSteering,
-             "klinotaxis": Klinotaxis}
+             "klinotaxis": Klinotaxis, "landscape": LandscapeClimbing}
     if name not in table:
         raise ValueError(f"unknown policy {name!r}; choose from {', '.join(table)}")
     return table[name]()

@@ -116,6 +116,9 @@ def make_vec_env(env_id: str, cfg: dict, n_envs: int | None = None, seed: int | 
     kwargs = {**(cfg.get("env_kwargs") or {}), **env_kwargs}
     venv = VecMonitor(SB3VecEnv(env_id, num_envs=int(n_envs or cfg["n_envs"]), **kwargs))
     if cfg.get("eta_rate"):
+        if venv.observation_space.shape != (3,):
+            raise ValueError(f"eta_rate: the features of baselines.wrappers need the compass observation (cos theta, "
+                             f"sin theta, ln eta); {env_id} observes {venv.observation_space.shape}")
         venv = VecSensedFeatures(venv, float(cfg["eta_rate"]), bool(cfg.get("egocentric", False)))
     if int(cfg.get("frame_stack", 1) or 1) > 1:
         venv = VecFrameStack(venv, n_stack=int(cfg["frame_stack"]))

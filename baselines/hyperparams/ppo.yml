@@ -90,3 +90,107 @@ ViscotaxisRandomGradient-v0:
   budget:                  # python -m baselines.compare --budget: 8 frames learn faster, 16 end higher
     n_timesteps: 200000
     frame_stack: 8
+
+# Viscotaxis-v0 with rotational noise (D_r = 0.00447 / tau, Pe = 2 at the start) and the same compass
+# observation (cos theta, sin theta, ln eta): the task of Viscotaxis-v0 plus kicks to correct, so its
+# settings unchanged (no memory needed: the heading is observed every beat). The shipped Viscotaxis-v0
+# PPO, trained without noise, already gets 2.264 +- 0.004 here (noise sweep, 50 episodes) against the
+# compass heuristic's 2.266 +- 0.004: there is little to tune. The budget is far smaller than
+# Viscotaxis-v0's 300k because the shared machine was overloaded by other work while these were
+# trained (`uptime` load average 4-8.5 on 2 cores): the training ran at 230-300 beats/s instead of
+# ~2600. Measured (deterministic, 50 episodes, reset seeds 500000..): 2.152 +- 0.042 after 40,960
+# beats (seed 1), 2.246 +- 0.009 after 122,880 (seed 0; mean training return 2.22 at 90k beats, flat
+# after). Chosen: 10 rollouts of 4096 beats, 40,960 beats; longer training gains about 0.09.
+ViscotaxisNoisy-v0:
+  n_envs: 64
+  n_timesteps: 40960
+  policy: MlpPolicy
+  frame_stack: 1
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -1.0
+  n_steps: 64
+  batch_size: 1024
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 3.0e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  # viscogym's own keys
+  torch_threads: 1
+  checkpoint_every: 20000
+  budget:
+    n_timesteps: 20480
+
+# No compass: the observation is what a cell could sense (the 4 changes of ln eta at the quarters of
+# the last beat in per cent, the action applied, the body turn of the beat), the gradient direction
+# random per episode. The heading relative to the gradient follows from how the climb changes while
+# turning, so the policy needs memory: the last frame_stack observations (SB3's VecFrameStack),
+# here of the env's own observation (no eta_rate features: they need the compass observation).
+# References, 50 seeded episodes (reset seeds 1000000..): passive 0.940 +- 0.594, klinotaxis
+# 1.631 +- 0.053, the privileged oracle 2.273 +- 0.004 (rollout(P.make(name), env, 50) of
+# baselines.evaluation). Budget: planned 200,704 beats, stopped at a checkpoint because the shared
+# machine ran at 145-170 beats/s (load 7-8.5 on 2 cores): the mean training return (stochastic
+# policy, seed 0) was 0.20, 0.52, 1.10, 1.42, 1.79, 2.06 at 16k, 29k, 41k, 53k, 66k, 78k beats,
+# already above klinotaxis; 20 rollouts of 4096 beats, 81,920 beats.
+ViscotaxisEgocentric-v0:
+  n_envs: 64
+  n_timesteps: 81920        # 20 rollouts of 4096 beats
+  policy: MlpPolicy
+  frame_stack: 8            # 8 x 6 = 48 inputs: ViscotaxisRandomGradient-v0's 8 stacked egocentric features learned fastest
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -1.0
+  n_steps: 64
+  batch_size: 1024
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 3.0e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  # viscogym's own keys
+  action_bias: -0.5         # as ViscotaxisRandomGradient-v0: left and right are symmetric, the bias breaks it
+  torch_threads: 1
+  checkpoint_every: 20000
+  budget:
+    n_timesteps: 40960
+
+# A new landscape of 8 Gaussian patches of ln eta per episode (local maxima), the compass observation,
+# 300 beats; reward the climb in ln eta plus 1 on reaching the top region, which ends the episode. The
+# local gradient is seen only through the viscosity sensed along the path, so the policy needs memory:
+# the last 8 egocentric features of baselines/wrappers.py (turn, rate, ln eta), as in the budget run of
+# ViscotaxisRandomGradient-v0 (8 frames learned faster than 16 there). The budget is set by the machine:
+# the grid field costs ~1.2x the linear one per beat, and on the shared machine (load 5-7) training ran
+# at ~154 beats/s (a 8192-beat run: 53 s), so 3 seeds of 30 rollouts of 4096 beats take ~40 min.
+ViscotaxisLandscape-v0:
+  n_envs: 64
+  n_timesteps: 122880       # 30 rollouts of 4096 beats
+  policy: MlpPolicy
+  frame_stack: 8
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -1.0
+  n_steps: 64
+  batch_size: 1024
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 3.0e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  # viscogym's own keys
+  eta_rate: 10.0            # observe 10 (eta_t - eta_{t-1})
+  egocentric: true          # (turn of the last beat, rate, ln eta): the task is symmetric under rotations
+  action_bias: -0.5         # as ViscotaxisRandomGradient-v0: breaks the left-right symmetry
+  torch_threads: 1
+  checkpoint_every: 20000
+  budget:
+    n_timesteps: 61440

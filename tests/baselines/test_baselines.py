@@ -131,6 +131,16 @@ def test_hyperparameter_file_has_a_section_per_env_and_matches_the_shipped_agent
             assert json.loads(meta.read_text())["config"] == cfg, meta
         small = T.load_config(env_id, budget=True)
         assert small["n_timesteps"] < cfg["n_timesteps"]
+    # hyperparams/ppo_lstm.yml (RecurrentPPO): the same for its sections and shipped agents
+    lstm = yaml.safe_load(T.config_path("ppo_lstm").read_text())
+    assert "ViscotaxisEgocentric-v0" in lstm
+    for env_id in lstm:
+        cfg = T.load_config(env_id, algo="ppo_lstm")
+        assert cfg["algo"] == "ppo_lstm" and cfg["policy"] == "MlpLstmPolicy" and "budget" not in cfg
+        metas = sorted((SHIPPED / env_id).glob("ppo_lstm_seed*.json"))
+        assert len(metas) == 3, env_id
+        for meta in metas:
+            assert json.loads(meta.read_text())["config"] == cfg, meta
     with pytest.raises(SystemExit, match="no section"):
         T.load_config("NoSuchEnv-v0")
     with pytest.raises(SystemExit, match="normalize"):
@@ -169,9 +179,12 @@ print(json.dumps(out))
     out = json.loads(res.stdout.strip().splitlines()[-1])
     pkg = out["pkg"]
     assert out["hyperparams"] == os.path.join(pkg, "hyperparams", "ppo.yml")
-    assert out["sections"] == {"Viscotaxis-v0": 64, "ViscotaxisRandomGradient-v0": 64}
+    assert out["sections"] == {env_id: 64 for env_id in compare.ENVS}
     for env_id, zips in out["agents"].items():
-        assert [os.path.basename(z) for z in zips] == ["seed0.zip", "seed1.zip", "seed2.zip"]
+        names = ["seed0.zip", "seed1.zip", "seed2.zip"]
+        if env_id == "ViscotaxisEgocentric-v0":
+            names += ["ppo_lstm_seed0.zip", "ppo_lstm_seed1.zip", "ppo_lstm_seed2.zip"]
+        assert [os.path.basename(z) for z in zips] == names
         assert all(z.startswith(os.path.join(pkg, "trained", env_id)) for z in zips)
     assert out["table"]
     # the command line too: --help of both entry points from that directory
@@ -242,8 +255,18 @@ def test_evaluation_and_training_build_the_same_wrapper_stack():
         agent = compare.load_ppo(z.stem, z)
         venv = agent.make_env(env_id, 1)
         assert venv.observation_space == agent.model.observation_space, z
-        assert venv.observation_space.shape == ((16 * 3,) if env_id == "ViscotaxisRandomGradient-v0" else (3,))
+        cfg = agent.config          # frames x (the env's observation, or the features of eta_rate)
+        width = 6 if env_id == "ViscotaxisEgocentric-v0" else 3
+        if cfg.get("eta_rate"):
+            width = 3 if cfg.get("egocentric") else 4
+        assert venv.observation_space.shape == (int(cfg["frame_stack"]) * width,), z
         venv.close()
+    assert compare.load_ppo("x", SHIPPED / "ViscotaxisRandomGradient-v0" / "seed0.zip").model.observation_space.shape \
+        == (16 * 3,)
+    assert compare.load_ppo("x", SHIPPED / "ViscotaxisEgocentric-v0" / "seed0.zip").model.observation_space.shape \
+        == (8 * 6,)
+    assert compare.load_ppo("x", SHIPPED / "ViscotaxisEgocentric-v0" / "ppo_lstm_seed0.zip").model.observation_space \
+        .shape == (6,)
 
 
 def test_agents_play_the_same_episodes_as_the_hand_made_policies():
@@ -314,7 +337,7 @@ def test_training_lock_refuses_a_second_trainer(tmp_path):
 
 # ------------------------------------------------------------------------------ shipped agents
 def _shipped_models():
-    return [(env_id, z) for env_id in compare.ENVS for z in sorted((SHIPPED / env_id).glob("seed*.zip"))]
+    return [(env_id, z) for env_id in compare.ENVS for _, z, _ in compare.ppo_models(env_id, "shipped", SHIPPED)]
 
 
 @pytest.mark.skipif(not (RESULTS / "episodes.csv").exists(), reason="no shipped results")
@@ -323,12 +346,13 @@ def test_shipped_policies_reproduce_their_evaluation():
 
     set_torch_threads(1)
     models = _shipped_models()
-    assert len(models) >= 6                           # 3 seeds per env
+    assert len(models) >= 15                          # 3 seeds per env and algorithm
     with open(RESULTS / "episodes.csv", newline="") as fh:
         stored = {(r["env_id"], r["policy"], int(r["episode"])): float(r["return"]) for r in csv.DictReader(fh)}
     n = 3
+    names = {z: name for env_id in compare.ENVS for name, z, _ in compare.ppo_models(env_id, "shipped", SHIPPED)}
     for env_id, z in models:
-        name = f"ppo {z.stem}"
+        name = names[z]
         ep = rollout(compare.load_ppo(name, z), env_id, episodes=n, seed=EVAL_SEED)
         ref = np.array([stored[(env_id, name, i)] for i in range(n)])
         # bit for bit at the reference batch of 100 episodes (python -m baselines.compare --shipped);

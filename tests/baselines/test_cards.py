@@ -1,0 +1,17 @@
+"""The agent cards shipped beside the trained agents are what ``python -m baselines.cards`` makes
+from the recorded training metadata and the reference table: no card is stale or typed by hand."""
+from __future__ import annotations
+
+from baselines import cards
+
+
+def test_every_shipped_card_is_regenerated_exactly():
+    results = cards._results(cards.RESULTS)
+    folders = sorted(d for d in cards.TRAINED.iterdir() if d.is_dir())
+    assert len(folders) >= 5
+    for folder in folders:
+        text = (folder / "README.md").read_text()
+        assert text == cards.card(folder.name, folder, results), folder.name
+        for stem, _ in cards._agents(folder):
+            assert (folder / f"{stem}.mp4").stat().st_size > 10_000          # its replay video
+            assert f"`{stem}`" in text and "not evaluated" not in text
