@@ -25,12 +25,13 @@ RESULTS = HERE / "results" / "comparison.csv"
 ALGO_NAMES = {"ppo": "PPO (stable-baselines3)", "ppo_lstm": "RecurrentPPO (sb3-contrib, LSTM policy)"}
 
 
-def _agents(folder: Path) -> list[tuple[str, dict]]:
-    out = []
-    for meta in sorted(folder.glob("*.json")):
-        if meta.with_suffix(".zip").exists():
-            out.append((meta.stem, json.loads(meta.read_text())))
-    return out
+def _agents(folder: Path) -> list[tuple[str, str, dict]]:
+    """(file stem, row name in the comparison, training metadata) of each shipped agent in
+    ``folder``, found and named as :func:`baselines.compare.ppo_models` finds and names them."""
+    from baselines.compare import ppo_models
+
+    return [(z.stem, name, json.loads(z.with_suffix(".json").read_text()))
+            for name, z, _ in ppo_models(folder.name, "shipped", folder.parent) if z.with_suffix(".json").exists()]
 
 
 def _results(path: Path) -> dict[tuple[str, str], dict]:
@@ -38,12 +39,6 @@ def _results(path: Path) -> dict[tuple[str, str], dict]:
         return {}
     with open(path, newline="") as fh:
         return {(row["env_id"], row["policy"]): row for row in csv.DictReader(fh)}
-
-
-def _policy_name(stem: str) -> str:
-    """The compare table's name of agent ``stem`` (seed0 -> 'ppo seed0', ppo_lstm_seed1 -> 'ppo_lstm seed1')."""
-    algo, _, seed = stem.rpartition("_seed") if "_seed" in stem else ("ppo", "", stem.removeprefix("seed"))
-    return f"{algo} seed{seed}"
 
 
 def card(env_id: str, folder: Path, results: dict) -> str:
@@ -57,10 +52,10 @@ def card(env_id: str, folder: Path, results: dict) -> str:
              "with its 95 % interval (Student's t).", "",
              "| agent | algorithm | training beats | wall time | beats/s | machine | return (95 % CI) | video |",
              "|---|---|---|---|---|---|---|---|"]
-    for stem, meta in agents:
+    for stem, name, meta in agents:
         cfg = meta.get("config", {})
         algo = cfg.get("algo", "ppo")
-        row = results.get((env_id, _policy_name(stem)))
+        row = results.get((env_id, name))
         ret = (f"{float(row['return_mean']):.3f} +- {float(row['return_ci95']):.3f}" if row else "not evaluated")
         video = f"[{stem}.mp4]({stem}.mp4)" if (folder / f"{stem}.mp4").exists() else "-"
         v = meta.get("versions", {})
@@ -70,7 +65,7 @@ def card(env_id: str, folder: Path, results: dict) -> str:
                      f"{ret} | {video} |")
     lines += ["", "The machine load while training was not recorded: the wall times come from shared 2-core "
               "machines and are upper bounds for a quiet one.", ""]
-    for stem, meta in agents:
+    for stem, _, meta in agents:
         cfg = dict(meta.get("config", {}))
         algo = cfg.get("algo", "ppo")
         seed = meta.get("seed", 0)
@@ -111,7 +106,7 @@ def main(argv=None) -> int:
         if args.videos:
             from baselines import replay
 
-            for stem, _ in _agents(folder):
+            for stem, _, _ in _agents(folder):
                 frames = replay.agent_frames(env_id, folder / f"{stem}.zip", 1, replay.EVAL_SEED, None, 240)
                 replay.write(frames, folder / f"{stem}.mp4", fps=20)
         (folder / "README.md").write_text(card(env_id, folder, results))

@@ -17,8 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-EVAL_SEED = 1_000_000
-"""The first reset seed of the evaluation episodes (baselines.evaluation)."""
+from baselines.evaluation import EVAL_SEED
 
 
 def _tile(frames) -> np.ndarray:
@@ -36,8 +35,8 @@ def policy_frames(env_id: str, name: str, episodes: int, seed: int, beats: int |
     policy = policies.make(name)
     policy.reset(episodes)
     obs, info = env.reset(seed=seed)
-    frames, done = [_tile(env.render())], np.zeros(episodes, dtype=bool)
     last = list(env.render())
+    frames, done = [_tile(last)], np.zeros(episodes, dtype=bool)
     for _ in range(beats or env.engine.max_beats):
         obs, _, term, trunc, info = env.step(policy.act_batch(obs, info))
         now = env.render()

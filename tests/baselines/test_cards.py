@@ -12,6 +12,6 @@ def test_every_shipped_card_is_regenerated_exactly():
     for folder in folders:
         text = (folder / "README.md").read_text()
         assert text == cards.card(folder.name, folder, results), folder.name
-        for stem, _ in cards._agents(folder):
+        for stem, _, _ in cards._agents(folder):
             assert (folder / f"{stem}.mp4").stat().st_size > 10_000          # its replay video
             assert f"`{stem}`" in text and "not evaluated" not in text

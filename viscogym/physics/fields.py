@@ -163,9 +163,12 @@ def log_viscosity_grid(field, i, t, xs, ys, xcm, ycm, out):
     kind = field.kind
     fp = field.params[i]
     dx, dy = direction_at(fp, t)
+    grid = field.grids[fp.grid]
     for j in range(ys.shape[0]):
         for m in range(xs.shape[0]):
-            if kind == EXPONENTIAL or kind == GRID:
-                out[j, m] = log_viscosity_at(field, i, t, xs[m], ys[j])
+            if kind == GRID:
+                out[j, m] = grid_log_viscosity(grid, fp, xs[m], ys[j])
+            elif kind == EXPONENTIAL:
+                out[j, m] = fp.alpha * (xs[m] * dx + ys[j] * dy)
             else:
                 out[j, m] = np.log(max(CLIP_ETA, _gradient_viscosity(kind, fp, dx, dy, xs[m], ys[j], xcm, ycm)))
