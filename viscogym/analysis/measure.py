@@ -15,6 +15,7 @@ import numpy as np
 from viscogym.analysis import fits as analysis
 from viscogym.simulation.scene import Scene
 from viscogym.simulation import SceneError
+from viscogym.simulation.orientation import make_swimmers
 from viscogym.simulation.swimmers import Samples, Swimmers
 
 KEYS = ("omega_tau", "omega1_tau", "speed", "amplitude", "beats", "wall_s")
@@ -84,14 +85,16 @@ def measure_angles(scene: Scene, thetas, xy=None, series: bool = False) -> list[
         xy = np.tile([scene.initial.x, scene.initial.y], (batch, 1))
     xy = np.asarray(xy, dtype=float).reshape(batch, 2)
     check_memory(scene.run.beats, batch)
-    swimmers = Swimmers(scene, batch=batch)
+    swimmers = make_swimmers(scene, batch=batch)
     swimmers.warm_up()
     swimmers.reset(thetas, xy)
     theta_beats, ends, wall = run_beats(swimmers, scene.run.beats, scene.run.samples_per_beat)
-    n_shapes = AMPLITUDE_SAMPLES
-    if swimmers.steps_per_beat % n_shapes:        # snapshots must fall on steps, over exactly one beat
-        n_shapes = scene.run.samples_per_beat
-    shapes = swimmers.shapes(n_shapes)
+    shapes = None                                 # the orientation model has no beat, so no amplitude
+    if scene.model.kind == "bead-chain":
+        n_shapes = AMPLITUDE_SAMPLES
+        if swimmers.steps_per_beat % n_shapes:    # snapshots must fall on steps, over exactly one beat
+            n_shapes = scene.run.samples_per_beat
+        shapes = swimmers.shapes(n_shapes)
     return summarise_beats(scene, theta_beats, ends, shapes, wall, series=series)
 
 
@@ -99,8 +102,8 @@ MEMORY_LIMIT = 2 * 2**30
 """Bytes a measurement may keep (24 per swimmer and beat: the beat-averaged angle and the
 centre of mass at each beat's end)."""
 
-CALL_WORK = {"implicit": 2e6, "verlet": 3e7}
-"""Bead-steps per compiled call (about half a second of one core), so that a long run advances in
+CALL_WORK = {"implicit": 2e6, "verlet": 3e7, "spp": 1e7}
+"""Bead-steps (the orientation model: steps) per compiled call (about half a second of one core), so that a long run advances in
 chunks: Ctrl-C stops it within about a second and a progress bar moves. The chunk depends on the
 scene only, so a rerun splits the run identically (bit for bit)."""
 
@@ -116,7 +119,8 @@ def check_memory(beats: int, batch: int) -> None:
 
 def chunk_beats(swimmers: Swimmers) -> int:
     """Beats per compiled call of a long run (see :data:`CALL_WORK`)."""
-    work = swimmers.steps_per_beat * swimmers.chain.n * swimmers.batch
+    beads = 1 if swimmers.integrator == "spp" else swimmers.chain.n
+    work = swimmers.steps_per_beat * beads * swimmers.batch
     return max(1, int(CALL_WORK[swimmers.integrator] // work))
 
 

@@ -11,6 +11,7 @@ and exits with status 130.
     viscogym passive [--angles 8] [--alphas 0.2 0.4] [--beats 12] [--transient 2] [--beads N] [--out DIR]
     viscogym reproduce [NAME ...] [--quick] [--backend local|ray] [--address ADDR] [--out DIR] ...
     viscogym bench [physics|env] [--quick] [--json] [--env ID] [--episodes K] [--beats K] [--beads N]
+    viscogym calibrate SCENE --out rates.json [--set section.key=value ...] [--c0 K] [--sigma K] [--steps K]
 """
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ from viscogym import __version__
 INTERRUPTED = 130
 """Exit status after Ctrl-C (128 + SIGINT), as shells report it."""
 
-COMMANDS = ("measure", "scenes", "passive", "reproduce", "bench")
+COMMANDS = ("measure", "scenes", "passive", "reproduce", "bench", "calibrate")
 """The command modules, in the order ``viscogym --help`` lists them."""
 
 

@@ -18,7 +18,8 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
 
-from viscogym.simulation import Samples, Scene, Swimmers, load_scene
+from viscogym.simulation import Samples, Scene, load_scene
+from viscogym.simulation.orientation import make_swimmers
 from viscogym.simulation.scene import LOG_ETA_RUN_LIMIT, POSITION_LIMIT, one_line, start_log_eta_error
 from viscogym.simulation.scene import Env as EnvSection
 
@@ -32,6 +33,7 @@ SHORTCUTS: dict[str, str] = {
     "beads": "flagellum.beads",
     "alpha": "field.alpha",
     "steps_per_beat": "integrator.steps_per_beat",
+    "model": "model.kind",
     **{key: f"env.{key}" for key in EnvSection.model_fields},
 }
 """Keyword arguments of the environments that are shortcuts for ``section.key`` scene overrides."""
@@ -168,7 +170,7 @@ class EpisodeEngine:
 
     def __init__(self, scene: Scene, num: int, keep_trails: bool = False):
         self.scene, self.num = scene, num
-        self.swimmers = Swimmers(scene, batch=num)
+        self.swimmers = make_swimmers(scene, batch=num)
         env = scene.env
         self.c0_max, self.max_beats, self.noise = env.c0_max, env.max_beats, env.sensing_noise
         self.log_target = None if env.target_eta is None else math.log(env.target_eta)

@@ -64,26 +64,74 @@ def _grid_coordinate(g, n, periodic):
     return i, g - i
 
 
+@kernel(inline="always")
+def _catmull_rom_slope(u):
+    """d/du of the weights of :func:`_catmull_rom`."""
+    u2 = u * u
+    return (0.5 * (-3.0 * u2 + 4.0 * u - 1.0), 0.5 * (9.0 * u2 - 10.0 * u),
+            0.5 * (-9.0 * u2 + 8.0 * u + 1.0), 0.5 * (3.0 * u2 - 2.0 * u))
+
+
+@kernel(inline="always")
+def _bicubic_sum(values, rows, cols, wu, wv):
+    """sum over the 4 x 4 nodes rows x cols of values[row, col] wv[row] wu[col]."""
+    u0, u1, u2, u3 = wu
+    v0, v1, v2, v3 = wv
+    c0, c1, c2, c3 = cols
+    r0, r1, r2, r3 = rows
+    return (v0 * (u0 * values[r0, c0] + u1 * values[r0, c1] + u2 * values[r0, c2] + u3 * values[r0, c3])
+            + v1 * (u0 * values[r1, c0] + u1 * values[r1, c1] + u2 * values[r1, c2] + u3 * values[r1, c3])
+            + v2 * (u0 * values[r2, c0] + u1 * values[r2, c1] + u2 * values[r2, c2] + u3 * values[r2, c3])
+            + v3 * (u0 * values[r3, c0] + u1 * values[r3, c1] + u2 * values[r3, c2] + u3 * values[r3, c3]))
+
+
+@kernel(inline="always")
+def _stencil(i, n, periodic):
+    """The node indices i - 1 .. i + 2 of an axis of n nodes under the boundary rule."""
+    return _node(i - 1, n, periodic), i, _node(i + 1, n, periodic), _node(i + 2, n, periodic)
+
+
+@kernel
+def bicubic(values, gx, gy, periodic):
+    """The Catmull-Rom interpolant of the node values ``values`` (ny, nx) at the grid coordinates
+    (gx, gy) (in node spacings from node [0, 0]); clamped (the nearest edge value) or periodic
+    beyond the edge (NaN at a non-finite point)."""
+    if not (math.isfinite(gx) and math.isfinite(gy)):
+        return math.nan
+    ny, nx = values.shape
+    i, u = _grid_coordinate(gx, nx, periodic)
+    j, v = _grid_coordinate(gy, ny, periodic)
+    return _bicubic_sum(values, _stencil(j, ny, periodic), _stencil(i, nx, periodic), _catmull_rom(u),
+                        _catmull_rom(v))
+
+
+@kernel
+def bicubic_gradient(values, gx, gy, periodic):
+    """(value, d/dgx, d/dgy) of :func:`bicubic`; the slope is 0 beyond a clamped edge (NaN at a
+    non-finite point)."""
+    if not (math.isfinite(gx) and math.isfinite(gy)):
+        return math.nan, math.nan, math.nan
+    ny, nx = values.shape
+    i, u = _grid_coordinate(gx, nx, periodic)
+    j, v = _grid_coordinate(gy, ny, periodic)
+    rows, cols = _stencil(j, ny, periodic), _stencil(i, nx, periodic)
+    wu, wv = _catmull_rom(u), _catmull_rom(v)
+    value = _bicubic_sum(values, rows, cols, wu, wv)
+    sx = _bicubic_sum(values, rows, cols, _catmull_rom_slope(u), wv)
+    sy = _bicubic_sum(values, rows, cols, wu, _catmull_rom_slope(v))
+    if not periodic:
+        if not 0.0 <= gx <= nx - 1.0:
+            sx = 0.0
+        if not 0.0 <= gy <= ny - 1.0:
+            sy = 0.0
+    return value, sx, sy
+
+
 @kernel
 def grid_log_viscosity(grid, fp, x, y):
     """ln(eta / eta0) at (x, y) from the node values ``grid`` (ny, nx) of a grid field (NaN at a
     non-finite point)."""
-    gx = (x - fp.x0) / fp.h
-    gy = (y - fp.y0) / fp.h
-    if not (math.isfinite(gx) and math.isfinite(gy)):
-        return math.nan
-    ny, nx = grid.shape
-    periodic = fp.periodic != 0
-    i, u = _grid_coordinate(gx, nx, periodic)
-    j, v = _grid_coordinate(gy, ny, periodic)
-    u0, u1, u2, u3 = _catmull_rom(u)
-    v0, v1, v2, v3 = _catmull_rom(v)
-    c0, c2, c3 = _node(i - 1, nx, periodic), _node(i + 1, nx, periodic), _node(i + 2, nx, periodic)
-    r0, r2, r3 = _node(j - 1, ny, periodic), _node(j + 1, ny, periodic), _node(j + 2, ny, periodic)
-    return (v0 * (u0 * grid[r0, c0] + u1 * grid[r0, i] + u2 * grid[r0, c2] + u3 * grid[r0, c3])
-            + v1 * (u0 * grid[j, c0] + u1 * grid[j, i] + u2 * grid[j, c2] + u3 * grid[j, c3])
-            + v2 * (u0 * grid[r2, c0] + u1 * grid[r2, i] + u2 * grid[r2, c2] + u3 * grid[r2, c3])
-            + v3 * (u0 * grid[r3, c0] + u1 * grid[r3, i] + u2 * grid[r3, c2] + u3 * grid[r3, c3]))
+    return bicubic(grid, (x - fp.x0) / fp.h, (y - fp.y0) / fp.h, fp.periodic != 0)
 
 
 @kernel(inline="always")
@@ -172,3 +220,27 @@ def log_viscosity_grid(field, i, t, xs, ys, xcm, ycm, out):
                 out[j, m] = fp.alpha * (xs[m] * dx + ys[j] * dy)
             else:
                 out[j, m] = np.log(max(CLIP_ETA, _gradient_viscosity(kind, fp, dx, dy, xs[m], ys[j], xcm, ycm)))
+
+
+@kernel
+def point_log_viscosity(kind, fp, grid, t, x, y, xc, yc):
+    """(ln(eta / eta0), d/dx, d/dy of it) at (x, y) and time t (units 1 / L) in the field of a swimmer
+    centred at (xc, yc): what the orientation model samples along the body. A comoving field is eta0
+    at that centre; the linear field below its floor is flat."""
+    if kind == UNIFORM:
+        return 0.0, 0.0, 0.0
+    if kind == GRID:
+        value, sx, sy = bicubic_gradient(grid, (x - fp.x0) / fp.h, (y - fp.y0) / fp.h, fp.periodic != 0)
+        return value, sx / fp.h, sy / fp.h
+    dx, dy = direction_at(fp, t)
+    if kind == EXPONENTIAL:
+        return fp.alpha * (x * dx + y * dy), fp.alpha * dx, fp.alpha * dy
+    if kind == COMOVING:
+        eta = 1.0 + fp.alpha * ((x - xc) * dx + (y - yc) * dy)
+    else:
+        eta = 1.0 + fp.alpha * (x * dx + y * dy)
+        if eta <= fp.floor:
+            return math.log(fp.floor), 0.0, 0.0
+    if eta <= 0.0:
+        return math.nan, math.nan, math.nan
+    return math.log(eta), fp.alpha * dx / eta, fp.alpha * dy / eta

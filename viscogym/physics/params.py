@@ -115,3 +115,42 @@ class Record(NamedTuple):
     status: np.ndarray         # (B,) int64 sampling status code (OK while running)
     newton_iters: np.ndarray   # (B,) int64 Newton iterations (implicit)
     substeps: np.ndarray       # (B,) int64 backward-Euler substeps of failed steps (implicit)
+
+
+RATE_NAMES = ("omega0", "omega1", "speed", "drift", "start_turn")
+"""The rates of the orientation model, in the order of ``Rates.values``: Omega0 (rad / tau), Omega1
+(rad / tau per unit of L grad ln eta), the speed v (L / tau), the drift angle phi (rad) between
+the velocity and the polarity, and the turn (rad) of a straight rod's polarity while its beat
+starts (the first beat after a reset)."""
+
+
+class Rates(NamedTuple):
+    """The orientation model's calibration table: ``values`` (5, n_sigma + 2, n_c0 + 2) of RATE_NAMES
+    at the nodes C0 L = c0_min + (m - 1) c0_step (columns) and sigma = log10 Sp^4_eff = sigma_min +
+    (j - 1) sigma_step (rows), Sp^4_eff = Sp^4 eta / eta0 the local sperm number, padded with one
+    node of linear extrapolation on each side (:func:`pad_table`)."""
+    values: np.ndarray
+    c0_min: float
+    c0_step: float
+    sigma_min: float
+    sigma_step: float
+    log10_sp4: float   # log10 Sp^4 of the scene at eta0
+
+
+class Orientation(NamedTuple):
+    """The state of B swimmers of the orientation model (arrays, changed in place by its kernel)."""
+    xy: np.ndarray       # (B, 2) centre, L
+    theta: np.ndarray    # (B,) polarity angle, unwrapped, rad
+    t: np.ndarray        # (B,) time, tau
+    c0: np.ndarray       # (B,) mean spontaneous curvature C0, 1 / L
+    rng: np.ndarray      # (B,) uint64 state of each swimmer's random stream (noise)
+    fresh: np.ndarray    # (B,) int64 1 until the first step after a reset (which adds the start turn)
+
+
+def pad_table(values: np.ndarray) -> np.ndarray:
+    """(K, n, m) node values -> (K, n + 2, m + 2), one ghost node on each side extrapolated linearly,
+    so that the Catmull-Rom interpolant stays exact for bilinear data up to the edges."""
+    v = np.asarray(values, dtype=float)
+    v = np.concatenate([2 * v[:, :1] - v[:, 1:2], v, 2 * v[:, -1:] - v[:, -2:-1]], axis=1)
+    v = np.concatenate([2 * v[:, :, :1] - v[:, :, 1:2], v, 2 * v[:, :, -1:] - v[:, :, -2:-1]], axis=2)
+    return np.ascontiguousarray(v)

@@ -216,6 +216,19 @@ class Noise(_Section):
     seed: int = Field(0, ge=0, le=2**63 - 1, description="seed of the noise streams (environments: the reset seed)")
 
 
+class Model(_Section):
+    """Which model moves the swimmers: the bead chain, or the orientation model calibrated on it."""
+    kind: Literal["bead-chain", "spp"] = Field(
+        "bead-chain", description="bead-chain: the flagellum itself; spp: a self-propelled particle with "
+                                  "the chain's rates (Omega0, Omega1, v, drift) from a calibration table")
+    rates: str = Field("", max_length=4096,
+                       description="spp: calibration table (.json, from `viscogym calibrate`), relative to "
+                                   "the scene file; empty: the shipped table of this flagellum")
+    steps_per_beat: int = Field(4, ge=1, le=4096,
+                                description="spp: midpoint steps per beat (rounded up to a multiple of "
+                                            "run.samples_per_beat)")
+
+
 class Env(_Section):
     """Keys read only by the Gymnasium environments."""
     c0_max: float = Field(0.3, gt=0.0, le=5.0, description="C0 L applied at action = +1")
@@ -242,6 +255,7 @@ class Scene(_Section):
     initial: Initial = Field(default_factory=Initial)
     run: Run = Field(default_factory=Run)
     noise: Noise = Field(default_factory=Noise)
+    model: Model = Field(default_factory=Model)
     env: Env = Field(default_factory=Env)
 
     @model_validator(mode="after")
@@ -391,9 +405,10 @@ def load_scene(name: str | Path, overrides=None) -> Scene:
         raise SceneError(f"{where}: not valid TOML: {' '.join(str(err).split())}") from None
     if not data:
         raise SceneError(f"{where}: empty (no keys); a scene file sets at least one section, e.g. [flagellum]")
-    grid_file = data.get("field", {}).get("grid_file") if isinstance(data.get("field"), dict) else None
-    if isinstance(grid_file, str) and grid_file and not Path(grid_file).is_absolute():
-        data["field"]["grid_file"] = str(path.parent / grid_file)    # relative to the scene file
+    for section, key in (("field", "grid_file"), ("model", "rates")):     # relative to the scene file
+        value = data.get(section, {}).get(key) if isinstance(data.get(section), dict) else None
+        if isinstance(value, str) and value and not Path(value).is_absolute():
+            data[section][key] = str(path.parent / value)
     try:
         scene = validate_scene(data)
     except SceneError as err:

@@ -1,0 +1,135 @@
+"""The orientation model: a self-propelled particle that goes where the bead chain goes (numba).
+
+A swimmer is its centre r and its polarity angle theta (the beat-averaged angle of the chain):
+
+    d theta / dt = Omega0 + Omega1 L (P x grad ln eta) . e_z = Omega0 + Omega1 (cos theta g_y - sin theta g_x)
+    d r / dt     = v (cos(theta + phi), sin(theta + phi))
+
+with g = grad ln eta averaged over the body (:func:`body_gradient`) and the rates Omega0, Omega1, v and phi (the drift angle between the
+velocity and the polarity) of the bead chain at the swimmer's C0 and local sperm number
+Sp^4_eff = Sp^4 eta(r) / eta0, interpolated (Catmull-Rom, clamped) in the calibration table
+:class:`~viscogym.physics.params.Rates`. A swimmer just reset (a straight rod) first turns by the chain's start turn, the turn of its
+polarity while the beat develops. Explicit midpoint steps of dt; rotational noise is a kick
+of variance 2 D_r dt after each step from the swimmer's splitmix64 stream, as on the bead chain.
+Units: L, tau, rad.
+"""
+import math
+
+from viscogym.physics.fields import _bicubic_sum, _catmull_rom, _grid_coordinate, _stencil, point_log_viscosity
+from viscogym.physics.jit import kernel
+from viscogym.physics.noise import next_normal
+from viscogym.physics.params import EXPONENTIAL, UNIFORM
+from viscogym.physics.sampling import NON_FINITE, OK, VISCOSITY_RANGE, viscosity_in_range
+
+INV_LN10 = 1.0 / math.log(10.0)
+
+
+@kernel(inline="always")
+def _table_coordinate(value, first, step, n):
+    """The padded table's coordinate of ``value``, clamped to its n interior nodes (1 .. n - 2)."""
+    return min(max((value - first) / step, 0.0), n - 3.0) + 1.0
+
+
+@kernel(inline="always")
+def rates_at(rates, c0, sigma):
+    """(Omega0, Omega1, v, phi, start turn) at C0 L = c0 and sigma = log10 Sp^4_eff from the table ``rates``
+    (Catmull-Rom; exact for rates bilinear in C0 and sigma; the edge value beyond the edges)."""
+    values = rates.values
+    n_sigma, n_c0 = values.shape[1], values.shape[2]
+    i, u = _grid_coordinate(_table_coordinate(c0, rates.c0_min, rates.c0_step, n_c0), n_c0, False)
+    j, v = _grid_coordinate(_table_coordinate(sigma, rates.sigma_min, rates.sigma_step, n_sigma), n_sigma, False)
+    rows, cols = _stencil(j, n_sigma, False), _stencil(i, n_c0, False)
+    wu, wv = _catmull_rom(u), _catmull_rom(v)
+    return (_bicubic_sum(values[0], rows, cols, wu, wv), _bicubic_sum(values[1], rows, cols, wu, wv),
+            _bicubic_sum(values[2], rows, cols, wu, wv), _bicubic_sum(values[3], rows, cols, wu, wv),
+            _bicubic_sum(values[4], rows, cols, wu, wv))
+
+
+BODY_REACH = 0.5
+"""The body points where the gradient is sampled: the centre and BODY_REACH L ahead and behind."""
+
+
+@kernel(inline="always")
+def body_gradient(kind, fp, grid, t, x, y, px, py):
+    """(ln eta at the centre (x, y), and grad ln eta averaged over the body (Simpson's weights at the
+    centre and BODY_REACH L along the polarity (px, py) either side)): the chain turns with the
+    viscosity contrast across its length, which differs from the centre's gradient where the field
+    bends on the scale of L (the linear field's floor, a landscape's patches)."""
+    log_eta, gx, gy = point_log_viscosity(kind, fp, grid, t, x, y, x, y)
+    if kind == UNIFORM or kind == EXPONENTIAL:
+        return log_eta, gx, gy
+    hx, hy = BODY_REACH * px, BODY_REACH * py
+    _, ax, ay = point_log_viscosity(kind, fp, grid, t, x + hx, y + hy, x, y)
+    _, bx, by = point_log_viscosity(kind, fp, grid, t, x - hx, y - hy, x, y)
+    return log_eta, (ax + 4.0 * gx + bx) / 6.0, (ay + 4.0 * gy + by) / 6.0
+
+
+def comoving_body_gradient(alpha, along):
+    """The body-averaged |grad ln eta| of :func:`body_gradient` in the comoving field alpha, for a
+    polarity whose component along the gradient is ``along`` (numpy; the calibration's regressor)."""
+    a = BODY_REACH * alpha * along
+    return alpha * (4.0 + 1.0 / (1.0 + a) + 1.0 / (1.0 - a)) / 6.0
+
+
+@kernel(inline="always")
+def velocity(rates, kind, fp, grid, t, c0, x, y, theta):
+    """(d theta/dt, dx/dt, dy/dt) of a swimmer at (x, y, theta) and time t."""
+    c, s = math.cos(theta), math.sin(theta)
+    log_eta, gx, gy = body_gradient(kind, fp, grid, t, x, y, c, s)
+    omega0, omega1, speed, drift, _ = rates_at(rates, c0, rates.log10_sp4 + log_eta * INV_LN10)
+    turn = omega0 + omega1 * (c * gy - s * gx)
+    return turn, speed * math.cos(theta + drift), speed * math.sin(theta + drift)
+
+
+@kernel
+def _advance_swimmer(rates, field, noise, steps, state, rec, bi):
+    """Swimmer bi's share of :func:`orientation_advance`."""
+    kind = field.kind
+    fp = field.params[bi]
+    grid = field.grids[fp.grid]
+    dt = steps.dt
+    half = 0.5 * dt
+    kick = math.sqrt(2.0 * noise.rotational_diffusion * dt)
+    x, y, th, c0 = state.xy[bi, 0], state.xy[bi, 1], state.theta[bi], state.c0[bi]
+    k0 = round(state.t[bi] / dt)
+    if state.fresh[bi]:        # a straight rod turns while its beat starts
+        log_eta, _, _ = point_log_viscosity(kind, fp, grid, k0 * dt, x, y, x, y)
+        th += rates_at(rates, c0, rates.log10_sp4 + log_eta * INV_LN10)[4]
+        state.fresh[bi] = 0
+    step = 0
+    for si in range(steps.n_samples):
+        for _ in range(steps.steps_per_sample):
+            t = (k0 + step) * dt
+            a1, x1, y1 = velocity(rates, kind, fp, grid, t, c0, x, y, th)
+            a2, x2, y2 = velocity(rates, kind, fp, grid, t + half, c0, x + half * x1, y + half * y1, th + half * a1)
+            th += dt * a2
+            x += dt * x2
+            y += dt * y2
+            step += 1
+            if kick > 0.0:
+                th += kick * next_normal(state.rng, bi)
+        if not math.isfinite(x + y + th):
+            rec.status[bi] = NON_FINITE
+            break
+        state.xy[bi, 0], state.xy[bi, 1], state.theta[bi] = x, y, th
+        if not viscosity_in_range(field, bi, (k0 + step) * dt, state.xy[bi:bi + 1]):
+            rec.status[bi] = VISCOSITY_RANGE
+            break
+        rec.theta[bi, si] = th
+        rec.com[bi, si, 0] = x
+        rec.com[bi, si, 1] = y
+    state.t[bi] = (k0 + step) * dt
+
+
+@kernel
+def orientation_advance(rates, field, noise, steps, state, rec):
+    """Advance every swimmer whose ``rec.status`` is OK by steps.n_samples * steps.steps_per_sample
+    midpoint steps of steps.dt, in place, recording its angle and centre after every
+    steps_per_sample steps. A swimmer whose state turns non-finite, or whose centre leaves the
+    viscosity range, stops with that status (the state of its last good sample kept)."""
+    for bi in range(state.xy.shape[0]):
+        if rec.status[bi] == OK:
+            if viscosity_in_range(field, bi, state.t[bi], state.xy[bi:bi + 1]):
+                _advance_swimmer(rates, field, noise, steps, state, rec, bi)
+            else:
+                rec.status[bi] = VISCOSITY_RANGE

@@ -1,0 +1,111 @@
+"""A batch of swimmers of the orientation model (``model.kind = "spp"``), with the interface of the bead chain's.
+
+:class:`OrientationSwimmers` moves each swimmer's centre and polarity angle with the rates the bead
+chain of the same flagellum was measured to have (:mod:`viscogym.simulation.rates`,
+:mod:`viscogym.physics.orientation`): no beads, no beat, about a thousand times less work per beat.
+It has the field, samples and stepping of every model (:class:`~viscogym.simulation.batch.SwimmerBatch`),
+so the environments and measurements run on it unchanged. ``pos`` is a straight rod along the
+polarity, for drawing. Positions in L, time in tau.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from viscogym.physics.orientation import orientation_advance
+from viscogym.physics.params import Noise, Orientation, Record, Steps
+from viscogym.simulation.batch import SwimmerBatch, noise_streams
+from viscogym.simulation.model import chain_from_scene, field_from_scene
+from viscogym.simulation.rates import find_table, table_rates
+from viscogym.simulation.scene import Scene, SceneError
+
+
+class OrientationSwimmers(SwimmerBatch):
+    """``batch`` swimmers of the orientation model of ``scene`` (its flagellum's calibration table).
+
+    Attributes: ``xy`` (B, 2) centres, ``theta``, ``t``, ``c0`` (B,), ``rates`` (the table),
+    ``steps_per_beat`` (model.steps_per_beat rounded up to a multiple of run.samples_per_beat), and the
+    counters of every model (``status``; ``newton_iters``, ``substeps`` and ``max_strain`` stay 0).
+    """
+
+    STATE = ("xy", "theta", "t", "c0", "rng", "fresh")
+    integrator = "spp"
+    COUNTERS = ("max_strain", "status", "newton_iters", "substeps")
+
+    def __init__(self, scene: Scene, batch: int = 1):
+        self.scene, self.batch = scene, int(batch)
+        self.chain = chain_from_scene(scene)            # the drawn rod's beads
+        self.field = field_from_scene(scene, self.batch)
+        self.noise = Noise(scene.noise.rotational_diffusion)
+        self.table = find_table(scene)
+        self.rates = table_rates(self.table, scene)
+        spb = scene.run.samples_per_beat
+        self.steps_per_beat = spb * math.ceil(scene.model.steps_per_beat / spb)
+        ini = scene.initial
+        self.reset(np.full(self.batch, ini.theta), np.tile([ini.x, ini.y], (self.batch, 1)))
+
+    def reset(self, theta, xy, which=None, seeds=None):
+        """Swimmers at angles theta (B,) and centres xy (B, 2), at t = 0; ``which`` a mask or indices
+        (C0 is left as it is); ``seeds`` start their noise streams (as :meth:`Swimmers.reset`)."""
+        theta = np.asarray(theta, dtype=float)
+        xy = np.atleast_2d(np.asarray(xy, dtype=float))
+        if which is None:
+            self.xy = xy.copy()
+            self.theta = theta.copy()
+            self.t = np.zeros(self.batch)
+            self.c0 = np.full(self.batch, self.scene.flagellum.c0)
+            self.status = np.zeros(self.batch, dtype=np.int64)
+            self.newton_iters = np.zeros(self.batch, dtype=np.int64)
+            self.substeps = np.zeros(self.batch, dtype=np.int64)
+            self.max_strain = np.zeros(self.batch)
+            self.rng = np.zeros(self.batch, dtype=np.uint64)
+            self.fresh = np.ones(self.batch, dtype=np.int64)
+            if self.noise.rotational_diffusion > 0.0:
+                self.rng[:] = noise_streams(self.scene, np.arange(self.batch), seeds)
+        else:
+            self.xy[which] = xy
+            self.theta[which] = theta
+            self.t[which] = 0.0
+            self.fresh[which] = 1
+            self.status[which] = 0
+            if self.noise.rotational_diffusion > 0.0:
+                self.rng[which] = noise_streams(self.scene, np.arange(self.batch)[which], seeds)
+
+    @property
+    def pos(self) -> np.ndarray:
+        """(B, N, 2): a straight rod of length L along each polarity, centred on the swimmer (drawing only)."""
+        offs = ((self.chain.n - 1) / 2.0 - np.arange(self.chain.n)) * self.chain.b
+        direction = np.stack([np.cos(self.theta), np.sin(self.theta)], axis=-1)
+        return self.xy[:, None, :] + offs[None, :, None] * direction[:, None, :]
+
+    def _call(self, n_samples: int, steps_per_sample: int) -> Record:
+        rec = Record(np.full((self.batch, n_samples), np.nan), np.full((self.batch, n_samples, 2), np.nan),
+                     self.max_strain, self.status, self.newton_iters, self.substeps)
+        state = Orientation(self.xy, self.theta, self.t, self.c0, self.rng, self.fresh)
+        orientation_advance(self.rates, self.field, self.noise, Steps(self.dt, n_samples, steps_per_sample),
+                            state, rec)
+        return rec
+
+    def warm_up(self) -> float:
+        """Compile the kernel for this scene (on a throw-away copy); returns the seconds it took."""
+        t0 = time.perf_counter()
+        saved = {name: getattr(self, name).copy() for name in self.STATE + self.COUNTERS}
+        self._call(1, 1)
+        for name, value in saved.items():
+            getattr(self, name)[...] = value
+        return time.perf_counter() - t0
+
+    def shapes(self, samples: int = 32) -> np.ndarray:
+        raise SceneError("model.kind = 'spp': the orientation model has no beat shapes (use the bead chain)")
+
+
+def make_swimmers(scene: Scene, batch: int = 1):
+    """The batch of ``scene``'s model: :class:`~viscogym.simulation.swimmers.Swimmers` (the bead
+    chain) or :class:`OrientationSwimmers` (``model.kind = "spp"``)."""
+    if scene.model.kind == "spp":
+        return OrientationSwimmers(scene, batch)
+    from viscogym.simulation.swimmers import Swimmers
+
+    return Swimmers(scene, batch)
