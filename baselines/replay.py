@@ -75,8 +75,8 @@ def agent_frames(env_id: str, path: Path, episodes: int, seed: int, beats: int |
 
 
 def write(frames: list[np.ndarray], out: Path, fps: int, strip: int = 5) -> Path:
-    """Write ``frames`` to ``out`` (.mp4 through moviepy, .gif and the .png strip of ``strip``
-    frames through Pillow), via a temporary name."""
+    """Write ``frames`` to ``out`` (.mp4 through imageio's ffmpeg plugin, imageio-ffmpeg; .gif and
+    the .png strip of ``strip`` frames through Pillow), via a temporary name."""
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(out.stem + ".part" + out.suffix)
     if out.suffix == ".png":
@@ -93,10 +93,15 @@ def write(frames: list[np.ndarray], out: Path, fps: int, strip: int = 5) -> Path
         images[0].save(tmp, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0,
                        optimize=True)
     else:
-        from moviepy import ImageSequenceClip
+        import imageio.v2 as imageio
 
-        ImageSequenceClip(list(frames), fps=fps).write_videofile(str(tmp), codec="libx264", audio=False,
-                                                                 logger=None)
+        # H.264 in yuv420p (what common players read), libx264's own defaults (preset medium, crf 23:
+        # quality=None, as moviepy wrote it); macro_block_size=2: yuv420p needs even sides, any even
+        # size is kept as it is
+        with imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264", pixelformat="yuv420p",
+                                quality=None, macro_block_size=2, ffmpeg_log_level="error") as writer:
+            for f in frames:
+                writer.append_data(np.asarray(f, dtype=np.uint8))
     tmp.replace(out)
     return out
 

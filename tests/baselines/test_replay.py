@@ -1,4 +1,5 @@
-"""baselines.replay: frames of a policy or a shipped agent written as .gif, .png strip and .mp4."""
+"""baselines.replay: frames of a policy or a shipped agent written as .gif, .png strip and .mp4
+(imageio + imageio-ffmpeg, no moviepy)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -29,6 +30,14 @@ def test_agent_replay_writes_gif_strip_and_mp4(tmp_path):
         assert im.size == (3 * 64 + 2 * 4, 64)
     mp4 = replay.write(frames, tmp_path / "a.mp4", fps=10)
     assert mp4.stat().st_size > 1000 and not list(tmp_path.glob("*.part*"))
+    import imageio.v2 as imageio
+
+    with imageio.get_reader(str(mp4), format="FFMPEG") as reader:     # H.264, yuv420p, 10 fps, 9 frames
+        meta, back = reader.get_meta_data(), [f for f in reader]
+    assert meta["codec"] == "h264" and meta["pix_fmt"].startswith("yuv420p") and meta["fps"] == 10
+    assert len(back) == 9 and back[0].shape == (64, 64, 3) and back[0].dtype == np.uint8
+    err = [np.abs(b.astype(int) - f.astype(int)).mean() for b, f in zip(back, frames)]
+    assert max(err) < 6, err            # lossy (about 3 grey levels off at 64 px; frame 0 and 8 differ by ~35)
 
 
 @pytest.mark.parametrize("argv, message", [(["--env", "Viscotaxis-v0", "--policy", "passive", "--out", "x.avi"],

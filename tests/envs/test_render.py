@@ -1,6 +1,10 @@
 """Rendering: rgb_array frames, videos, and what the frames show."""
 import itertools
+import sys
+import types
 import warnings
+from pathlib import Path
+from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -8,14 +12,99 @@ import numpy as np
 from tests.envs.common import actions, viscotaxis_log_eta
 
 
-def test_render_frame_and_video(tmp_path):
-    from gymnasium.wrappers import RecordVideo
-
+def test_render_frame():
     env = gym.make("Viscotaxis-v0", render_mode="rgb_array", max_beats=5)
     env.reset(seed=0)
     frame = env.render()
     assert frame.dtype == np.uint8 and frame.shape == (400, 400, 3)
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 10     # field, contours, trail, flagellum
+    venv = gym.make_vec("Viscotaxis-v0", num_envs=2, render_mode="rgb_array")
+    venv.reset(seed=0)
+    frames = venv.render()
+    assert len(frames) == 2 and frames[0].shape == (400, 400, 3)
+
+
+def _episode_frames(max_beats=5):
+    """The rgb_array frames of one seeded episode (the reset frame and one per beat) and its env."""
+    env = gym.make("Viscotaxis-v0", render_mode="rgb_array", max_beats=max_beats)
+    env.reset(seed=0)
+    frames, done = [env.render()], False
+    while not done:
+        *_, te, tr, _ = env.step(np.array([0.5], np.float32))
+        frames.append(env.render())
+        done = te or tr
+    env.close()
+    return env, frames
+
+
+def _read_mp4(path):
+    """The frames and metadata of an .mp4, decoded by imageio's ffmpeg plugin."""
+    import imageio.v2 as imageio
+
+    with imageio.get_reader(str(path), format="FFMPEG") as reader:
+        return [f for f in reader], reader.get_meta_data()
+
+
+def _assert_video_of(path, frames, fps):
+    """``path`` is an H.264 / yuv420p mp4 at ``fps`` holding ``frames`` in order (lossy: each decoded
+    frame is within 3 grey levels on average of its own frame, and nearer to it than to any other)."""
+    assert path.stat().st_size > 1000
+    got, meta = _read_mp4(path)
+    assert len(got) == len(frames) and got[0].shape == frames[0].shape and got[0].dtype == np.uint8
+    assert meta["codec"] == "h264" and meta["pix_fmt"].startswith("yuv420p") and meta["fps"] == fps
+    err = np.array([[np.abs(g.astype(int) - f.astype(int)).mean() for f in frames] for g in got])
+    assert np.all(np.diag(err) < 3.0), np.diag(err)
+    assert np.array_equal(err.argmin(axis=1), np.arange(len(frames))), err
+
+
+def test_episode_recorded_to_mp4_without_moviepy(tmp_path):
+    """The project's own recorder (baselines.replay.write: imageio + imageio-ffmpeg) writes an
+    episode's frames at the env's render_fps; read back: the reset frame + 5 beats, 400 x 400."""
+    from baselines import replay
+
+    env, frames = _episode_frames()
+    assert len(frames) == 6
+    fps = env.metadata["render_fps"]
+    out = replay.write(frames, tmp_path / "episode.mp4", fps=fps)
+    _assert_video_of(out, frames, fps)
+
+
+class _ClipStandIn:
+    """moviepy's ``ImageSequenceClip(frames, fps=...)`` as gymnasium's RecordVideo calls it:
+    records what it is given and writes the mp4 through baselines.replay.write."""
+
+    clips: ClassVar[list] = []
+
+    def __init__(self, frames, fps):
+        self.frames, self.fps, self.written = list(frames), fps, []
+        _ClipStandIn.clips.append(self)
+
+    def write_videofile(self, path, logger=None):
+        from baselines import replay
+
+        self.written.append((path, logger))
+        replay.write(self.frames, Path(path), fps=self.fps)
+
+
+def test_record_video_wrapper_gets_the_episode_frames_at_render_fps(tmp_path, monkeypatch):
+    """Gymnasium's RecordVideo on the env, with moviepy (which it imports in ``__init__`` as
+    ``import moviepy`` and in ``stop_recording`` as ``from moviepy.video.io.ImageSequenceClip import
+    ImageSequenceClip``) replaced by a stand-in: one clip per episode with the reset frame + one
+    per beat, the very frames ``env.render()`` gives, uint8 400 x 400 x 3, at metadata["render_fps"],
+    written to ``<folder>/rl-video-episode-0.mp4`` with moviepy's logger off."""
+    from gymnasium.wrappers import RecordVideo
+
+    names = ["moviepy", "moviepy.video", "moviepy.video.io", "moviepy.video.io.ImageSequenceClip"]
+    modules = [types.ModuleType(n) for n in names]
+    for parent, child, name in zip(modules, modules[1:], names[1:]):
+        setattr(parent, name.rsplit(".", 1)[1], child)
+    modules[-1].ImageSequenceClip = _ClipStandIn
+    for name, module in zip(names, modules):
+        monkeypatch.setitem(sys.modules, name, module)
+    monkeypatch.setattr(_ClipStandIn, "clips", [])
+
+    _, expected = _episode_frames()
+    env = gym.make("Viscotaxis-v0", render_mode="rgb_array", max_beats=5)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         rec = RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda e: True, disable_logger=True)
@@ -25,17 +114,16 @@ def test_render_frame_and_video(tmp_path):
             *_, te, tr, _ = rec.step(np.array([0.5], np.float32))
             done = te or tr
         rec.close()
-    videos = list((tmp_path / "videos").glob("*.mp4"))
-    assert len(videos) == 1 and videos[0].stat().st_size > 1000
-    import imageio
-
-    with imageio.get_reader(str(videos[0])) as reader:
-        frames = [f for f in reader]
-    assert len(frames) == 6 and frames[0].shape == (400, 400, 3)       # the reset frame + 5 beats
-    venv = gym.make_vec("Viscotaxis-v0", num_envs=2, render_mode="rgb_array")
-    venv.reset(seed=0)
-    frames = venv.render()
-    assert len(frames) == 2 and frames[0].shape == (400, 400, 3)
+    assert len(_ClipStandIn.clips) == 1
+    clip = _ClipStandIn.clips[0]
+    assert clip.fps == env.metadata["render_fps"] == 10
+    assert len(clip.frames) == 6                                        # the reset frame + 5 beats
+    assert all(f.dtype == np.uint8 and f.shape == (400, 400, 3) for f in clip.frames)
+    assert all(np.array_equal(f, e) for f, e in zip(clip.frames, expected))
+    path = tmp_path / "videos" / "rl-video-episode-0.mp4"
+    assert clip.written == [(str(path), None)]
+    assert list((tmp_path / "videos").iterdir()) == [path]
+    _assert_video_of(path, expected, 10)
 
 
 # ------------------------------------------------------------------------------ frame content
