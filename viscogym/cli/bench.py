@@ -9,8 +9,9 @@ ENV_ONLY = ("env", "episodes", "beats", "beads")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("target", nargs="?", default="physics", choices=["physics", "env"],
-                   help="physics: the integrators' speed-accuracy trade (default); env: environment steps/s")
+    p.add_argument("target", nargs="?", default="physics", choices=["physics", "env", "spp"],
+                   help="physics: the integrators' speed-accuracy trade (default); env: environment steps/s; "
+                        "spp: the orientation model against the bead chain")
     p.add_argument("--json", action="store_true", help="print the same rows as one JSON object")
     p.add_argument("--quick", action="store_true", help="a reduced run (smoke test)")
     env = p.add_argument_group("bench env only")
@@ -24,6 +25,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from viscogym.cli import UsageError
 
+    if args.target == "spp":
+        from viscogym.bench.orientation import run as run_spp
+
+        return run_spp(quick=args.quick, as_json=args.json)
     if args.target == "physics":
         given = [f"--{k}" for k in ENV_ONLY if getattr(args, k) is not None]
         if given:

@@ -15,7 +15,8 @@ Units: L, tau, rad.
 """
 import math
 
-from viscogym.physics.fields import _bicubic_sum, _catmull_rom, _grid_coordinate, _stencil, point_log_viscosity
+from viscogym.physics.fields import _catmull_rom, _grid_coordinate, point_log_viscosity
+from viscogym.physics.forces import _cos_sin_small
 from viscogym.physics.jit import kernel
 from viscogym.physics.noise import next_normal
 from viscogym.physics.params import EXPONENTIAL, UNIFORM
@@ -31,18 +32,43 @@ def _table_coordinate(value, first, step, n):
 
 
 @kernel(inline="always")
-def rates_at(rates, c0, sigma):
-    """(Omega0, Omega1, v, phi, start turn) at C0 L = c0 and sigma = log10 Sp^4_eff from the table ``rates``
-    (Catmull-Rom; exact for rates bilinear in C0 and sigma; the edge value beyond the edges)."""
-    values = rates.values
-    n_sigma, n_c0 = values.shape[1], values.shape[2]
+def _plane(values, k, rows, cols, wu, wv):
+    """Plane k of the table at the 4 x 4 nodes rows x cols with the weights wu (columns), wv (rows)."""
+    u0, u1, u2, u3 = wu
+    c0, c1, c2, c3 = cols
+    acc = 0.0
+    for m in range(4):
+        r = rows[m]
+        acc += wv[m] * (u0 * values[k, r, c0] + u1 * values[k, r, c1] + u2 * values[k, r, c2]
+                        + u3 * values[k, r, c3])
+    return acc
+
+
+@kernel(inline="always")
+def _table_weights(rates, c0, sigma):
+    """The stencil (rows, cols) and weights (wu, wv) of the table at C0 L = c0, sigma = log10 Sp^4_eff."""
+    n_sigma, n_c0 = rates.values.shape[1], rates.values.shape[2]
     i, u = _grid_coordinate(_table_coordinate(c0, rates.c0_min, rates.c0_step, n_c0), n_c0, False)
     j, v = _grid_coordinate(_table_coordinate(sigma, rates.sigma_min, rates.sigma_step, n_sigma), n_sigma, False)
-    rows, cols = _stencil(j, n_sigma, False), _stencil(i, n_c0, False)
-    wu, wv = _catmull_rom(u), _catmull_rom(v)
-    return (_bicubic_sum(values[0], rows, cols, wu, wv), _bicubic_sum(values[1], rows, cols, wu, wv),
-            _bicubic_sum(values[2], rows, cols, wu, wv), _bicubic_sum(values[3], rows, cols, wu, wv),
-            _bicubic_sum(values[4], rows, cols, wu, wv))
+    return (j - 1, j, j + 1, min(j + 2, n_sigma - 1)), (i - 1, i, i + 1, min(i + 2, n_c0 - 1)), \
+        _catmull_rom(u), _catmull_rom(v)
+
+
+@kernel(inline="always")
+def rates_at(rates, c0, sigma):
+    """(Omega0, Omega1, v, phi) at C0 L = c0 and sigma = log10 Sp^4_eff from the table ``rates``
+    (Catmull-Rom; exact for rates bilinear in C0 and sigma; the edge value beyond the edges)."""
+    rows, cols, wu, wv = _table_weights(rates, c0, sigma)
+    values = rates.values
+    return (_plane(values, 0, rows, cols, wu, wv), _plane(values, 1, rows, cols, wu, wv),
+            _plane(values, 2, rows, cols, wu, wv), _plane(values, 3, rows, cols, wu, wv))
+
+
+@kernel(inline="always")
+def start_turn_at(rates, c0, sigma):
+    """The start turn (rad) of the table at C0 L = c0 and sigma."""
+    rows, cols, wu, wv = _table_weights(rates, c0, sigma)
+    return _plane(rates.values, 4, rows, cols, wu, wv)
 
 
 BODY_REACH = 0.5
@@ -76,9 +102,10 @@ def velocity(rates, kind, fp, grid, t, c0, x, y, theta):
     """(d theta/dt, dx/dt, dy/dt) of a swimmer at (x, y, theta) and time t."""
     c, s = math.cos(theta), math.sin(theta)
     log_eta, gx, gy = body_gradient(kind, fp, grid, t, x, y, c, s)
-    omega0, omega1, speed, drift, _ = rates_at(rates, c0, rates.log10_sp4 + log_eta * INV_LN10)
+    omega0, omega1, speed, drift = rates_at(rates, c0, rates.log10_sp4 + log_eta * INV_LN10)
     turn = omega0 + omega1 * (c * gy - s * gx)
-    return turn, speed * math.cos(theta + drift), speed * math.sin(theta + drift)
+    cd, sd = _cos_sin_small(drift)      # the drift angle is small (|phi| < 0.1 rad): a series, not libm
+    return turn, speed * (c * cd - s * sd), speed * (s * cd + c * sd)
 
 
 @kernel
@@ -94,7 +121,7 @@ def _advance_swimmer(rates, field, noise, steps, state, rec, bi):
     k0 = round(state.t[bi] / dt)
     if state.fresh[bi]:        # a straight rod turns while its beat starts
         log_eta, _, _ = point_log_viscosity(kind, fp, grid, k0 * dt, x, y, x, y)
-        th += rates_at(rates, c0, rates.log10_sp4 + log_eta * INV_LN10)[4]
+        th += start_turn_at(rates, c0, rates.log10_sp4 + log_eta * INV_LN10)
         state.fresh[bi] = 0
     step = 0
     for si in range(steps.n_samples):
@@ -112,7 +139,7 @@ def _advance_swimmer(rates, field, noise, steps, state, rec, bi):
             rec.status[bi] = NON_FINITE
             break
         state.xy[bi, 0], state.xy[bi, 1], state.theta[bi] = x, y, th
-        if not viscosity_in_range(field, bi, (k0 + step) * dt, state.xy[bi:bi + 1]):
+        if kind == EXPONENTIAL and not viscosity_in_range(field, bi, (k0 + step) * dt, state.xy[bi:bi + 1]):
             rec.status[bi] = VISCOSITY_RANGE
             break
         rec.theta[bi, si] = th

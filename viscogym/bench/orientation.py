@@ -1,0 +1,78 @@
+"""``viscogym bench spp``: what the orientation model costs per beat against the bead chain, in one run.
+
+Both models step the same scene (Viscotaxis-v0's flagellum and field, a uniform field, a landscape)
+on one core: the SPP with model.steps_per_beat midpoint steps and run.samples_per_beat samples per
+beat (4 each, the fewest the scene allows), for batches of 1 to 16384 swimmers; the chain at its
+default 128 steps for a batch of 64. Compile time is excluded from every figure and printed apart.
+"""
+from __future__ import annotations
+
+import json
+import time
+
+import numba
+import numpy as np
+
+from viscogym.simulation import load_scene
+from viscogym.simulation.orientation import make_swimmers
+from viscogym.utils.tables import format_table
+
+FIELDS = {"uniform": ("viscotaxis", {"field.kind": "uniform"}), "linear": ("viscotaxis", {}),
+          "grid": ("viscotaxis-landscape", {})}
+SPP_BATCHES = (1, 64, 1024, 16384)
+CHAIN_BATCH = 64
+TIMING_SECONDS = 0.3
+
+
+def _swimmers(field: str, model: str, batch: int):
+    name, over = FIELDS[field]
+    over = {**over, "model.kind": model, "run.samples_per_beat": 4, "model.steps_per_beat": 4}
+    sw = make_swimmers(load_scene(name, over), batch)
+    sw.reset(np.linspace(-3.0, 3.0, batch), np.zeros((batch, 2)))
+    return sw
+
+
+def beats_per_second(sw) -> float:
+    """Swimmer-beats per second of a warmed-up batch, timed over at least TIMING_SECONDS."""
+    beats, wall, chunk = 0, 0.0, 1
+    while wall < TIMING_SECONDS:
+        t0 = time.perf_counter()
+        sw.advance(chunk, warn_substeps=False)
+        wall += time.perf_counter() - t0
+        beats += chunk
+        chunk *= 2
+    return beats * sw.batch / wall
+
+
+def measure(quick: bool = False) -> dict:
+    numba.set_num_threads(1)
+    compile_s = {}
+    rows = []
+    for field in FIELDS:
+        chain = _swimmers(field, "bead-chain", CHAIN_BATCH)
+        compile_s[f"chain, {field}"] = chain.warm_up()
+        chain_rate = beats_per_second(chain)
+        for batch in (SPP_BATCHES[:3] if quick else SPP_BATCHES):
+            spp = _swimmers(field, "spp", batch)
+            key = f"spp, {field}"
+            if key not in compile_s:
+                compile_s[key] = spp.warm_up()
+            spp.warm_up()
+            rate = beats_per_second(spp)
+            rows.append({"field": field, "batch": batch, "spp_beats_per_s": rate, "ns_per_beat": 1e9 / rate,
+                         "chain_beats_per_s": chain_rate, "ratio": rate / chain_rate})
+    return {"rows": rows, "compile_s": compile_s}
+
+
+def run(quick: bool = False, as_json: bool = False) -> int:
+    result = measure(quick)
+    if as_json:
+        print(json.dumps(result))
+        return 0
+    print("first call (compile or cache load): " + ", ".join(f"{k} {v:.2f} s" for k, v in result["compile_s"].items()))
+    print(format_table(result["rows"], [("field", "field", None), ("batch", "SPP batch", "d"),
+                                        ("spp_beats_per_s", "SPP beats/s", ".3g"), ("ns_per_beat", "ns/beat", ".0f"),
+                                        ("chain_beats_per_s", f"chain beats/s (batch {CHAIN_BATCH})", ".4g"),
+                                        ("ratio", "SPP / chain", ".0f")],
+                       title="Orientation model against the bead chain, one core (beats of all swimmers)"))
+    return 0
