@@ -74,8 +74,10 @@ def test_cli_measure_json(capsys):
     out = capsys.readouterr().out.strip().splitlines()
     assert len(out) == 1
     data = json.loads(out[0])
-    assert set(data) == set(KEYS) == {"omega_tau", "omega1_tau", "speed", "amplitude", "beats", "wall_s"}
+    assert set(KEYS) == {"omega_tau", "omega1_tau", "speed", "amplitude", "beats", "wall_s"}
+    assert set(data) == set(KEYS) | {"omega_tau_err", "omega1_tau_err", "speed_err"}
     assert data["beats"] == 4 and data["omega1_tau"] > 0 and data["wall_s"] > 0
+    assert 0 < data["omega1_tau_err"] < 0.1 * data["omega1_tau"]
 
 
 def test_cli_measure_table(capsys):

@@ -21,6 +21,9 @@ from viscogym.simulation.swimmers import Samples, Swimmers
 KEYS = ("omega_tau", "omega1_tau", "speed", "amplitude", "beats", "wall_s")
 """The keys of a measurement, in the order ``viscogym measure`` prints them."""
 
+ERROR_KEYS = ("omega_tau_err", "omega1_tau_err", "speed_err")
+"""The error estimates of :func:`resolution_error`, one per key of the motion."""
+
 TURN_TOLERANCE = 0.5
 """Largest turn (rad) over the fit window for which Omega1 is reported without a warning. Omega1
 takes the fitted mean rate for Omega1 alpha cos(theta_mid); for a heading that sweeps an angle D
@@ -96,6 +99,31 @@ def measure_angles(scene: Scene, thetas, xy=None, series: bool = False) -> list[
             n_shapes = scene.run.samples_per_beat
         shapes = swimmers.shapes(n_shapes)
     return summarise_beats(scene, theta_beats, ends, shapes, wall, series=series)
+
+
+def resolution_error(scene: Scene, result: dict) -> dict:
+    """Error estimates of ``result`` (a :func:`measure` of ``scene``) from the time step: the scene is
+    measured again at twice the steps per beat, and for these second-order integrators (BDF2, velocity
+    Verlet, the orientation model's midpoint steps) the error of the first run is 4/3 of the
+    difference (Richardson). Keys :data:`ERROR_KEYS` (absolute, in the units of their quantity), None
+    where the quantity is undefined or the scene is noisy (its noise is drawn per step, so the two
+    runs differ by their noise, not by their resolution)."""
+    if scene.noise.rotational_diffusion > 0.0:
+        return dict.fromkeys(ERROR_KEYS)
+    if scene.model.kind == "spp":
+        steps = scene.model.steps_per_beat
+        spb = scene.run.samples_per_beat
+        finer = scene.with_overrides({"model.steps_per_beat": 2 * spb * math.ceil(steps / spb)})
+    else:
+        from viscogym.simulation.model import steps_per_beat
+
+        finer = scene.with_overrides({"integrator.steps_per_beat": 2 * steps_per_beat(scene)})
+    fine = measure(finer)
+    out = {}
+    for key in ("omega_tau", "omega1_tau", "speed"):
+        a, b = result[key], fine[key]
+        out[key + "_err"] = None if a is None or b is None else 4.0 / 3.0 * abs(a - b)
+    return out
 
 
 MEMORY_LIMIT = 2 * 2**30
