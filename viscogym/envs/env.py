@@ -124,6 +124,7 @@ class ViscotaxisEnv(gym.Env):
     | `beads`           | (scene)        | N (`flagellum.beads`)                                             |
     | `alpha`           | (scene)        | field gradient (`field.alpha`)                                    |
     | `steps_per_beat`  | (integrator)   | time steps per beat (`integrator.steps_per_beat`)                 |
+    | `model`           | "bead-chain"   | "bead-chain" or "spp", the calibrated orientation model (`model.kind`) |
 
     (*) True for `ViscotaxisRandomGradient-v0`. The keyword shortcuts win over `overrides`.
     `flagellum.c0` of the scene is not used: C0 comes from the action.
