@@ -130,6 +130,20 @@ class Integrator(_Section):
     steps_per_beat: int | None = Field(None, ge=1, le=10_000_000,
                                        description="time steps per beat (None: the integrator's default); "
                                                    "rounded up to a multiple of run.samples_per_beat")
+    tolerance: float | None = Field(None, ge=1e-4, le=0.2,
+                                    description="implicit: relative accuracy of the beat-averaged motion "
+                                                "(rotation rate, speed); the integrator picks its steps per "
+                                                "beat from a pilot of its own error (docs/numerics.md)")
+
+    @model_validator(mode="after")
+    def _one_way_to_set_the_step(self):
+        if self.tolerance is not None and self.steps_per_beat is not None:
+            raise ValueError(f"integrator.tolerance = {self.tolerance} and integrator.steps_per_beat = "
+                             f"{self.steps_per_beat}: set one of them (the tolerance picks the steps)")
+        if self.tolerance is not None and self.kind != "implicit":
+            raise ValueError(f"integrator.tolerance = {self.tolerance}: only for integrator.kind = 'implicit' "
+                             "(verlet's step is set by its stability bound)")
+        return self
 
 
 POSITION_LIMIT = 1e6

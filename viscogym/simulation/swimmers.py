@@ -57,6 +57,11 @@ class Swimmers(SwimmerBatch):
                          else (implicit_advance_serial, implicit_advance))   # (serial, parallel)
         self._check_verlet_step(scene.integrator.steps_per_beat)
         self.steps_per_beat = steps_per_beat(scene, self.chain)
+        self.tolerance_error = None          # the pilot's error estimate, with integrator.tolerance
+        if scene.integrator.tolerance is not None:
+            from viscogym.simulation.tolerance import steps_for_tolerance
+
+            self.steps_per_beat, self.tolerance_error = steps_for_tolerance(scene)
         ini = scene.initial
         self.reset(np.full(self.batch, ini.theta), np.tile([ini.x, ini.y], (self.batch, 1)))
 

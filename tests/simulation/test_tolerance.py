@@ -1,0 +1,71 @@
+"""integrator.tolerance: the steps per beat it picks keep measure's Omega1, Omega and speed within
+the tolerance of a converged run (2048 steps per beat), checked independently of the pilot at points
+across the supported range; the scene rules and the warning when the tolerance cannot be met."""
+import math
+import warnings
+
+import pytest
+
+from viscogym.analysis.measure import measure
+from viscogym.simulation import SceneError, load_scene
+from viscogym.simulation import tolerance as tol_mod
+from viscogym.simulation.swimmers import Swimmers
+
+CONVERGED = 2048
+
+POINTS = [
+    {"flagellum.sp4": 1e4},                                      # floppy: the coarse steps are worst here
+    {"flagellum.sp4": 1.0, "flagellum.beads": 10},
+    {"flagellum.amplitude": 12.6},
+    {"flagellum.wavelength": 0.25, "flagellum.beads": 30},
+    {"flagellum.wavelength": 4.0, "flagellum.c0": -1.0},
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("over", POINTS, ids=lambda o: ",".join(f"{k.split('.')[1]}={v:g}" for k, v in o.items()))
+def test_tolerance_one_percent_is_met_against_a_converged_run(over):
+    base = {"flagellum.beads": 20, **over}
+    result = measure(load_scene("viscotaxis-paper", {**base, "integrator.tolerance": 0.01}))
+    ref = measure(load_scene("viscotaxis-paper", {**base, "integrator.steps_per_beat": CONVERGED}))
+    for key in ("omega_tau", "speed") + (("omega1_tau",) if base.get("flagellum.c0", 0.0) == 0.0 else ()):
+        assert abs(result[key] - ref[key]) <= 0.01 * abs(ref[key]), (key, result[key], ref[key])
+
+
+def test_tolerance_and_steps_are_exclusive_and_implicit_only():
+    with pytest.raises(SceneError, match="set one of them"):
+        load_scene("viscotaxis", {"integrator.tolerance": 0.01, "integrator.steps_per_beat": 64})
+    with pytest.raises(SceneError, match="only for integrator.kind = 'implicit'"):
+        load_scene("paper-symmetric", {"integrator.tolerance": 0.01})
+    with pytest.raises(SceneError, match="integrator.tolerance"):
+        load_scene("viscotaxis", {"integrator.tolerance": 0.0})
+
+
+def test_sigma_range_covers_the_fields_reach():
+    sc = load_scene("viscotaxis", {"flagellum.sp4": 100.0})           # linear, alpha 0.4, floor 0.05
+    lo, hi = tol_mod.sigma_range(sc)
+    reach = tol_mod.SWIM_SPEED_BOUND * 200
+    assert lo == pytest.approx(2.0 + math.log10(0.05))
+    assert hi == pytest.approx(2.0 + math.log10(1.0 + 0.4 * reach))
+    assert tol_mod.sigma_range(load_scene("viscotaxis-paper")) == (2.0, 2.0)  # comoving: eta0 at the centre
+    assert tol_mod.sigma_range(load_scene("viscotaxis", {"flagellum.sp4": 5e4, "field.kind": "uniform"})) == (4.0, 4.0)
+
+
+def test_an_unreachable_tolerance_runs_at_the_finest_step_with_a_warning(monkeypatch):
+    monkeypatch.setattr(tol_mod, "LADDER", (32, 64))
+    monkeypatch.setattr(tol_mod, "MAX_STEPS", 64)
+    tol_mod._steps.cache_clear()
+    scene = load_scene("viscotaxis-paper", {"flagellum.beads": 10, "integrator.tolerance": 1e-4})
+    with pytest.warns(tol_mod.ToleranceWarning, match="not met at the most steps allowed"):
+        sw = Swimmers(scene, 1)
+    assert sw.steps_per_beat == 64 and sw.tolerance_error > 0.5e-4
+    tol_mod._steps.cache_clear()
+
+
+def test_the_same_scene_gets_the_same_steps_without_a_second_pilot(monkeypatch):
+    scene = load_scene("viscotaxis-paper", {"flagellum.beads": 10, "integrator.tolerance": 0.02})
+    first = Swimmers(scene, 1).steps_per_beat
+    monkeypatch.setattr(tol_mod, "pilot_error", lambda *a: pytest.fail("piloted twice"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert Swimmers(scene, 3).steps_per_beat == first
