@@ -46,10 +46,10 @@ def _scene(n: int, kind: str, steps: int | None, **extra):
 TIMING_SECONDS = 0.3              # each throughput figure is timed over at least this long
 
 
-def beats_per_second(scene, batch: int = 1) -> tuple[float, float]:
+def beats_per_second(scene, batch: int = 1, kernel: str = "batched") -> tuple[float, float]:
     """Beats per second (all swimmers together) of a warmed-up batch, timed over >= TIMING_SECONDS,
-    and the fraction of steps the implicit integrator had to subdivide."""
-    sw = Swimmers(scene, batch=batch)
+    and the fraction of steps the implicit integrator had to subdivide (``kernel``: Swimmers')."""
+    sw = Swimmers(scene, batch=batch, kernel=kernel)
     sw.warm_up()
     beats, wall = 0, 0.0
     chunk = 1
@@ -74,12 +74,18 @@ def _run(n: int, kind: str, steps: int | None, timed: bool = True) -> dict:
 
 
 def compile_times() -> dict:
-    """First-call seconds of each kernel in this process (numba compile, or cache load if warm)."""
+    """First-call seconds of each kernel in this process (numba compile, or cache load if warm):
+    the implicit integrator's per-swimmer kernel, its batched kernel (serial and parallel), verlet."""
     out = {}
-    for kind in ("implicit", "verlet"):
+    for name, kind, batch, kernel in (("implicit", "implicit", 1, "per-swimmer"),
+                                      ("implicit parallel", "implicit", 2, "per-swimmer"),
+                                      ("batched", "implicit", 1, "batched"),
+                                      ("batched parallel", "implicit", 2, "batched"),
+                                      ("verlet", "verlet", 1, "batched")):
+        sw = Swimmers(_scene(10, kind, None), batch=batch, kernel=kernel)
         t0 = time.perf_counter()
-        Swimmers(_scene(10, kind, None)).warm_up()
-        out[kind] = time.perf_counter() - t0
+        sw.warm_up()
+        out[name] = time.perf_counter() - t0
     return out
 
 
@@ -145,6 +151,58 @@ def batch_throughput(n: int = 30, steps: int | None = None, batches=BATCHES) -> 
     for r in rows:
         r["scaling"] = r["beats_per_s"] / base[r["B"]]
     return rows
+
+
+KERNEL_BATCHES = (1, 8, 16, 64, 256)
+KERNEL_NS = (10, 20, 30, 50, 100, 200)
+
+
+def _kernel_pair(n: int, batch: int, threads: int = 1) -> dict:
+    """Beats per second of ``batch`` swimmers on ``threads`` threads, today's per-swimmer kernel and
+    the batched one, timed in turn (the same machine load) at the default steps per beat."""
+    numba.set_num_threads(threads)
+    try:
+        scene = _scene(n, "implicit", None)
+        old, _ = beats_per_second(scene, batch, kernel="per-swimmer")
+        new, _ = beats_per_second(scene, batch, kernel="batched")
+    finally:
+        numba.set_num_threads(1)
+    return {"N": n, "B": batch, "threads": threads, "old": old, "new": new, "ratio": new / old,
+            "old_us_per_swimmer_beat": 1e6 / old, "new_us_per_swimmer_beat": 1e6 / new,
+            "new_us_per_bead_beat": 1e6 / (new * n)}
+
+
+def _same_bits(n: int = 30, batch: int = 11, beats: int = 10) -> bool:
+    """Whether both kernels give the same positions, velocities, samples and counters bit for bit
+    over ``beats`` beats of ``batch`` swimmers with different C0 (a ragged batch of lanes)."""
+    runs = []
+    for kernel in ("per-swimmer", "batched"):
+        sw = Swimmers(_scene(n, "implicit", None), batch=batch, kernel=kernel)
+        sw.c0[:] = np.linspace(-1.0, 1.0, batch)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SubdividedStepWarning)
+            smp = sw.advance(beats)
+        runs.append([sw.pos, sw.vel, sw.vel_prev, sw.t, sw.newton_iters, sw.substeps, smp.theta, smp.com])
+    return all(np.array_equal(a, b) for a, b in zip(*runs))
+
+
+def kernel_comparison(quick: bool = False) -> dict:
+    """The batched kernel against today's per-swimmer kernel, as ratios measured side by side: a
+    single swimmer, 64 swimmers on one core, the batch sweep (cost per swimmer), the N sweep (cost
+    per bead) and 1 against 2 threads; and whether the two agree bit for bit."""
+    batches = (1, 64) if quick else KERNEL_BATCHES
+    ns = (10, 30) if quick else KERNEL_NS
+    rows = [dict(_kernel_pair(30, b), case=f"batch {b}, 1 thread") for b in batches]
+    rows += [dict(_kernel_pair(n, 64), case=f"N = {n}, batch 64, 1 thread") for n in ns if n != 30]
+    two = min(2, numba.config.NUMBA_NUM_THREADS)
+    if two > 1:
+        rows.append(dict(_kernel_pair(30, 64, two), case=f"batch 64, {two} threads"))
+    one = {r["B"]: r for r in rows if r["N"] == 30 and r["threads"] == 1}
+    for r in rows:
+        base = one.get(r["B"]) if r["threads"] > 1 and r["N"] == 30 else None
+        r["old_vs_1_thread"] = r["old"] / base["old"] if base else None
+        r["new_vs_1_thread"] = r["new"] / base["new"] if base else None
+    return {"rows": rows, "identical": _same_bits(beats=2 if quick else 10)}
 
 
 FIELD_SCENES = {
@@ -239,8 +297,8 @@ def run(quick: bool = False, as_json: bool = False) -> int:
     quiet = (lambda *a, **k: None) if as_json else print
     numba.set_num_threads(1)
     comp = compile_times()
-    quiet(f"kernel first call (compile or cache load): implicit {comp['implicit']:.2f} s, "
-          f"verlet {comp['verlet']:.2f} s -- excluded from every figure below")
+    quiet("kernel first call (compile or cache load): " + ", ".join(f"{k} {v:.2f} s" for k, v in comp.items())
+          + " -- excluded from every figure below")
     ns = (20, 30) if quick else SWEEP_N
     rows, refs = sweep(ns, IMPLICIT_STEPS[:4] if quick else IMPLICIT_STEPS,
                        (1,) if quick else VERLET_FACTORS, progress=quiet)
@@ -249,7 +307,8 @@ def run(quick: bool = False, as_json: bool = False) -> int:
     head = headline(rows, ns=(30,) if quick else (30, 50))
     prof = profile(30, head[0]["implicit_steps"] if head else None)
     fields = field_costs(30)
-    result = {"profile": prof, "fields": fields, "compile_s": comp, "reference": {str(k): v for k, v in refs.items()}, "sweep": rows,
+    kernels = kernel_comparison(quick)
+    result = {"kernels": kernels, "profile": prof, "fields": fields, "compile_s": comp, "reference": {str(k): v for k, v in refs.items()}, "sweep": rows,
               "n_convergence": conv, "batch": batch, "headline": head,
               "settings": {"beats": BEATS, "transient": TRANSIENT, "reference_steps": REFERENCE_STEPS,
                            "scene": SCENE, "threads_for_sweep": 1}}
@@ -291,6 +350,19 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                                 ("cost_vs_linear", "cost per beat vs linear", "+.1%"),
                                 ("newton_per_step", "Newton its/step", ".2f")],
                        "Field cost, implicit, N = 30, default steps/beat, one swimmer (median of 5 interleaved rounds)"))
+    print()
+    imp30 = [r for r in rows if r["N"] == 30 and r["integrator"] == "implicit" and r["steps_per_beat"] == 128]
+    err = f"{imp30[0]['omega1_err']:+.3%}" if imp30 else "n/a"
+    print(format_table(kernels["rows"], [("case", "case", None), ("old", "today's beats/s", ".0f"),
+                                         ("new", "batched beats/s", ".0f"), ("ratio", "RATIO", ".2f"),
+                                         ("old_us_per_swimmer_beat", "today us/swimmer-beat", ".0f"),
+                                         ("new_us_per_swimmer_beat", "batched us/swimmer-beat", ".0f"),
+                                         ("new_us_per_bead_beat", "batched us/bead-beat", ".2f"),
+                                         ("old_vs_1_thread", "today vs 1 thread", ".2f"),
+                                         ("new_vs_1_thread", "batched vs 1 thread", ".2f")],
+                       f"Batched kernel against today's (implicit, N = 30 unless given, default steps/beat; "
+                       f"beats/s of all swimmers together; Omega1 err at N = 30, 128 steps: {err}, the same for "
+                       f"both kernels: bit for bit identical = {kernels['identical']})"))
     print()
     u = prof["us_per_call"]
     print(f"Profile, implicit, N = {prof['N']}, {prof['steps_per_beat']} steps/beat: "

@@ -157,30 +157,15 @@ def _accept(its, r, b):
 
 
 @kernel
-def bdf2_step(chain, kind, fp, grid, p, v, vprev, t_new, c0, dt, tol, w):
-    """One BDF2 step of one swimmer (p = r_n, v = (r_n - r_{n-1})/dt, field ``kind`` with
-    parameters ``fp`` and grid ``grid``) to t_new, in place; ``w`` is its :class:`Work` scratch.
-
-    vprev = (r_{n-1} - r_{n-2})/dt gives Newton a quadratic first guess. If Newton fails, the
-    step is retaken as 2, 4, ... 64 backward-Euler substeps; so is a step whose answer has a bond
-    strained beyond ACCEPT_STRAIN (a spurious root). Returns (iterations, substeps), or
-    iterations = -1 if even the substeps failed (p and v are then unchanged).
-    """
+def substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w):
+    """The fallback of :func:`bdf2_step` for a step to t_new whose Newton answer was not accepted:
+    retaken from r_n = p as 2, 4, ... MAX_SUBSTEPS backward-Euler substeps, until one count
+    succeeds. Returns (iterations, substeps), iterations = -1 if every count failed; the answer is
+    left in w.pos. (Shared by the per-swimmer and the batched kernel, which calls it per lane.)"""
     n = p.shape[0]
     b = chain.b
     work_pos, hist, eta, xi = w.pos, w.hist, w.eta, w.xi
-    for i in range(n):  # friction at the extrapolated configuration; history term
-        for d in range(2):
-            work_pos[i, d] = p[i, d] + dt * v[i, d]
-            hist[i, d] = p[i, d] + dt * v[i, d] / 3.0   # (4 r_n - r_{n-1}) / 3
-    fill_viscosity(kind, fp, grid, t_new, work_pos, eta)
-    friction_blocks(chain, work_pos, eta, xi)
-    for i in range(n):  # quadratic predictor 3 r_n - 3 r_{n-1} + r_{n-2}
-        for d in range(2):
-            work_pos[i, d] += dt * (v[i, d] - vprev[i, d])
-    its = newton_solve(chain, w, 1.5 / dt, t_new, c0, tol)
-    if not _accept(its, work_pos, b):
-        its = -1
+    its = -1
     subs = 0
     m = 2
     while its < 0 and m <= MAX_SUBSTEPS:   # fall back on backward-Euler substeps from r_n
@@ -203,6 +188,35 @@ def bdf2_step(chain, kind, fp, grid, p, v, vprev, t_new, c0, dt, tol, w):
                 break
             its += sub
         m *= 2
+    return its, subs
+
+
+@kernel
+def bdf2_step(chain, kind, fp, grid, p, v, vprev, t_new, c0, dt, tol, w):
+    """One BDF2 step of one swimmer (p = r_n, v = (r_n - r_{n-1})/dt, field ``kind`` with
+    parameters ``fp`` and grid ``grid``) to t_new, in place; ``w`` is its :class:`Work` scratch.
+
+    vprev = (r_{n-1} - r_{n-2})/dt gives Newton a quadratic first guess. If Newton fails, the
+    step is retaken as 2, 4, ... 64 backward-Euler substeps; so is a step whose answer has a bond
+    strained beyond ACCEPT_STRAIN (a spurious root). Returns (iterations, substeps), or
+    iterations = -1 if even the substeps failed (p and v are then unchanged).
+    """
+    n = p.shape[0]
+    b = chain.b
+    work_pos, hist, eta, xi = w.pos, w.hist, w.eta, w.xi
+    for i in range(n):  # friction at the extrapolated configuration; history term
+        for d in range(2):
+            work_pos[i, d] = p[i, d] + dt * v[i, d]
+            hist[i, d] = p[i, d] + dt * v[i, d] / 3.0   # (4 r_n - r_{n-1}) / 3
+    fill_viscosity(kind, fp, grid, t_new, work_pos, eta)
+    friction_blocks(chain, work_pos, eta, xi)
+    for i in range(n):  # quadratic predictor 3 r_n - 3 r_{n-1} + r_{n-2}
+        for d in range(2):
+            work_pos[i, d] += dt * (v[i, d] - vprev[i, d])
+    its = newton_solve(chain, w, 1.5 / dt, t_new, c0, tol)
+    subs = 0
+    if not _accept(its, work_pos, b):
+        its, subs = substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w)
     if its < 0:
         return -1, subs
     for i in range(n):

@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from viscogym.physics.batched import batched_advance, batched_advance_serial
 from viscogym.physics.implicit import implicit_advance, implicit_advance_serial
 from viscogym.physics.params import Noise, Record, State, Steps
 from viscogym.physics.sampling import OK
@@ -42,19 +43,30 @@ class Swimmers(SwimmerBatch):
     ``vel_prev`` (B, N, 2), ``t``, ``c0``, ``theta`` (B,) (time in tau, C0 in 1/L, unwrapped
     polarity angle), and the health counters ``status``, ``newton_iters``, ``substeps``,
     ``max_strain`` (B,).
+
+    ``kernel`` picks the implicit integrator's kernel (the verlet one has a single kernel):
+    ``"batched"`` (default, :mod:`viscogym.physics.batched`) integrates the swimmers in chunks of
+    LANES SIMD lanes; ``"per-swimmer"`` (:mod:`viscogym.physics.implicit`) one swimmer at a time.
+    Both give the same results bit for bit; they differ in speed only.
     """
 
     STATE = State._fields
     COUNTERS = ("max_strain", "status", "newton_iters", "substeps")
 
-    def __init__(self, scene: Scene, batch: int = 1):
-        self.scene, self.batch = scene, int(batch)
+    KERNELS = {"batched": (batched_advance_serial, batched_advance),
+               "per-swimmer": (implicit_advance_serial, implicit_advance)}
+    """The implicit integrator's kernels by name: (serial, parallel)."""
+
+    def __init__(self, scene: Scene, batch: int = 1, kernel: str = "batched"):
+        if kernel not in self.KERNELS:
+            raise ValueError(f"kernel = {kernel!r}: one of {', '.join(map(repr, self.KERNELS))}")
+        self.scene, self.batch, self.kernel = scene, int(batch), kernel
         self.chain = chain_from_scene(scene)
         self.field = field_from_scene(scene, self.batch)
         self.integrator = scene.integrator.kind
         self.noise = Noise(scene.noise.rotational_diffusion)
         self._kernels = ((verlet_advance_serial, verlet_advance) if self.integrator == "verlet"
-                         else (implicit_advance_serial, implicit_advance))   # (serial, parallel)
+                         else self.KERNELS[kernel])   # (serial, parallel)
         self._check_verlet_step(scene.integrator.steps_per_beat)
         self.steps_per_beat = steps_per_beat(scene, self.chain)
         self.tolerance_error = None          # the pilot's error estimate, with integrator.tolerance

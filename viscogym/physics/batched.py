@@ -1,0 +1,797 @@
+"""The implicit integrator of :mod:`viscogym.physics.implicit`, W swimmers at a time in SIMD lanes.
+
+Same algorithm, lane by lane: BDF2 with the friction at the extrapolated configuration, the
+quadratic predictor, Newton with chord iterations (the factors reused once the increment is below
+CHORD_BELOW b and shrinking), the bond-strain accept test, the backward-Euler substep fallback,
+the rotational-noise kick and the health sampling. Every lane performs the same floating-point
+operations in the same order as :func:`~viscogym.physics.implicit.bdf2_step` does for its swimmer
+(no fast-math, no contraction), so the results are bit for bit those of the per-swimmer kernel.
+
+Layout. The runnable swimmers of a call are packed into chunks of W = LANES lanes (the parallel
+loop runs over chunks). A chunk's whole working state is ONE flat float64 buffer: a header of
+per-lane values, then one record per row of the banded Newton matrix (and P + 1 padding records
+for its identity rows), each field of a record holding its W lane values side by side:
+``buf[B0 + kk * RR + field * W + l]``. Record 2i holds band row 2i and bead i's x quantities
+(position, history, force, ...), record 2i + 1 row 2i + 1 and the y quantities, so row kk + r is
+always r records further on. Every innermost loop runs over the W lanes with offsets that differ
+by compile-time constants, so LLVM proves the loads and stores independent and packs each lane
+loop into vector instructions (SLP; numba leaves SLP off by default, so :func:`batched_advance`
+turns it on while it compiles; indices are cast to unsigned so that numba emits no negative-index
+wraparound). A select reads both of its values first (a conditional load would be a branch).
+
+Per-lane decisions are masks: a lane still iterating (ACT), a lane whose Jacobian is refactored
+this iteration (its own chord rule; when only some lanes refactor, the others' factors are saved
+in FS and put back after the factorisation), a lane whose step is committed (OK) or kicked by the
+noise (KICK). Lanes that have converged, failed or hold no swimmer keep computing
+harmless values that are never committed. What is rare or branchy runs per lane with the scalar
+code: the substep fallback (:func:`~viscogym.physics.implicit.substep_fallback`), the grid
+interpolation, exp and libm cos/sin, sampling (:func:`~viscogym.physics.sampling.take_sample`)
+and the noise draws. A chunk of at most SCALAR_BELOW swimmers runs the per-swimmer code.
+"""
+import math
+
+import numba
+import numpy as np
+from numba import prange
+
+from viscogym.physics.fields import direction_at, grid_log_viscosity
+from viscogym.physics.implicit import (ACCEPT_STRAIN, CHORD_BELOW, CHORD_CONTRACTION, NEWTON_MAX_ITER,
+                                       NEWTON_TOL, _advance_swimmer, new_work, substep_fallback)
+from viscogym.physics.jit import kernel
+from viscogym.physics.noise import next_normal
+from viscogym.physics.params import COMOVING, EXPONENTIAL, GRID, UNIFORM
+from viscogym.physics.sampling import NEWTON_FAILED, may_advance, take_sample
+
+LANES = 8
+"""Swimmers integrated together in one chunk (the SIMD lanes): 8 doubles = two AVX2 or one
+AVX-512 register; the parallel loop runs over chunks."""
+W = LANES
+SCALAR_BELOW = 2
+"""A chunk of at most this many swimmers runs the per-swimmer code (measured: a chunk costs about
+as much as 2.5 swimmers integrated one at a time)."""
+
+# Fields of a row record (each W lanes wide). Band row kk is record kk; bead i owns records 2i
+# (its x components) and 2i + 1 (its y components), so row kk + r is always r records further on.
+P = 5                  # HALF_BAND: band column P is the diagonal, 0 .. P - 1 the multipliers
+RHS = 2 * P + 1        # the right-hand side, then the increment
+INV = RHS + 1          # 1 / pivot
+FR = INV + 1           # Newton's iterate r (x in record 2i, y in 2i + 1)
+FP = FR + 1            # r_n
+FV = FR + 2            # (r_n - r_{n-1}) / dt
+FQ = FR + 3            # (r_{n-1} - r_{n-2}) / dt
+FH = FR + 4            # the history term (4 r_n - r_{n-1}) / 3
+FF = FR + 5            # conservative forces
+FXI = FR + 6           # friction tensor: xx (record 2i), yy (2i + 1)
+FXY = FR + 7           # friction tensor: xy (record 2i)
+FETA = FR + 8          # eta / eta0 (record 2i)
+FROT = FR + 9          # bond rotation j of the bending energy: cos (record 2j), sin (2j + 1)
+FPH = FR + 10          # the wave phase recurrence at bond j: sin (record 2j), cos (2j + 1)
+FC0 = FR + 11          # the lane's C0 (record 2j; constant through a call, copied to every bead)
+FK = FR + 12           # 1.0 in the lanes whose band is restored from FS after a factorisation
+FS = FR + 13           # FS .. FS + 2P: a copy of the band row (the factors of lanes on chord iterations)
+NR = FS + 2 * P + 1    # fields of a record
+RR = NR * W            # doubles of a record
+BEAD = 2 * RR          # doubles of a bead (two records)
+# header fields (per lane)
+H_C0, H_DX, H_DY, H_ALPHA, H_FLOOR, H_XC, H_YC, H_DM, H_ACT, H_OK, H_KICK, H_COS, H_SIN, H_BAD, H_KEEP = range(15)
+NH = 16
+B0 = NH * W            # first record
+PAD = P + 1            # records past the 2N rows: the band's identity padding (P) and one spare
+U = np.uint64          # the index cast (an unsigned index has no negative wraparound)
+
+
+@kernel
+def new_buffer(n):
+    return np.zeros(B0 + (2 * n + PAD) * RR)
+
+
+# ----------------------------------------------------------------------------- banded algebra
+@kernel
+def assemble_lanes(chain, buf, c):
+    """Band = c Xi + Hess(U_bond + U_bend) of every lane, the upper band only (band_factor never
+    reads the lower one), each entry receiving its terms in the order of implicit.assemble_jacobian."""
+    n = chain.n
+    k = chain.k
+    b = chain.b
+    kb3 = chain.kb3
+    for i in range(n):   # zero, then the friction blocks (i, i): 0.0 + c xi, as band[:] = 0; add_block
+        o = B0 + i * BEAD
+        for l in range(W):
+            buf[U(o + P * W + l)] = 0.0 + c * buf[U(o + FXI * W + l)]
+            buf[U(o + (P + 1) * W + l)] = 0.0 + c * buf[U(o + FXY * W + l)]
+            buf[U(o + RR + P * W + l)] = 0.0 + c * buf[U(o + RR + FXI * W + l)]
+        for cc in range(P + 2, 2 * P + 1):
+            for l in range(W):
+                buf[U(o + cc * W + l)] = 0.0
+        for cc in range(P + 1, 2 * P + 1):
+            for l in range(W):
+                buf[U(o + RR + cc * W + l)] = 0.0
+    for kk in range(2 * n, 2 * n + P):   # the identity padding
+        o = B0 + kk * RR
+        for l in range(W):
+            buf[U(o + P * W + l)] = 1.0
+        for cc in range(P + 1, 2 * P + 1):
+            for l in range(W):
+                buf[U(o + cc * W + l)] = 0.0
+    for i in range(n - 1):
+        o = B0 + i * BEAD
+        for l in range(W):
+            dx = buf[U(o + BEAD + FR * W + l)] - buf[U(o + FR * W + l)]
+            dy = buf[U(o + BEAD + RR + FR * W + l)] - buf[U(o + RR + FR * W + l)]
+            ln = math.sqrt(dx * dx + dy * dy)
+            ux = dx / ln
+            uy = dy / ln
+            s = 1.0 - b / ln
+            kxx = k * (ux * ux + s * (1.0 - ux * ux))
+            kxy = k * (ux * uy * (1.0 - s))
+            kyy = k * (uy * uy + s * (1.0 - uy * uy))
+            buf[U(o + P * W + l)] += kxx                     # block (i, i)
+            buf[U(o + (P + 1) * W + l)] += kxy
+            buf[U(o + RR + P * W + l)] += kyy
+            buf[U(o + BEAD + P * W + l)] += kxx              # block (i + 1, i + 1)
+            buf[U(o + BEAD + (P + 1) * W + l)] += kxy
+            buf[U(o + BEAD + RR + P * W + l)] += kyy
+            buf[U(o + (P + 2) * W + l)] += -kxx              # block (i, i + 1)
+            buf[U(o + (P + 3) * W + l)] += -kxy
+            buf[U(o + RR + (P + 1) * W + l)] += -kxy
+            buf[U(o + RR + (P + 2) * W + l)] += -kyy
+    for j in range(n - 2):
+        o = B0 + j * BEAD
+        for l in range(W):
+            cs = buf[U(o + FROT * W + l)]
+            sn = buf[U(o + RR + FROT * W + l)]
+            buf[U(o + P * W + l)] += kb3                     # block (j, j)
+            buf[U(o + (P + 1) * W + l)] += 0.0
+            buf[U(o + RR + P * W + l)] += kb3
+            buf[U(o + 2 * BEAD + P * W + l)] += kb3          # block (j + 2, j + 2)
+            buf[U(o + 2 * BEAD + (P + 1) * W + l)] += 0.0
+            buf[U(o + 2 * BEAD + RR + P * W + l)] += kb3
+            d = kb3 * (2.0 + 2.0 * cs)
+            buf[U(o + BEAD + P * W + l)] += d                # block (j + 1, j + 1)
+            buf[U(o + BEAD + (P + 1) * W + l)] += 0.0
+            buf[U(o + BEAD + RR + P * W + l)] += d
+            buf[U(o + (P + 2) * W + l)] += -kb3 * (cs + 1.0)     # block (j, j + 1): -(Q^T + I)
+            buf[U(o + (P + 3) * W + l)] += -kb3 * sn
+            buf[U(o + RR + (P + 1) * W + l)] += kb3 * sn
+            buf[U(o + RR + (P + 2) * W + l)] += -kb3 * (cs + 1.0)
+            buf[U(o + (P + 4) * W + l)] += kb3 * cs              # block (j, j + 2): Q^T
+            buf[U(o + (P + 5) * W + l)] += kb3 * sn
+            buf[U(o + RR + (P + 3) * W + l)] += -kb3 * sn
+            buf[U(o + RR + (P + 4) * W + l)] += kb3 * cs
+            buf[U(o + BEAD + (P + 2) * W + l)] += -kb3 * (1.0 + cs)   # block (j + 1, j + 2): -(I + Q^T)
+            buf[U(o + BEAD + (P + 3) * W + l)] += -kb3 * sn
+            buf[U(o + BEAD + RR + (P + 1) * W + l)] += kb3 * sn
+            buf[U(o + BEAD + RR + (P + 2) * W + l)] += -kb3 * (1.0 + cs)
+
+
+@kernel
+def factor_lanes(buf, n):
+    """LU-factor the 2n x 2n band of every lane in place: banded.band_factor lane by lane, its
+    loops over r and cc written out so that every offset is a constant."""
+    for kk in range(2 * n):
+        o = B0 + kk * RR
+        for l in range(W):
+            buf[U(o + INV * W + l)] = 1.0 / buf[U(o + P * W + l)]
+        for l in range(W):
+            buf[U(o + 1 * RR + 4 * W + l)] = buf[U(o + 6 * W + l)] * buf[U(o + INV * W + l)]
+        for l in range(W):
+            buf[U(o + 1 * RR + 5 * W + l)] -= buf[U(o + 1 * RR + 4 * W + l)] * buf[U(o + 6 * W + l)]
+        for l in range(W):
+            buf[U(o + 1 * RR + 6 * W + l)] -= buf[U(o + 1 * RR + 4 * W + l)] * buf[U(o + 7 * W + l)]
+        for l in range(W):
+            buf[U(o + 1 * RR + 7 * W + l)] -= buf[U(o + 1 * RR + 4 * W + l)] * buf[U(o + 8 * W + l)]
+        for l in range(W):
+            buf[U(o + 1 * RR + 8 * W + l)] -= buf[U(o + 1 * RR + 4 * W + l)] * buf[U(o + 9 * W + l)]
+        for l in range(W):
+            buf[U(o + 1 * RR + 9 * W + l)] -= buf[U(o + 1 * RR + 4 * W + l)] * buf[U(o + 10 * W + l)]
+        for l in range(W):
+            buf[U(o + 2 * RR + 3 * W + l)] = buf[U(o + 7 * W + l)] * buf[U(o + INV * W + l)]
+        for l in range(W):
+            buf[U(o + 2 * RR + 5 * W + l)] -= buf[U(o + 2 * RR + 3 * W + l)] * buf[U(o + 7 * W + l)]
+        for l in range(W):
+            buf[U(o + 2 * RR + 6 * W + l)] -= buf[U(o + 2 * RR + 3 * W + l)] * buf[U(o + 8 * W + l)]
+        for l in range(W):
+            buf[U(o + 2 * RR + 7 * W + l)] -= buf[U(o + 2 * RR + 3 * W + l)] * buf[U(o + 9 * W + l)]
+        for l in range(W):
+            buf[U(o + 2 * RR + 8 * W + l)] -= buf[U(o + 2 * RR + 3 * W + l)] * buf[U(o + 10 * W + l)]
+        for l in range(W):
+            buf[U(o + 3 * RR + 2 * W + l)] = buf[U(o + 8 * W + l)] * buf[U(o + INV * W + l)]
+        for l in range(W):
+            buf[U(o + 3 * RR + 5 * W + l)] -= buf[U(o + 3 * RR + 2 * W + l)] * buf[U(o + 8 * W + l)]
+        for l in range(W):
+            buf[U(o + 3 * RR + 6 * W + l)] -= buf[U(o + 3 * RR + 2 * W + l)] * buf[U(o + 9 * W + l)]
+        for l in range(W):
+            buf[U(o + 3 * RR + 7 * W + l)] -= buf[U(o + 3 * RR + 2 * W + l)] * buf[U(o + 10 * W + l)]
+        for l in range(W):
+            buf[U(o + 4 * RR + 1 * W + l)] = buf[U(o + 9 * W + l)] * buf[U(o + INV * W + l)]
+        for l in range(W):
+            buf[U(o + 4 * RR + 5 * W + l)] -= buf[U(o + 4 * RR + 1 * W + l)] * buf[U(o + 9 * W + l)]
+        for l in range(W):
+            buf[U(o + 4 * RR + 6 * W + l)] -= buf[U(o + 4 * RR + 1 * W + l)] * buf[U(o + 10 * W + l)]
+        for l in range(W):
+            buf[U(o + 5 * RR + 0 * W + l)] = buf[U(o + 10 * W + l)] * buf[U(o + INV * W + l)]
+        for l in range(W):
+            buf[U(o + 5 * RR + 5 * W + l)] -= buf[U(o + 5 * RR + 0 * W + l)] * buf[U(o + 10 * W + l)]
+
+
+@kernel
+def solve_lanes(buf, n):
+    """Solve with the factors of factor_lanes, the RHS column overwritten by the solution, then the
+    padding rows' right-hand side zeroed (banded.band_lu_solve and implicit.newton_solve, lane by lane)."""
+    for kk in range(2 * n):
+        o = B0 + kk * RR
+        for l in range(W):
+            buf[U(o + 1 * RR + RHS * W + l)] -= buf[U(o + 1 * RR + 4 * W + l)] * buf[U(o + RHS * W + l)]
+        for l in range(W):
+            buf[U(o + 2 * RR + RHS * W + l)] -= buf[U(o + 2 * RR + 3 * W + l)] * buf[U(o + RHS * W + l)]
+        for l in range(W):
+            buf[U(o + 3 * RR + RHS * W + l)] -= buf[U(o + 3 * RR + 2 * W + l)] * buf[U(o + RHS * W + l)]
+        for l in range(W):
+            buf[U(o + 4 * RR + RHS * W + l)] -= buf[U(o + 4 * RR + 1 * W + l)] * buf[U(o + RHS * W + l)]
+        for l in range(W):
+            buf[U(o + 5 * RR + RHS * W + l)] -= buf[U(o + 5 * RR + 0 * W + l)] * buf[U(o + RHS * W + l)]
+    for kk in range(2 * n - 1, -1, -1):
+        o = B0 + kk * RR
+        for l in range(W):
+            acc = buf[U(o + RHS * W + l)]
+            acc -= buf[U(o + 6 * W + l)] * buf[U(o + 1 * RR + RHS * W + l)]
+            acc -= buf[U(o + 7 * W + l)] * buf[U(o + 2 * RR + RHS * W + l)]
+            acc -= buf[U(o + 8 * W + l)] * buf[U(o + 3 * RR + RHS * W + l)]
+            acc -= buf[U(o + 9 * W + l)] * buf[U(o + 4 * RR + RHS * W + l)]
+            acc -= buf[U(o + 10 * W + l)] * buf[U(o + 5 * RR + RHS * W + l)]
+            buf[U(o + RHS * W + l)] = acc / buf[U(o + P * W + l)]
+    for kk in range(2 * n, 2 * n + P):
+        o = B0 + kk * RR
+        for l in range(W):
+            buf[U(o + RHS * W + l)] = 0.0
+
+
+# ----------------------------------------------------------------------------- forces, friction
+@kernel
+def forces_lanes(chain, buf):
+    """Bond and bending forces of every lane (forces.conservative_forces with the bond rotations
+    FROT given), accumulated in the same order."""
+    n = chain.n
+    k = chain.k
+    b = chain.b
+    kb3 = chain.kb3
+    for kk in range(2 * n):
+        o = B0 + kk * RR
+        for l in range(W):
+            buf[U(o + FF * W + l)] = 0.0
+    for i in range(n - 1):
+        o = B0 + i * BEAD
+        for l in range(W):
+            dx = buf[U(o + BEAD + FR * W + l)] - buf[U(o + FR * W + l)]
+            dy = buf[U(o + BEAD + RR + FR * W + l)] - buf[U(o + RR + FR * W + l)]
+            ln = math.sqrt(dx * dx + dy * dy)
+            ext = ln - b
+            g = k * ext / ln
+            buf[U(o + FF * W + l)] += g * dx
+            buf[U(o + RR + FF * W + l)] += g * dy
+            buf[U(o + BEAD + FF * W + l)] -= g * dx
+            buf[U(o + BEAD + RR + FF * W + l)] -= g * dy
+    for j in range(n - 2):
+        o = B0 + j * BEAD
+        for l in range(W):
+            c = buf[U(o + FROT * W + l)]
+            s = buf[U(o + RR + FROT * W + l)]
+            x0 = buf[U(o + FR * W + l)]
+            y0 = buf[U(o + RR + FR * W + l)]
+            x1 = buf[U(o + BEAD + FR * W + l)]
+            y1 = buf[U(o + BEAD + RR + FR * W + l)]
+            x2 = buf[U(o + 2 * BEAD + FR * W + l)]
+            y2 = buf[U(o + 2 * BEAD + RR + FR * W + l)]
+            ax = x1 - x0
+            ay = y1 - y0
+            ex = x2 - x1 - (c * ax - s * ay)
+            ey = y2 - y1 - (s * ax + c * ay)
+            gx = kb3 * ex
+            gy = kb3 * ey
+            qtx = c * gx + s * gy
+            qty = -s * gx + c * gy
+            buf[U(o + 2 * BEAD + FF * W + l)] -= gx
+            buf[U(o + 2 * BEAD + RR + FF * W + l)] -= gy
+            buf[U(o + BEAD + FF * W + l)] += gx + qtx
+            buf[U(o + BEAD + RR + FF * W + l)] += gy + qty
+            buf[U(o + FF * W + l)] -= qtx
+            buf[U(o + RR + FF * W + l)] -= qty
+
+
+@kernel
+def residual_lanes(chain, buf, c):
+    """The Newton right-hand side F - c Xi (r - hist) of every lane (implicit.newton_solve)."""
+    for i in range(chain.n):
+        o = B0 + i * BEAD
+        for l in range(W):
+            ex = buf[U(o + FR * W + l)] - buf[U(o + FH * W + l)]
+            ey = buf[U(o + RR + FR * W + l)] - buf[U(o + RR + FH * W + l)]
+            xi0 = buf[U(o + FXI * W + l)]
+            xi1 = buf[U(o + FXY * W + l)]
+            xi2 = buf[U(o + RR + FXI * W + l)]
+            buf[U(o + RHS * W + l)] = buf[U(o + FF * W + l)] - c * (xi0 * ex + xi1 * ey)
+            buf[U(o + RR + RHS * W + l)] = buf[U(o + RR + FF * W + l)] - c * (xi1 * ex + xi2 * ey)
+
+
+@kernel(inline="always")
+def _friction_bead(chain, buf, o, olo, ohi):
+    """friction.friction_blocks for the bead at o, its tangent from the bead at olo to ohi."""
+    xi_perp = chain.xi_perp
+    d = chain.xi_par - xi_perp
+    for l in range(W):
+        tx = buf[U(ohi + FR * W + l)] - buf[U(olo + FR * W + l)]
+        ty = buf[U(ohi + RR + FR * W + l)] - buf[U(olo + RR + FR * W + l)]
+        inv = 1.0 / math.sqrt(tx * tx + ty * ty)
+        tx = tx * inv
+        ty = ty * inv
+        eta = buf[U(o + FETA * W + l)]
+        buf[U(o + FXI * W + l)] = eta * (xi_perp + d * tx * tx)
+        buf[U(o + FXY * W + l)] = eta * (d * tx * ty)
+        buf[U(o + RR + FXI * W + l)] = eta * (xi_perp + d * ty * ty)
+
+
+@kernel
+def friction_lanes(chain, buf):
+    n = chain.n
+    _friction_bead(chain, buf, B0, B0, B0 + BEAD)
+    for i in range(1, n - 1):
+        o = B0 + i * BEAD
+        _friction_bead(chain, buf, o, o - BEAD, o + BEAD)
+    o = B0 + (n - 1) * BEAD
+    _friction_bead(chain, buf, o, o - BEAD, o)
+
+
+@kernel(inline="always")
+def _cos_sin_taylor(x):
+    """forces._cos_sin_small's series (|x| < 0.4), the same expression."""
+    x2 = x * x
+    c = 1.0 + x2 * (-1.0 / 2 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (
+        -1.0 / 3628800 + x2 * (1.0 / 479001600 + x2 * (-1.0 / 87178291200)))))))
+    s = x * (1.0 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880 + x2 * (
+        -1.0 / 39916800 + x2 * (1.0 / 6227020800 + x2 * (-1.0 / 1307674368000))))))))
+    return c, s
+
+
+@kernel
+def rotations_lanes(chain, buf, t_new):
+    """forces.bend_rotations of every lane at its time t_new[l] and C0: once per step, not per
+    Newton iteration as conservative_forces recomputes them (they depend on t and C0 only)."""
+    n = chain.n
+    b = chain.b
+    q = chain.q
+    ac = chain.ac
+    sd = math.sin(q * b)
+    cd = math.cos(q * b)
+    for l in range(W):
+        ph = q * b - chain.omega * t_new[l]
+        buf[U(B0 + FPH * W + l)] = math.sin(ph)
+        buf[U(B0 + RR + FPH * W + l)] = math.cos(ph)
+    for j in range(n - 2):
+        o = B0 + j * BEAD
+        for l in range(W):
+            sp = buf[U(o + FPH * W + l)]
+            cp = buf[U(o + RR + FPH * W + l)]
+            cs, sn = _cos_sin_taylor(b * (buf[U(o + FC0 * W + l)] + ac * sp))
+            buf[U(o + FROT * W + l)] = cs
+            buf[U(o + RR + FROT * W + l)] = sn
+            buf[U(o + BEAD + FPH * W + l)] = sp * cd + cp * sd
+            buf[U(o + BEAD + RR + FPH * W + l)] = cp * cd - sp * sd
+    for j in range(n - 2):   # the large angles with libm, as _cos_sin_small does
+        o = B0 + j * BEAD
+        for l in range(W):
+            x = b * (buf[U(o + FC0 * W + l)] + ac * buf[U(o + FPH * W + l)])
+            if abs(x) >= 0.4:
+                buf[U(o + FROT * W + l)] = math.cos(x)
+                buf[U(o + RR + FROT * W + l)] = math.sin(x)
+
+
+# ----------------------------------------------------------------------------- viscosity
+@kernel(inline="always")
+def _centre_lanes(buf, n, f):
+    """fields.centre_of_mass of field f of every lane, into the header's XC, YC."""
+    for l in range(W):
+        buf[U(H_XC * W + l)] = 0.0
+        buf[U(H_YC * W + l)] = 0.0
+    for i in range(n):
+        o = B0 + i * BEAD
+        for l in range(W):
+            buf[U(H_XC * W + l)] += buf[U(o + f * W + l)]
+            buf[U(H_YC * W + l)] += buf[U(o + RR + f * W + l)]
+    for l in range(W):
+        buf[U(H_XC * W + l)] = buf[U(H_XC * W + l)] / n
+        buf[U(H_YC * W + l)] = buf[U(H_YC * W + l)] / n
+
+
+@kernel
+def viscosity_lanes(chain, kind, field, bis, t_new, buf):
+    """fields.fill_viscosity of every lane at Newton's iterate (here the extrapolated configuration)."""
+    n = chain.n
+    if kind == GRID:
+        for l in range(W):
+            fp = field.params[bis[l]]
+            grid = field.grids[fp.grid]
+            for i in range(n):
+                o = B0 + i * BEAD
+                buf[U(o + FETA * W + l)] = math.exp(grid_log_viscosity(grid, fp, buf[U(o + FR * W + l)],
+                                                                       buf[U(o + RR + FR * W + l)]))
+        return
+    if kind == UNIFORM:
+        for i in range(n):
+            o = B0 + i * BEAD
+            for l in range(W):
+                buf[U(o + FETA * W + l)] = 1.0
+        return
+    for l in range(W):
+        fp = field.params[bis[l]]
+        dx, dy = direction_at(fp, t_new[l])
+        buf[U(H_DX * W + l)] = dx
+        buf[U(H_DY * W + l)] = dy
+        buf[U(H_ALPHA * W + l)] = fp.alpha
+        buf[U(H_FLOOR * W + l)] = fp.floor
+    if kind == COMOVING:
+        _centre_lanes(buf, n, FR)
+    for i in range(n):
+        o = B0 + i * BEAD
+        for l in range(W):
+            dx = buf[U(H_DX * W + l)]
+            dy = buf[U(H_DY * W + l)]
+            alpha = buf[U(H_ALPHA * W + l)]
+            s = buf[U(o + FR * W + l)] * dx + buf[U(o + RR + FR * W + l)] * dy
+            if kind == COMOVING:
+                eta = 1.0 + alpha * (s - (buf[U(H_XC * W + l)] * dx + buf[U(H_YC * W + l)] * dy))
+            elif kind == EXPONENTIAL:
+                eta = np.exp(alpha * s)
+            else:
+                eta = max(buf[U(H_FLOOR * W + l)], 1.0 + alpha * s)
+            buf[U(o + FETA * W + l)] = eta
+
+
+# ----------------------------------------------------------------------------- Newton
+@kernel
+def bad_pivots_lanes(buf, n):
+    """The header's BAD = 1.0 in the lanes with a zero or non-finite pivot."""
+    for l in range(W):
+        buf[U(H_BAD * W + l)] = 0.0
+    for kk in range(2 * n):
+        o = B0 + kk * RR
+        for l in range(W):
+            piv = buf[U(o + P * W + l)]
+            was = buf[U(H_BAD * W + l)]
+            buf[U(H_BAD * W + l)] = 1.0 if piv == 0.0 or abs(piv) == math.inf or piv != piv else was  # noqa: PLR0124
+
+
+@kernel
+def save_band_lanes(buf, n):
+    """Copy every lane's band (the factors) into the FS fields of its rows, and the header's KEEP
+    flags into every row's FK."""
+    for kk in range(2 * n + P):
+        o = B0 + kk * RR
+        for l in range(W):
+            buf[U(o + FK * W + l)] = buf[U(H_KEEP * W + l)]
+        for cc in range(2 * P + 1):
+            for l in range(W):
+                buf[U(o + (FS + cc) * W + l)] = buf[U(o + cc * W + l)]
+
+
+@kernel
+def restore_band_lanes(buf, n):
+    """Put back the saved factors of the lanes flagged in FK."""
+    for kk in range(2 * n + P):
+        o = B0 + kk * RR
+        for cc in range(2 * P + 1):
+            for l in range(W):
+                x = buf[U(o + cc * W + l)]
+                saved = buf[U(o + (FS + cc) * W + l)]   # both loaded first: a select, not a branch
+                buf[U(o + cc * W + l)] = saved if buf[U(o + FK * W + l)] != 0.0 else x
+
+
+@kernel
+def newton_lanes(chain, buf, c, tol, live, its):
+    """implicit.newton_solve in every lane with live[l] (from the guess in FR; the friction held
+    fixed), each lane with its own chord decisions; its[l] = iterations used, or -1 on failure."""
+    n = chain.n
+    b = chain.b
+    act = np.zeros(W, dtype=np.bool_)
+    refac = np.zeros(W, dtype=np.bool_)
+    dmax = np.full(W, math.inf)
+    dprev = np.full(W, math.inf)
+    n_act = 0
+    for l in range(W):
+        its[l] = -1
+        act[l] = live[l]
+        n_act += live[l]
+    for it in range(NEWTON_MAX_ITER):
+        if n_act == 0:
+            break
+        forces_lanes(chain, buf)
+        residual_lanes(chain, buf, c)
+        n_ref = 0
+        for l in range(W):
+            refac[l] = act[l] and (dmax[l] > CHORD_BELOW * b or dmax[l] > CHORD_CONTRACTION * dprev[l])
+            n_ref += refac[l]
+        if n_ref > 0:
+            partial = n_ref < n_act
+            if partial:    # lanes on chord iterations keep their factors
+                for l in range(W):
+                    buf[U(H_KEEP * W + l)] = 1.0 if act[l] and not refac[l] else 0.0
+                save_band_lanes(buf, n)
+            assemble_lanes(chain, buf, c)
+            factor_lanes(buf, n)
+            bad_pivots_lanes(buf, n)
+            for l in range(W):
+                if refac[l] and buf[U(H_BAD * W + l)] != 0.0:   # banded.band_factor's failure
+                    act[l] = False
+                    n_act -= 1
+            if partial:
+                restore_band_lanes(buf, n)
+        solve_lanes(buf, n)
+        for l in range(W):
+            dprev[l] = dmax[l]
+            buf[U(H_DM * W + l)] = 0.0
+            buf[U(H_ACT * W + l)] = 1.0 if act[l] else 0.0
+        for kk in range(2 * n):
+            o = B0 + kk * RR
+            for l in range(W):
+                d = buf[U(o + RHS * W + l)]
+                x = buf[U(o + FR * W + l)]
+                buf[U(o + FR * W + l)] = x + d if buf[U(H_ACT * W + l)] != 0.0 else x
+        for i in range(n):
+            o = B0 + i * BEAD
+            for l in range(W):
+                buf[U(H_DM * W + l)] = max(buf[U(H_DM * W + l)], abs(buf[U(o + RHS * W + l)]),
+                                           abs(buf[U(o + RR + RHS * W + l)]))
+        for l in range(W):
+            if act[l]:
+                dmax[l] = buf[U(H_DM * W + l)]
+                if not math.isfinite(dmax[l]):
+                    act[l] = False
+                    n_act -= 1
+                elif dmax[l] < tol:
+                    its[l] = it + 1
+                    act[l] = False
+                    n_act -= 1
+
+
+@kernel
+def strained_lanes(chain, buf, bad):
+    """bad[l] |= a bond of lane l is strained beyond ACCEPT_STRAIN (implicit._accept)."""
+    b = chain.b
+    for l in range(W):
+        buf[U(H_BAD * W + l)] = 0.0
+    for i in range(chain.n - 1):
+        o = B0 + i * BEAD
+        for l in range(W):
+            dx = buf[U(o + BEAD + FR * W + l)] - buf[U(o + FR * W + l)]
+            dy = buf[U(o + BEAD + RR + FR * W + l)] - buf[U(o + RR + FR * W + l)]
+            strained = abs(math.sqrt(dx * dx + dy * dy) - b) > ACCEPT_STRAIN * b
+            was = buf[U(H_BAD * W + l)]
+            buf[U(H_BAD * W + l)] = 1.0 if strained else was
+    for l in range(W):
+        bad[l] = bad[l] or buf[U(H_BAD * W + l)] != 0.0
+
+
+# ----------------------------------------------------------------------------- one step
+@kernel
+def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, tol, its, subs, w, pl):
+    """implicit.bdf2_step in every lane with live[l], to its time t_new[l]; its[l], subs[l] as
+    bdf2_step returns them; a lane's state (FP, FV, FQ) changes only if its[l] >= 0."""
+    n = chain.n
+    for kk in range(2 * n):   # friction at the extrapolated configuration; history term
+        o = B0 + kk * RR
+        for l in range(W):
+            p = buf[U(o + FP * W + l)]
+            v = buf[U(o + FV * W + l)]
+            buf[U(o + FR * W + l)] = p + dt * v
+            buf[U(o + FH * W + l)] = p + dt * v / 3.0
+    viscosity_lanes(chain, kind, field, bis, t_new, buf)
+    friction_lanes(chain, buf)
+    for kk in range(2 * n):   # quadratic predictor
+        o = B0 + kk * RR
+        for l in range(W):
+            buf[U(o + FR * W + l)] += dt * (buf[U(o + FV * W + l)] - buf[U(o + FQ * W + l)])
+    rotations_lanes(chain, buf, t_new)
+    newton_lanes(chain, buf, 1.5 / dt, tol, live, its)
+    bad = np.zeros(W, dtype=np.bool_)
+    for l in range(W):
+        bad[l] = its[l] < 0
+    strained_lanes(chain, buf, bad)
+    for l in range(W):
+        subs[l] = 0
+        if live[l] and bad[l]:   # the substep fallback, lane by lane with the scalar code
+            for i in range(n):
+                pl[i, 0] = buf[U(B0 + i * BEAD + FP * W + l)]
+                pl[i, 1] = buf[U(B0 + i * BEAD + RR + FP * W + l)]
+            fp = field.params[bis[l]]
+            its[l], subs[l] = substep_fallback(chain, kind, fp, field.grids[fp.grid], pl, t_new[l],
+                                               buf[U(H_C0 * W + l)], dt, tol, w)
+            for i in range(n):
+                buf[U(B0 + i * BEAD + FR * W + l)] = w.pos[i, 0]
+                buf[U(B0 + i * BEAD + RR + FR * W + l)] = w.pos[i, 1]
+        buf[U(H_OK * W + l)] = 1.0 if live[l] and its[l] >= 0 else 0.0
+    for kk in range(2 * n):   # commit the lanes that stepped
+        o = B0 + kk * RR
+        for l in range(W):
+            ok = buf[U(H_OK * W + l)] != 0.0
+            x = buf[U(o + FR * W + l)]
+            p = buf[U(o + FP * W + l)]
+            v = buf[U(o + FV * W + l)]
+            q = buf[U(o + FQ * W + l)]
+            buf[U(o + FQ * W + l)] = v if ok else q
+            buf[U(o + FV * W + l)] = (x - p) / dt if ok else v
+            buf[U(o + FP * W + l)] = x if ok else p
+
+
+@kernel
+def kick_lanes(chain, noise, rng, bis, kicked, dt, buf):
+    """noise.rotational_kick of every lane with kicked[l] (from its stream rng[bis[l]])."""
+    if not noise.rotational_diffusion > 0.0:
+        return
+    n = chain.n
+    for l in range(W):
+        if kicked[l]:
+            angle = math.sqrt(2.0 * noise.rotational_diffusion * dt) * next_normal(rng, bis[l])
+            buf[U(H_COS * W + l)] = math.cos(angle)
+            buf[U(H_SIN * W + l)] = math.sin(angle)
+            buf[U(H_KICK * W + l)] = 1.0
+        else:
+            buf[U(H_KICK * W + l)] = 0.0
+    _centre_lanes(buf, n, FP)
+    for i in range(n):
+        o = B0 + i * BEAD
+        for l in range(W):
+            k = buf[U(H_KICK * W + l)] != 0.0
+            c = buf[U(H_COS * W + l)]
+            s = buf[U(H_SIN * W + l)]
+            xc = buf[U(H_XC * W + l)]
+            yc = buf[U(H_YC * W + l)]
+            px = buf[U(o + FP * W + l)]
+            py = buf[U(o + RR + FP * W + l)]
+            x, y = px - xc, py - yc
+            buf[U(o + FP * W + l)] = xc + c * x - s * y if k else px
+            buf[U(o + RR + FP * W + l)] = yc + s * x + c * y if k else py
+            vx = buf[U(o + FV * W + l)]
+            vy = buf[U(o + RR + FV * W + l)]
+            buf[U(o + FV * W + l)] = c * vx - s * vy if k else vx
+            buf[U(o + RR + FV * W + l)] = s * vx + c * vy if k else vy
+            vx = buf[U(o + FQ * W + l)]
+            vy = buf[U(o + RR + FQ * W + l)]
+            buf[U(o + FQ * W + l)] = c * vx - s * vy if k else vx
+            buf[U(o + RR + FQ * W + l)] = s * vx + c * vy if k else vy
+
+
+# ----------------------------------------------------------------------------- a chunk, a call
+@kernel
+def _advance_chunk(chain, field, noise, steps, state, rec, idx, start):
+    """Swimmers idx[start : start + W] (fewer at the end) through the whole call."""
+    n = chain.n
+    dt = steps.dt
+    tol = NEWTON_TOL * chain.b
+    count = min(W, idx.shape[0] - start)
+    buf = new_buffer(n)
+    w = new_work(n)
+    pl = np.empty((n, 2))
+    bis = np.empty(W, dtype=np.int64)
+    live = np.zeros(W, dtype=np.bool_)
+    k0 = np.zeros(W, dtype=np.int64)
+    done = np.zeros(W, dtype=np.int64)
+    t_new = np.zeros(W)
+    its = np.zeros(W, dtype=np.int64)
+    subs = np.zeros(W, dtype=np.int64)
+    for l in range(W):   # lanes past the last swimmer repeat it (harmless values, never stored)
+        bi = idx[start + min(l, count - 1)]
+        bis[l] = bi
+        live[l] = l < count
+        k0[l] = round(state.t[bi] / dt)
+        buf[U(H_C0 * W + l)] = state.c0[bi]
+        for i in range(n):
+            o = B0 + i * BEAD
+            buf[U(o + FC0 * W + l)] = state.c0[bi]
+            buf[U(o + FP * W + l)] = state.pos[bi, i, 0]
+            buf[U(o + RR + FP * W + l)] = state.pos[bi, i, 1]
+            buf[U(o + FV * W + l)] = state.vel[bi, i, 0]
+            buf[U(o + RR + FV * W + l)] = state.vel[bi, i, 1]
+            buf[U(o + FQ * W + l)] = state.vel_prev[bi, i, 0]
+            buf[U(o + RR + FQ * W + l)] = state.vel_prev[bi, i, 1]
+    n_live = count
+    for si in range(steps.n_samples):
+        for _ in range(steps.steps_per_sample):
+            if n_live == 0:
+                break
+            for l in range(W):
+                t_new[l] = (k0[l] + done[l] + 1) * dt
+            step_lanes(chain, field.kind, field, bis, buf, live, t_new, dt, tol, its, subs, w, pl)
+            for l in range(W):
+                if live[l]:
+                    bi = bis[l]
+                    rec.substeps[bi] += subs[l]
+                    if its[l] < 0:
+                        rec.status[bi] = NEWTON_FAILED
+                        live[l] = False
+                        n_live -= 1
+                    else:
+                        done[l] += 1
+                        rec.newton_iters[bi] += its[l]
+            kick_lanes(chain, noise, state.rng, bis, live, dt, buf)
+        for l in range(W):
+            if live[l]:
+                for i in range(n):
+                    o = B0 + i * BEAD
+                    pl[i, 0] = buf[U(o + FP * W + l)]
+                    pl[i, 1] = buf[U(o + RR + FP * W + l)]
+                if not take_sample(chain, field, pl, (k0[l] + done[l]) * dt, state, rec, bis[l], si):
+                    live[l] = False
+                    n_live -= 1
+        if n_live == 0:
+            break
+    for l in range(count):
+        bi = bis[l]
+        for i in range(n):
+            o = B0 + i * BEAD
+            state.pos[bi, i, 0] = buf[U(o + FP * W + l)]
+            state.pos[bi, i, 1] = buf[U(o + RR + FP * W + l)]
+            state.vel[bi, i, 0] = buf[U(o + FV * W + l)]
+            state.vel[bi, i, 1] = buf[U(o + RR + FV * W + l)]
+            state.vel_prev[bi, i, 0] = buf[U(o + FQ * W + l)]
+            state.vel_prev[bi, i, 1] = buf[U(o + RR + FQ * W + l)]
+        state.t[bi] = (k0[l] + done[l]) * dt
+
+
+@kernel
+def _runnable(field, state, rec):
+    """Indices of the swimmers that may advance (sampling.may_advance, which sets a status)."""
+    nb = state.pos.shape[0]
+    idx = np.empty(nb, dtype=np.int64)
+    m = 0
+    for bi in range(nb):
+        if may_advance(field, state, rec, bi):
+            idx[m] = bi
+            m += 1
+    return idx[:m]
+
+
+@kernel
+def _advance_part(chain, field, noise, steps, state, rec, idx, start):
+    """Chunk idx[start : start + W]; one with at most SCALAR_BELOW swimmers is stepped one swimmer
+    at a time by the per-swimmer code instead (the same results; empty lanes would cost more)."""
+    count = min(W, idx.shape[0] - start)
+    if count <= SCALAR_BELOW:
+        for l in range(count):
+            _advance_swimmer(chain, field, noise, steps, state, rec, idx[start + l])
+    else:
+        _advance_chunk(chain, field, noise, steps, state, rec, idx, start)
+
+
+@kernel(parallel=True)
+def _batched_parallel(chain, field, noise, steps, state, rec):
+    idx = _runnable(field, state, rec)
+    for ci in prange((idx.shape[0] + W - 1) // W):
+        _advance_part(chain, field, noise, steps, state, rec, idx, ci * W)
+
+
+@kernel
+def _batched_serial(chain, field, noise, steps, state, rec):
+    idx = _runnable(field, state, rec)
+    for ci in range((idx.shape[0] + W - 1) // W):
+        _advance_part(chain, field, noise, steps, state, rec, idx, ci * W)
+
+
+def _with_slp(dispatcher):
+    """Call ``dispatcher`` with LLVM's SLP vectoriser on for whatever it compiles (numba's
+    default leaves it off; the lane loops need it). It only affects code generation, never the
+    results: SLP does not reassociate floating point without fast-math."""
+    def call(chain, field, noise, steps, state, rec):
+        old = numba.config.SLP_VECTORIZE
+        numba.config.SLP_VECTORIZE = 1
+        try:
+            return dispatcher(chain, field, noise, steps, state, rec)
+        finally:
+            numba.config.SLP_VECTORIZE = old
+    call.__name__ = dispatcher.__name__.lstrip("_")
+    call.dispatcher = dispatcher
+    return call
+
+
+batched_advance = _with_slp(_batched_parallel)
+"""Same contract as implicit.implicit_advance, W swimmers per chunk, parallel over chunks."""
+batched_advance_serial = _with_slp(_batched_serial)
+"""implicit.implicit_advance_serial's contract: chunks one after another in this thread."""
