@@ -8,7 +8,7 @@ The SPP's agents are trained here with the env's section of ``hyperparams/ppo.ym
 :mod:`baselines.train`); the chain's are the shipped ones (``baselines/trained/<env-id>/seed<k>``,
 the same section on the chain), or with ``--retrain-chain`` trained here as well, so that both
 training times are measured in one run. Every agent is then evaluated on both models, 100 episodes from
-EVAL_SEED. Rows go to ``DIR/transfer.csv`` as they come (an interruption keeps what is done); the
+EVAL_SEED. Rows go to ``DIR/transfer-<env-id>.csv`` as they come (an interruption keeps what is done); the
 table prints at the end, with each agent's training beats and wall time.
 """
 from __future__ import annotations
@@ -32,16 +32,18 @@ FIELDS = ("trained_on", "seed", "evaluated_on", "mean", "ci95", "episodes", "tra
           "eval_wall_s", "load_average")
 
 
-def trained_agent(env_id: str, model: str, seed: int, progress: bool) -> Path:
-    """Train (or find) the agent of ``seed`` on ``model``; returns its run directory."""
-    cfg = load_config(env_id, None, False, [f"env_kwargs={{model: {model}}}"])
+def trained_agent(env_id: str, model: str, seed: int, progress: bool, timesteps: int | None = None) -> Path:
+    """Train (or find) the agent of ``seed`` on ``model`` (the section's n_timesteps, or ``timesteps``);
+    returns its run directory."""
+    overrides = [f"env_kwargs={{model: {model}}}"] + ([f"n_timesteps={timesteps}"] if timesteps else [])
+    cfg = load_config(env_id, None, False, overrides)
     run_dir = RUNS_DIR / "transfer" / env_id / f"{model}_seed{seed}"
     train(env_id, seed, cfg, run_dir, progress=progress,
           command=f"python -m baselines.transfer --env {env_id} --seeds {seed}")
     return run_dir
 
 
-def agents(env_id: str, seeds, progress: bool, retrain_chain: bool):
+def agents(env_id: str, seeds, progress: bool, retrain_chain: bool, timesteps: int | None = None):
     """(trained_on, seed, model zip, training metadata) of every agent of the comparison."""
     shipped = Path(__file__).resolve().parent / "trained" / env_id
     for model in MODELS:
@@ -50,18 +52,19 @@ def agents(env_id: str, seeds, progress: bool, retrain_chain: bool):
                 zip_path = shipped / f"seed{seed}.zip"
                 yield model, seed, zip_path, json.loads(zip_path.with_suffix(".json").read_text())
                 continue
-            run_dir = trained_agent(env_id, model, seed, progress)
+            run_dir = trained_agent(env_id, model, seed, progress, timesteps)
             yield model, seed, run_dir / "model.zip", json.loads((run_dir / "model.json").read_text())
 
 
-def run(env_id: str, seeds, episodes: int, out: Path, progress: bool = True, retrain_chain: bool = False) -> list[dict]:
+def run(env_id: str, seeds, episodes: int, out: Path, progress: bool = True, retrain_chain: bool = False,
+        timesteps: int | None = None) -> list[dict]:
     out.mkdir(parents=True, exist_ok=True)
-    path = out / "transfer.csv"
+    path = out / f"transfer-{env_id}.csv"
     rows = []
     with path.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=FIELDS)
         writer.writeheader()
-        for trained_on, seed, zip_path, meta in agents(env_id, seeds, progress, retrain_chain):
+        for trained_on, seed, zip_path, meta in agents(env_id, seeds, progress, retrain_chain, timesteps):
             agent = load_ppo(f"ppo {trained_on} seed{seed}", zip_path)
             for evaluated_on in MODELS:
                 t0 = time.perf_counter()
@@ -101,19 +104,21 @@ def main(argv=None) -> int:
     ap.add_argument("--env", default="Viscotaxis-v0", help="environment id (default Viscotaxis-v0)")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="agent seeds (default 0 1 2)")
     ap.add_argument("--episodes", type=int, default=100, help="seeded evaluation episodes (default 100)")
-    ap.add_argument("--out", default="baselines/results", help="folder of transfer.csv (default baselines/results)")
+    ap.add_argument("--out", default="baselines/results", help="folder of transfer-<env-id>.csv (default baselines/results)")
     ap.add_argument("--retrain-chain", action="store_true",
                     help="train the chain's agents here too (runs/transfer/<env-id>/bead-chain_seed<k>), so that "
                          "both training times come from one run, instead of evaluating the shipped ones")
+    ap.add_argument("--timesteps", type=int, help="training beats per agent (default: the section's n_timesteps)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar while training")
     args = ap.parse_args(argv)
     if not 2 <= args.episodes <= 10_000:
         ap.error(f"--episodes = {args.episodes}: allowed 2 .. 10000")
     try:
         rows = run(args.env, args.seeds, args.episodes, Path(args.out), progress=not args.no_progress,
-                   retrain_chain=args.retrain_chain)
+                   retrain_chain=args.retrain_chain, timesteps=args.timesteps)
     except KeyboardInterrupt:
-        print("interrupted: the rows so far are in transfer.csv; the same command resumes training", file=sys.stderr)
+        print("interrupted: the rows so far are in transfer-<env-id>.csv; the same command resumes training",
+              file=sys.stderr)
         return 130
     print(table(rows))
     return 0
