@@ -37,7 +37,7 @@ def trained_agent(env_id: str, model: str, seed: int, progress: bool, timesteps:
     returns its run directory."""
     overrides = [f"env_kwargs={{model: {model}}}"] + ([f"n_timesteps={timesteps}"] if timesteps else [])
     cfg = load_config(env_id, None, False, overrides)
-    run_dir = RUNS_DIR / "transfer" / env_id / f"{model}_seed{seed}"
+    run_dir = RUNS_DIR / "transfer" / env_id / (f"{model}_seed{seed}" + (f"_{timesteps}" if timesteps else ""))
     train(env_id, seed, cfg, run_dir, progress=progress,
           command=f"python -m baselines.transfer --env {env_id} --seeds {seed}")
     return run_dir

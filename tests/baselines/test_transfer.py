@@ -21,7 +21,7 @@ def test_transfer_trains_on_both_models_and_evaluates_each_on_both(tmp_path, mon
     with open(tmp_path / "transfer-Viscotaxis-v0.csv") as f:
         assert len(list(csv.DictReader(f))) == 4
     trained = {p.name for p in (tmp_path / "runs" / "transfer" / "Viscotaxis-v0").iterdir()}
-    assert trained == {"spp_seed0", "bead-chain_seed0"}
+    assert trained == {"spp_seed0_4096", "bead-chain_seed0_4096"}
     assert "| spp | bead-chain |" in transfer.table(rows)
 
 

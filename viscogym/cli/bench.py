@@ -9,9 +9,11 @@ ENV_ONLY = ("env", "episodes", "beats", "beads")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("target", nargs="?", default="physics", choices=["physics", "env", "spp"],
+    p.add_argument("target", nargs="?", default="physics", choices=["physics", "env", "spp", "tolerance"],
                    help="physics: the integrators' speed-accuracy trade (default); env: environment steps/s; "
-                        "spp: the orientation model against the bead chain")
+                        "spp: the orientation model against the bead chain; tolerance: integrator.tolerance "
+                        "-> steps -> achieved error -> beats/s")
+    p.add_argument("--plot", metavar="PNG", help="bench tolerance: draw the achieved error against beats/s")
     p.add_argument("--json", action="store_true", help="print the same rows as one JSON object")
     p.add_argument("--quick", action="store_true", help="a reduced run (smoke test)")
     env = p.add_argument_group("bench env only")
@@ -25,6 +27,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from viscogym.cli import UsageError
 
+    if args.target == "tolerance":
+        from viscogym.bench.tolerance import run as run_tolerance
+
+        return run_tolerance(quick=args.quick, as_json=args.json, plot_path=args.plot)
     if args.target == "spp":
         from viscogym.bench.orientation import run as run_spp
 

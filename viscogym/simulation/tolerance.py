@@ -81,7 +81,9 @@ def _motion(scene: Scene, sigma: float, c0: float, steps: int) -> np.ndarray:
 
     sc = calibration_scene(scene, sigma, steps, PILOT_BEATS, PILOT_TRANSIENT, PILOT_ALPHA)
     sc = sc.with_overrides({"flagellum.c0": c0, "initial.theta": 0.0})
-    r = measure(sc)
+    with warnings.catch_warnings():       # a coarse pilot step may need substeps or turn far: that is its error
+        warnings.simplefilter("ignore")
+        r = measure(sc)
     return np.array([r[k] if r[k] is not None else math.nan for k in ("omega_tau", "omega1_tau", "speed")])
 
 
