@@ -69,3 +69,21 @@ def test_the_same_scene_gets_the_same_steps_without_a_second_pilot(monkeypatch):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert Swimmers(scene, 3).steps_per_beat == first
+
+
+def test_environments_report_the_tolerance_in_info(monkeypatch):
+    import gymnasium as gym
+    import numpy as np
+
+    env = gym.make("Viscotaxis-v0", beads=10, overrides={"integrator.tolerance": 0.02})
+    _, info = env.reset(seed=0)
+    assert info["tolerance_met"] is True and 0 < info["tolerance_error"] <= 0.01
+    monkeypatch.setattr(tol_mod, "LADDER", (32,))
+    monkeypatch.setattr(tol_mod, "MAX_STEPS", 32)
+    tol_mod._steps.cache_clear()
+    with pytest.warns(tol_mod.ToleranceWarning):
+        venv = gym.make_vec("Viscotaxis-v0", num_envs=2, beads=10, overrides={"integrator.tolerance": 1e-4})
+    _, infos = venv.reset(seed=0)
+    _, _, _, _, infos = venv.step(np.zeros((2, 1), np.float32))
+    assert not infos["tolerance_met"].any() and infos["_tolerance_met"].all()
+    tol_mod._steps.cache_clear()

@@ -436,7 +436,19 @@ class EpisodeEngine:
                "diverged": bool(self.diverged[i])}
         if self.diverged[i]:
             out["reason"] = self.reasons[i]
+        out.update(self._tolerance_info())
         return out
+
+    def _tolerance_info(self) -> dict[str, Any]:
+        """With integrator.tolerance: the pilot's error estimate at the steps per beat chosen, and
+        whether it met the tolerance (False: the integrator runs at its finest step, MAX_STEPS)."""
+        err = getattr(self.swimmers, "tolerance_error", None)
+        if err is None:
+            return {}
+        from viscogym.simulation.tolerance import MARGIN
+
+        return {"tolerance_error": float(err),
+                "tolerance_met": bool(err <= MARGIN * self.scene.integrator.tolerance)}
 
     def infos(self) -> dict[str, Any]:
         """The infos of all envs in gymnasium's vector layout (key -> array, ``_key`` -> mask)."""
@@ -445,6 +457,8 @@ class EpisodeEngine:
         out = {"com": self.com.copy(), "theta": self.theta.copy(), "eta": np.exp(self.log_eta),
                "beat": self.beat.copy(), "direction": self.present_direction(), "substeps": self.substeps.copy(),
                "diverged": self.diverged.copy()}
+        for key, value in self._tolerance_info().items():
+            out[key] = np.full(n, value)
         for key in list(out):
             out["_" + key] = everyone.copy()
         if self.diverged.any():
