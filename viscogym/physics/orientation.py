@@ -15,6 +15,8 @@ Units: L, tau, rad.
 """
 import math
 
+import numpy as np
+
 from viscogym.physics.fields import _catmull_rom, _grid_coordinate, point_log_viscosity
 from viscogym.physics.forces import _cos_sin_small
 from viscogym.physics.jit import kernel
@@ -23,6 +25,7 @@ from viscogym.physics.params import EXPONENTIAL, UNIFORM
 from viscogym.physics.sampling import NON_FINITE, OK, VISCOSITY_RANGE, viscosity_in_range
 
 INV_LN10 = 1.0 / math.log(10.0)
+U = np.uint64
 
 
 @kernel(inline="always")
@@ -33,14 +36,16 @@ def _table_coordinate(value, first, step, n):
 
 @kernel(inline="always")
 def _plane(values, k, rows, cols, wu, wv):
-    """Plane k of the table at the 4 x 4 nodes rows x cols with the weights wu (columns), wv (rows)."""
+    """Plane k of the table at the 4 x 4 nodes rows x cols with the weights wu (columns), wv (rows)
+    (indices unsigned: numba then emits no negative-index wraparound)."""
     u0, u1, u2, u3 = wu
-    c0, c1, c2, c3 = cols
+    c0, c1, c2, c3 = U(cols[0]), U(cols[1]), U(cols[2]), U(cols[3])
+    kk = U(k)
     acc = 0.0
     for m in range(4):
-        r = rows[m]
-        acc += wv[m] * (u0 * values[k, r, c0] + u1 * values[k, r, c1] + u2 * values[k, r, c2]
-                        + u3 * values[k, r, c3])
+        r = U(rows[m])
+        acc += wv[m] * (u0 * values[kk, r, c0] + u1 * values[kk, r, c1] + u2 * values[kk, r, c2]
+                        + u3 * values[kk, r, c3])
     return acc
 
 
