@@ -149,3 +149,76 @@ def test_results_continue_across_calls_bit_for_bit():
     assert_identical(*runs)
     assert runs[1][0].t[1] == pytest.approx(2.0) and runs[1][0].t[0] == pytest.approx(4.0)
     assert math.isfinite(runs[1][1].theta[1, -1])
+
+
+def _small_grid(boundary):
+    """A 6 x 6 grid of spacing 0.3 L (1.8 L across): the swimmer crosses its edges, wrapped
+    (periodic) or beyond them (clamped, the edge values)."""
+    return {"field.kind": "grid", "field.generator": "random", "field.nodes": 6, "field.spacing": 0.3,
+            "field.correlation_length": 0.6, "field.contrast": 1.0, "field.boundary": boundary}
+
+
+@pytest.mark.parametrize("boundary", ["periodic", "clamp"])
+def test_grid_fields_across_the_edge_bit_for_bit(boundary):
+    (sw, _), _ = _both(_small_grid(boundary), batch=5, beats=4,
+                       setup=lambda sw: sw.set_landscape(np.arange(sw.batch), np.arange(sw.batch) + 3))
+    assert np.all(sw.status == OK)
+
+
+def test_grid_lanes_with_periodic_and_clamped_swimmers_mixed():
+    def mixed(sw):
+        sw.set_landscape(np.arange(sw.batch), [1, 2, 3, 4, 5])
+        sw.field.params["periodic"] = [1, 0, 1, 0, 0]
+    _both(_small_grid("periodic"), batch=5, beats=4, setup=mixed)
+
+
+def test_the_lane_interpolation_is_the_scalar_one_at_awkward_points():
+    """batched._grid_viscosity_lanes against fields.fill_viscosity (bicubic, exp) bit for bit: on
+    nodes, on cell edges, just below 0 and below a period, far outside, at NaN and inf, in lanes
+    with different grids, boundary rules and origins."""
+    from viscogym.physics.batched import (
+        B0,
+        BEAD,
+        FETA,
+        FR,
+        RR,
+        W,
+        _grid_viscosity_lanes,
+        new_buffer,
+    )
+    from viscogym.physics.fields import fill_viscosity
+    from viscogym.physics.params import FIELD_DTYPE, FIELD_KINDS, Field
+
+    rng = np.random.default_rng(5)
+    grids = rng.normal(size=(3, 5, 7))
+    params = np.zeros(W, dtype=FIELD_DTYPE)
+    params["grid"] = np.arange(W) % 3
+    params["periodic"] = np.arange(W) % 2
+    params["h"] = [0.5, 0.25, 1.0, 0.3, 0.5, 0.7, 2.0, 0.1]
+    params["x0"] = rng.uniform(-2.0, 2.0, W)
+    params["y0"] = rng.uniform(-2.0, 2.0, W)
+    field = Field(FIELD_KINDS["grid"], params, grids)
+    tiny = np.nextafter(0.0, -1.0)
+    special = [(0.0, 0.0), (tiny, tiny), (-1e-17, 3.0), (7.0, 5.0), (6.0, 4.0), (7.0 - 1e-16, 5.0 - 1e-16),
+               (-7.0 - 1e-15, -5.0 - 1e-15), (-7.0, -5.0), (3.5, 2.0), (1e6, -1e6), (-30.25, 17.5), (2.0, 3.0),
+               (np.nan, 0.0), (0.0, np.inf), (-np.inf, 1.0), (0.5, -0.0), (-0.0, -0.0)]
+    n = len(special) + 40
+    for _ in range(3):
+        buf = new_buffer(n)
+        pos = np.empty((W, n, 2))
+        for l in range(W):
+            p = params[l]
+            g = np.array(special + list(rng.uniform(-12.0, 12.0, (40, 2))))   # grid coordinates
+            pos[l, :, 0] = p["x0"] + g[:, 0] * p["h"]
+            pos[l, :, 1] = p["y0"] + g[:, 1] * p["h"]
+            rng.shuffle(pos[l])
+            for i in range(n):
+                buf[B0 + i * BEAD + FR * W + l] = pos[l, i, 0]
+                buf[B0 + i * BEAD + RR + FR * W + l] = pos[l, i, 1]
+        _grid_viscosity_lanes(n, field, np.arange(W), buf)
+        for l in range(W):
+            want = np.empty(n)
+            fill_viscosity(field.kind, params[l], grids[params[l]["grid"]], 0.0, pos[l], want)
+            got = np.array([buf[B0 + i * BEAD + FETA * W + l] for i in range(n)])
+            np.testing.assert_array_equal(got, want, strict=True)
+            assert np.isnan(got).sum() == 3

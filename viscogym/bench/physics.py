@@ -218,8 +218,8 @@ the linear field itself, so its extra cost is the interpolation's alone; in the 
 swimmer meets other viscosities, which change the Newton work."""
 
 
-def _field_swimmer(n: int, name: str) -> Swimmers:
-    sw = Swimmers(_scene(n, "implicit", None, **FIELD_SCENES[name]))
+def _field_swimmer(n: int, name: str, batch: int = 1, kernel: str = "batched") -> Swimmers:
+    sw = Swimmers(_scene(n, "implicit", None, **FIELD_SCENES[name]), batch=batch, kernel=kernel)
     if name == "grid holding the linear field":
         f = sw.field
         ny, nx = f.grids.shape[1:]
@@ -229,20 +229,26 @@ def _field_swimmer(n: int, name: str) -> Swimmers:
     return sw
 
 
-def field_costs(n: int = 30, rounds: int = 5, beats: int = 20) -> list[dict]:
-    """Beats per second of one swimmer in each field of FIELD_SCENES, the kinds timed in turn for
-    ``rounds`` rounds of ``beats`` beats (so a change of machine load hits them alike); median per
-    kind, and the cost per beat relative to the linear field."""
-    swimmers = {name: _field_swimmer(n, name) for name in FIELD_SCENES}
+FIELD_BATCHES = (1, 64)
+"""The batches of the field-cost table: one swimmer (the per-swimmer code) and the training runs'
+64 (the batched kernel's SIMD lanes, where a grid field is interpolated lane by lane)."""
+
+
+def field_costs(n: int = 30, rounds: int = 5, beats: int = 20, batch: int = 1) -> list[dict]:
+    """Beats per second (all ``batch`` swimmers together) in each field of FIELD_SCENES, the kinds
+    timed in turn for ``rounds`` rounds of ``beats`` beats (so a change of machine load hits them
+    alike); median per kind, and the cost per beat relative to the linear field."""
+    swimmers = {name: _field_swimmer(n, name, batch) for name in FIELD_SCENES}
     rates = {name: [] for name in swimmers}
     for _ in range(rounds):
         for name, sw in swimmers.items():
             t0 = time.perf_counter()
             sw.advance(beats, warn_substeps=False)
-            rates[name].append(beats / (time.perf_counter() - t0))
+            rates[name].append(beats * batch / (time.perf_counter() - t0))
     med = {name: sorted(r)[len(r) // 2] for name, r in rates.items()}
-    return [{"field": name, "beats_per_s": med[name], "cost_vs_linear": med["linear"] / med[name] - 1.0,
-             "newton_per_step": float(sw.newton_iters[0]) / (float(sw.t[0]) * sw.steps_per_beat)}
+    return [{"field": name, "B": batch, "beats_per_s": med[name],
+             "cost_vs_linear": med["linear"] / med[name] - 1.0,
+             "newton_per_step": float(sw.newton_iters.sum()) / (float(sw.t.sum()) * sw.steps_per_beat)}
             for name, sw in swimmers.items()]
 
 
@@ -306,7 +312,8 @@ def run(quick: bool = False, as_json: bool = False) -> int:
     batch = batch_throughput(batches=(1, 16) if quick else BATCHES)
     head = headline(rows, ns=(30,) if quick else (30, 50))
     prof = profile(30, head[0]["implicit_steps"] if head else None)
-    fields = field_costs(30)
+    fields = [r for b in FIELD_BATCHES   # about as many swimmer-beats per round at each batch
+              for r in field_costs(30, rounds=3 if quick else 5, beats=max(1, (4 if quick else 20) // b), batch=b)]
     kernels = kernel_comparison(quick)
     result = {"kernels": kernels, "profile": prof, "fields": fields, "compile_s": comp, "reference": {str(k): v for k, v in refs.items()}, "sweep": rows,
               "n_convergence": conv, "batch": batch, "headline": head,
@@ -346,10 +353,12 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                               ("verlet_beats_per_s", "verlet beats/s", ".3f"), ("ratio", "RATIO", ".0f")],
                        f"Headline: implicit at <= {ACCURACY:.0%} Omega1 error vs verlet at its converged setting"))
     print()
-    print(format_table(fields, [("field", "field", None), ("beats_per_s", "beats/s (1 core)", ".0f"),
+    print(format_table(fields, [("B", "batch", None), ("field", "field", None),
+                                ("beats_per_s", "beats/s (1 core)", ".0f"),
                                 ("cost_vs_linear", "cost per beat vs linear", "+.1%"),
                                 ("newton_per_step", "Newton its/step", ".2f")],
-                       "Field cost, implicit, N = 30, default steps/beat, one swimmer (median of 5 interleaved rounds)"))
+                       f"Field cost, implicit, N = 30, default steps/beat, batches {' and '.join(map(str, FIELD_BATCHES))}"
+                       f" (beats/s of all swimmers together, one thread; median of {3 if quick else 5} interleaved rounds)"))
     print()
     imp30 = [r for r in rows if r["N"] == 30 and r["integrator"] == "implicit" and r["steps_per_beat"] == 128]
     err = f"{imp30[0]['omega1_err']:+.3%}" if imp30 else "n/a"

@@ -24,9 +24,12 @@ this iteration (its own chord rule; when only some lanes refactor, the others' f
 in FS and put back after the factorisation), a lane whose step is committed (OK) or kicked by the
 noise (KICK). Lanes that have converged, failed or hold no swimmer keep computing
 harmless values that are never committed. What is rare or branchy runs per lane with the scalar
-code: the substep fallback (:func:`~viscogym.physics.implicit.substep_fallback`), the grid
-interpolation, exp and libm cos/sin, sampling (:func:`~viscogym.physics.sampling.take_sample`)
-and the noise draws. A chunk of at most SCALAR_BELOW swimmers runs the per-swimmer code.
+code: the substep fallback (:func:`~viscogym.physics.implicit.substep_fallback`), exp and libm
+cos/sin, sampling (:func:`~viscogym.physics.sampling.take_sample`) and the noise draws. A grid
+field's interpolation is split: the grid coordinates, Catmull-Rom weights and stencil indices of
+all lanes in branch-free lane loops (both boundary rules computed, each lane's selected), then the
+16 node values, their sum and libm's exp lane by lane, the operations of fields.bicubic in its
+order. A chunk of at most SCALAR_BELOW swimmers runs the per-swimmer code.
 """
 import math
 
@@ -34,7 +37,7 @@ import numba
 import numpy as np
 from numba import prange
 
-from viscogym.physics.fields import direction_at, grid_log_viscosity
+from viscogym.physics.fields import _catmull_rom, direction_at
 from viscogym.physics.implicit import (ACCEPT_STRAIN, CHORD_BELOW, CHORD_CONTRACTION, NEWTON_MAX_ITER,
                                        NEWTON_TOL, _advance_swimmer, new_work, substep_fallback)
 from viscogym.physics.jit import kernel
@@ -74,7 +77,14 @@ RR = NR * W            # doubles of a record
 BEAD = 2 * RR          # doubles of a bead (two records)
 # header fields (per lane)
 H_C0, H_DX, H_DY, H_ALPHA, H_FLOOR, H_XC, H_YC, H_DM, H_ACT, H_OK, H_KICK, H_COS, H_SIN, H_BAD, H_KEEP = range(15)
-NH = 16
+# a grid field's per-lane parameters, then one bead's interpolation data (4 weights along x, 4
+# along y, the 4 columns and 4 rows of the stencil, as floats) and whether its point is finite
+H_GIDX, H_GX0, H_GY0, H_GH, H_GPER, H_GOK, H_GTX, H_GTY = range(15, 23)
+H_WU = 23              # H_WU .. H_WU + 3
+H_WV = H_WU + 4
+H_COL = H_WV + 4
+H_ROW = H_COL + 4
+NH = H_ROW + 4
 B0 = NH * W            # first record
 PAD = P + 1            # records past the 2N rows: the band's identity padding (P) and one spare
 U = np.uint64          # the index cast (an unsigned index has no negative wraparound)
@@ -402,18 +412,108 @@ def _centre_lanes(buf, n, f):
         buf[U(H_YC * W + l)] = buf[U(H_YC * W + l)] / n
 
 
+@kernel(inline="always")
+def _wrap(j, n):
+    """j (in -2 .. n + 1) mod n, as numba's i % n and negative-index wraparound give it; selects,
+    not an integer division."""
+    j = j + n if j < 0 else j
+    j = j + n if j < 0 else j
+    j = j - n if j >= n else j
+    j = j - n if j >= n else j
+    return min(max(j, 0), n - 1)   # a no-op on the range above (keeps any other read in the grid)
+
+
+@kernel(inline="always")
+def _grid_axis_lanes(buf, n, hg, hw, hn):
+    """One axis of fields.bicubic in every lane, at the finite grid coordinate in header field hg:
+    _grid_coordinate's index and fraction (both boundary rules computed, the lane's selected), then
+    _catmull_rom's weights into header fields hw .. hw + 3 and _stencil's node indices (as floats)
+    into hn .. hn + 3. The same floating-point operations as the scalar code, in small lane loops
+    without a branch (each one is unrolled and packed into vector instructions)."""
+    for l in range(W):
+        g = buf[U(hg * W + l)]
+        gp = g - n * math.floor(g / n)          # periodic
+        gc = min(max(g, 0.0), n - 1.0)          # clamped
+        gg = gp if buf[U(H_GPER * W + l)] != 0.0 else gc
+        i = min(math.floor(gg), n - 1)
+        buf[U(hg * W + l)] = float(i)
+        buf[U(hw * W + l)] = gg - i             # the fraction u, for the weights below
+    for l in range(W):
+        w0, w1, w2, w3 = _catmull_rom(buf[U(hw * W + l)])
+        buf[U((hw + 0) * W + l)] = w0
+        buf[U((hw + 1) * W + l)] = w1
+        buf[U((hw + 2) * W + l)] = w2
+        buf[U((hw + 3) * W + l)] = w3
+    for l in range(W):   # periodic, i is -1 when g - n floor(g / n) rounds below 0: node n - 1 (numba's wraparound)
+        i = int(buf[U(hg * W + l)])
+        per = buf[U(H_GPER * W + l)] != 0.0
+        buf[U((hn + 0) * W + l)] = float(_wrap(i - 1, n) if per else max(i - 1, 0))
+        buf[U((hn + 1) * W + l)] = float(_wrap(i, n) if per else i)
+        buf[U((hn + 2) * W + l)] = float(_wrap(i + 1, n) if per else min(i + 1, n - 1))
+        buf[U((hn + 3) * W + l)] = float(_wrap(i + 2, n) if per else min(i + 2, n - 1))
+
+
+@kernel
+def _grid_viscosity_lanes(n, field, bis, buf):
+    """exp(fields.grid_log_viscosity) at every bead of every lane. Per bead: the grid coordinates,
+    weights and stencils of all lanes in lane loops without a branch (they vectorise; the same
+    operations as fields.bicubic), then the 16 node values of each lane and their sum in
+    _bicubic_sum's order, then libm's exp lane by lane."""
+    grids = field.grids
+    _, ny, nx = grids.shape
+    for l in range(W):
+        fp = field.params[bis[l]]
+        buf[U(H_GIDX * W + l)] = float(fp.grid)
+        buf[U(H_GX0 * W + l)] = fp.x0
+        buf[U(H_GY0 * W + l)] = fp.y0
+        buf[U(H_GH * W + l)] = fp.h
+        buf[U(H_GPER * W + l)] = 1.0 if fp.periodic != 0 else 0.0
+    for i in range(n):
+        o = B0 + i * BEAD
+        for l in range(W):
+            h = buf[U(H_GH * W + l)]
+            gx = (buf[U(o + FR * W + l)] - buf[U(H_GX0 * W + l)]) / h
+            gy = (buf[U(o + RR + FR * W + l)] - buf[U(H_GY0 * W + l)]) / h
+            ok = math.isfinite(gx) & math.isfinite(gy)   # bicubic's NaN at a non-finite point
+            buf[U(H_GOK * W + l)] = 1.0 if ok else 0.0
+            buf[U(H_GTX * W + l)] = gx if ok else 0.0
+            buf[U(H_GTY * W + l)] = gy if ok else 0.0
+        _grid_axis_lanes(buf, nx, H_GTX, H_WU, H_COL)
+        _grid_axis_lanes(buf, ny, H_GTY, H_WV, H_ROW)
+        for l in range(W):   # _bicubic_sum, the 16 node values of the lane's grid
+            g = U(buf[U(H_GIDX * W + l)])
+            u0 = buf[U((H_WU + 0) * W + l)]
+            u1 = buf[U((H_WU + 1) * W + l)]
+            u2 = buf[U((H_WU + 2) * W + l)]
+            u3 = buf[U((H_WU + 3) * W + l)]
+            v0 = buf[U((H_WV + 0) * W + l)]
+            v1 = buf[U((H_WV + 1) * W + l)]
+            v2 = buf[U((H_WV + 2) * W + l)]
+            v3 = buf[U((H_WV + 3) * W + l)]
+            c0 = U(buf[U((H_COL + 0) * W + l)])
+            c1 = U(buf[U((H_COL + 1) * W + l)])
+            c2 = U(buf[U((H_COL + 2) * W + l)])
+            c3 = U(buf[U((H_COL + 3) * W + l)])
+            r0 = U(buf[U((H_ROW + 0) * W + l)])
+            r1 = U(buf[U((H_ROW + 1) * W + l)])
+            r2 = U(buf[U((H_ROW + 2) * W + l)])
+            r3 = U(buf[U((H_ROW + 3) * W + l)])
+            buf[U(o + FETA * W + l)] = (
+                v0 * (u0 * grids[g, r0, c0] + u1 * grids[g, r0, c1] + u2 * grids[g, r0, c2] + u3 * grids[g, r0, c3])
+                + v1 * (u0 * grids[g, r1, c0] + u1 * grids[g, r1, c1] + u2 * grids[g, r1, c2] + u3 * grids[g, r1, c3])
+                + v2 * (u0 * grids[g, r2, c0] + u1 * grids[g, r2, c1] + u2 * grids[g, r2, c2] + u3 * grids[g, r2, c3])
+                + v3 * (u0 * grids[g, r3, c0] + u1 * grids[g, r3, c1] + u2 * grids[g, r3, c2] + u3 * grids[g, r3, c3]))
+        for l in range(W):
+            s = buf[U(o + FETA * W + l)]
+            buf[U(o + FETA * W + l)] = math.exp(s if buf[U(H_GOK * W + l)] != 0.0 else math.nan)
+
+
 @kernel
 def viscosity_lanes(chain, kind, field, bis, t_new, buf):
     """fields.fill_viscosity of every lane at Newton's iterate (here the extrapolated configuration)."""
     n = chain.n
     if kind == GRID:
-        for l in range(W):
-            fp = field.params[bis[l]]
-            grid = field.grids[fp.grid]
-            for i in range(n):
-                o = B0 + i * BEAD
-                buf[U(o + FETA * W + l)] = math.exp(grid_log_viscosity(grid, fp, buf[U(o + FR * W + l)],
-                                                                       buf[U(o + RR + FR * W + l)]))
+        _grid_viscosity_lanes(n, field, bis, buf)
         return
     if kind == UNIFORM:
         for i in range(n):
