@@ -40,6 +40,7 @@ from numba import prange
 from viscogym.physics.fields import _catmull_rom, direction_at
 from viscogym.physics.implicit import (ACCEPT_STRAIN, CHORD_BELOW, CHORD_CONTRACTION, NEWTON_MAX_ITER,
                                        NEWTON_TOL, _advance_swimmer, new_work, substep_fallback)
+from viscogym.physics.forces import cos_sin_series
 from viscogym.physics.jit import kernel
 from viscogym.physics.noise import next_normal
 from viscogym.physics.params import COMOVING, EXPONENTIAL, GRID, UNIFORM
@@ -351,17 +352,6 @@ def friction_lanes(chain, buf):
     _friction_bead(chain, buf, o, o - BEAD, o)
 
 
-@kernel(inline="always")
-def _cos_sin_taylor(x):
-    """forces._cos_sin_small's series (|x| < 0.4), the same expression."""
-    x2 = x * x
-    c = 1.0 + x2 * (-1.0 / 2 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (
-        -1.0 / 3628800 + x2 * (1.0 / 479001600 + x2 * (-1.0 / 87178291200)))))))
-    s = x * (1.0 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880 + x2 * (
-        -1.0 / 39916800 + x2 * (1.0 / 6227020800 + x2 * (-1.0 / 1307674368000))))))))
-    return c, s
-
-
 @kernel
 def rotations_lanes(chain, buf, t_new):
     """forces.bend_rotations of every lane at its time t_new[l] and C0: once per step, not per
@@ -381,7 +371,7 @@ def rotations_lanes(chain, buf, t_new):
         for l in range(W):
             sp = buf[U(o + FPH * W + l)]
             cp = buf[U(o + RR + FPH * W + l)]
-            cs, sn = _cos_sin_taylor(b * (buf[U(o + FC0 * W + l)] + ac * sp))
+            cs, sn = cos_sin_series(b * (buf[U(o + FC0 * W + l)] + ac * sp))
             buf[U(o + FROT * W + l)] = cs
             buf[U(o + RR + FROT * W + l)] = sn
             buf[U(o + BEAD + FPH * W + l)] = sp * cd + cp * sd

@@ -34,6 +34,12 @@ def _cos_sin_small(x):
     """cos and sin to double precision; a Taylor series for |x| < 0.4, libm otherwise."""
     if abs(x) >= 0.4:
         return math.cos(x), math.sin(x)
+    return cos_sin_series(x)
+
+
+@kernel(inline="always")
+def cos_sin_series(x):
+    """cos and sin by their Taylor series, to double precision for |x| < 0.4."""
     x2 = x * x
     c = 1.0 + x2 * (-1.0 / 2 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (
         -1.0 / 3628800 + x2 * (1.0 / 479001600 + x2 * (-1.0 / 87178291200)))))))
