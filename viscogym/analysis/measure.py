@@ -17,6 +17,7 @@ from viscogym.simulation.scene import Scene
 from viscogym.simulation import SceneError
 from viscogym.simulation.orientation import make_swimmers
 from viscogym.simulation.swimmers import Samples, Swimmers
+from viscogym.simulation.tolerance import RICHARDSON
 
 KEYS = ("omega_tau", "omega1_tau", "speed", "amplitude", "beats", "wall_s")
 """The keys of a measurement, in the order ``viscogym measure`` prints them."""
@@ -122,7 +123,7 @@ def resolution_error(scene: Scene, result: dict) -> dict:
     out = {}
     for key in ("omega_tau", "omega1_tau", "speed"):
         a, b = result[key], fine[key]
-        out[key + "_err"] = None if a is None or b is None else 4.0 / 3.0 * abs(a - b)
+        out[key + "_err"] = None if a is None or b is None else RICHARDSON * abs(a - b)
     return out
 
 

@@ -8,11 +8,11 @@ default 128 steps for a batch of 64. Compile time is excluded from every figure 
 from __future__ import annotations
 
 import json
-import time
 
 import numba
 import numpy as np
 
+from viscogym.bench.physics import timed_rate
 from viscogym.simulation import load_scene
 from viscogym.simulation.orientation import make_swimmers
 from viscogym.utils.tables import format_table
@@ -21,7 +21,6 @@ FIELDS = {"uniform": ("viscotaxis", {"field.kind": "uniform"}), "linear": ("visc
           "grid": ("viscotaxis-landscape", {})}
 SPP_BATCHES = (1, 64, 1024, 16384)
 CHAIN_BATCH = 64
-TIMING_SECONDS = 0.3
 
 
 def _swimmers(field: str, model: str, batch: int):
@@ -32,18 +31,6 @@ def _swimmers(field: str, model: str, batch: int):
     return sw
 
 
-def beats_per_second(sw) -> float:
-    """Swimmer-beats per second of a warmed-up batch, timed over at least TIMING_SECONDS."""
-    beats, wall, chunk = 0, 0.0, 1
-    while wall < TIMING_SECONDS:
-        t0 = time.perf_counter()
-        sw.advance(chunk, warn_substeps=False)
-        wall += time.perf_counter() - t0
-        beats += chunk
-        chunk *= 2
-    return beats * sw.batch / wall
-
-
 def measure(quick: bool = False) -> dict:
     numba.set_num_threads(1)
     compile_s = {}
@@ -51,14 +38,14 @@ def measure(quick: bool = False) -> dict:
     for field in FIELDS:
         chain = _swimmers(field, "bead-chain", CHAIN_BATCH)
         compile_s[f"chain, {field}"] = chain.warm_up()
-        chain_rate = beats_per_second(chain)
+        chain_rate, _ = timed_rate(chain)
         for batch in (SPP_BATCHES[:3] if quick else SPP_BATCHES):
             spp = _swimmers(field, "spp", batch)
             key = f"spp, {field}"
             if key not in compile_s:
                 compile_s[key] = spp.warm_up()
             spp.warm_up()
-            rate = beats_per_second(spp)
+            rate, _ = timed_rate(spp, max_chunk=None)     # fast beats: calls long enough to time
             rows.append({"field": field, "batch": batch, "spp_beats_per_s": rate, "ns_per_beat": 1e9 / rate,
                          "chain_beats_per_s": chain_rate, "ratio": rate / chain_rate})
     return {"rows": rows, "compile_s": compile_s}

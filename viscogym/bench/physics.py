@@ -51,15 +51,22 @@ def beats_per_second(scene, batch: int = 1, kernel: str = "batched") -> tuple[fl
     and the fraction of steps the implicit integrator had to subdivide (``kernel``: Swimmers')."""
     sw = Swimmers(scene, batch=batch, kernel=kernel)
     sw.warm_up()
-    beats, wall = 0, 0.0
-    chunk = 1
-    while wall < TIMING_SECONDS:
+    substeps = int(sw.substeps.sum())
+    rate, beats = timed_rate(sw)
+    return rate, float(sw.substeps.sum() - substeps) / (beats * batch * sw.steps_per_beat)
+
+
+def timed_rate(sw, seconds: float = TIMING_SECONDS, max_chunk: int | None = 64) -> tuple[float, int]:
+    """(beats per second of all swimmers together, beats timed) of a warmed-up batch of any model,
+    advanced in calls of 1, 2, 4, ... beats (at most ``max_chunk``) for at least ``seconds``."""
+    beats, wall, chunk = 0, 0.0, 1
+    while wall < seconds:
         t0 = time.perf_counter()
         sw.advance(chunk, warn_substeps=False)
         wall += time.perf_counter() - t0
         beats += chunk
-        chunk = min(2 * chunk, 64)
-    return beats * batch / wall, float(sw.substeps.sum()) / (beats * batch * sw.steps_per_beat)
+        chunk = 2 * chunk if max_chunk is None else min(2 * chunk, max_chunk)
+    return beats * sw.batch / wall, beats
 
 
 def _run(n: int, kind: str, steps: int | None, timed: bool = True) -> dict:

@@ -16,6 +16,7 @@ import warnings
 import numba
 
 from viscogym.analysis.measure import FitWarning, measure
+from viscogym.bench.physics import timed_rate
 from viscogym.simulation import load_scene
 from viscogym.simulation.swimmers import Swimmers
 from viscogym.utils.tables import format_table
@@ -33,18 +34,6 @@ def _error(result: dict, ref: dict) -> float:
     return max(abs(result[k] - ref[k]) / abs(ref[k]) for k in keys if result[k] is not None and ref[k])
 
 
-def _beats_per_second(sw: Swimmers, seconds: float = 0.5) -> float:
-    """Beats per second of a warmed-up swimmer, timed over at least ``seconds``."""
-    sw.warm_up()
-    beats, wall = 0, 0.0
-    while wall < seconds:
-        t0 = time.perf_counter()
-        sw.advance(2, warn_substeps=False)
-        wall += time.perf_counter() - t0
-        beats += 2
-    return beats / wall
-
-
 def measure_trade(points=POINTS, tolerances=TOLERANCES) -> list[dict]:
     numba.set_num_threads(1)
     rows = []
@@ -57,9 +46,10 @@ def measure_trade(points=POINTS, tolerances=TOLERANCES) -> list[dict]:
                 t0 = time.perf_counter()
                 sw = Swimmers(scene)
                 pilot_s = time.perf_counter() - t0
+                sw.warm_up()
                 rows.append({"point": name, "tolerance": tol, "steps": sw.steps_per_beat,
                              "estimate": sw.tolerance_error, "error": _error(measure(scene), ref),
-                             "beats_per_s": _beats_per_second(sw), "pilot_s": pilot_s})
+                             "beats_per_s": timed_rate(sw, seconds=0.5)[0], "pilot_s": pilot_s})
     return rows
 
 

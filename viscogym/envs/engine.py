@@ -22,6 +22,7 @@ from viscogym.simulation import Samples, Scene, load_scene
 from viscogym.simulation.orientation import make_swimmers
 from viscogym.simulation.scene import LOG_ETA_RUN_LIMIT, POSITION_LIMIT, one_line, start_log_eta_error
 from viscogym.simulation.scene import Env as EnvSection
+from viscogym.simulation.tolerance import tolerance_met
 
 LOG_ETA_BOUND = LOG_ETA_RUN_LIMIT
 """The observed ln(eta / eta0) is clipped to [-LOG_ETA_BOUND, LOG_ETA_BOUND] (finite Box bounds); a run
@@ -442,13 +443,10 @@ class EpisodeEngine:
     def _tolerance_info(self) -> dict[str, Any]:
         """With integrator.tolerance: the pilot's error estimate at the steps per beat chosen, and
         whether it met the tolerance (False: the integrator runs at its finest step, MAX_STEPS)."""
-        err = getattr(self.swimmers, "tolerance_error", None)
+        err = self.swimmers.tolerance_error
         if err is None:
             return {}
-        from viscogym.simulation.tolerance import MARGIN
-
-        return {"tolerance_error": float(err),
-                "tolerance_met": bool(err <= MARGIN * self.scene.integrator.tolerance)}
+        return {"tolerance_error": float(err), "tolerance_met": tolerance_met(err, self.scene.integrator.tolerance)}
 
     def infos(self) -> dict[str, Any]:
         """The infos of all envs in gymnasium's vector layout (key -> array, ``_key`` -> mask)."""

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from viscogym.physics.fields import _catmull_rom, _grid_coordinate, point_log_viscosity
+from viscogym.physics.fields import _catmull_rom, _grid_coordinate, _stencil, point_log_viscosity
 from viscogym.physics.forces import _cos_sin_small
 from viscogym.physics.jit import kernel
 from viscogym.physics.noise import next_normal
@@ -55,8 +55,7 @@ def _table_weights(rates, c0, sigma):
     n_sigma, n_c0 = rates.values.shape[1], rates.values.shape[2]
     i, u = _grid_coordinate(_table_coordinate(c0, rates.c0_min, rates.c0_step, n_c0), n_c0, False)
     j, v = _grid_coordinate(_table_coordinate(sigma, rates.sigma_min, rates.sigma_step, n_sigma), n_sigma, False)
-    return (j - 1, j, j + 1, min(j + 2, n_sigma - 1)), (i - 1, i, i + 1, min(i + 2, n_c0 - 1)), \
-        _catmull_rom(u), _catmull_rom(v)
+    return _stencil(j, n_sigma, False), _stencil(i, n_c0, False), _catmull_rom(u), _catmull_rom(v)
 
 
 @kernel(inline="always")
@@ -144,13 +143,13 @@ def _advance_swimmer(rates, field, noise, steps, state, rec, bi):
             rec.status[bi] = NON_FINITE
             break
         state.xy[bi, 0], state.xy[bi, 1], state.theta[bi] = x, y, th
-        if kind == EXPONENTIAL and not viscosity_in_range(field, bi, (k0 + step) * dt, state.xy[bi:bi + 1]):
+        state.t[bi] = (k0 + step) * dt
+        if kind == EXPONENTIAL and not viscosity_in_range(field, bi, state.t[bi], state.xy[bi:bi + 1]):
             rec.status[bi] = VISCOSITY_RANGE
             break
         rec.theta[bi, si] = th
         rec.com[bi, si, 0] = x
         rec.com[bi, si, 1] = y
-    state.t[bi] = (k0 + step) * dt
 
 
 @kernel

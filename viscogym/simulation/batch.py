@@ -52,6 +52,8 @@ class SwimmerBatch:
     scene: Scene
     batch: int
     steps_per_beat: int
+    tolerance_error: float | None = None
+    """With integrator.tolerance (the bead chain): the pilot's error estimate at steps_per_beat."""
 
     def _call(self, n_samples: int, steps_per_sample: int) -> Record:
         """One compiled call: n_samples samples, each after steps_per_sample steps (the model's)."""

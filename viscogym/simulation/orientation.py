@@ -20,6 +20,7 @@ from viscogym.simulation.batch import SwimmerBatch, noise_streams
 from viscogym.simulation.model import chain_from_scene, field_from_scene
 from viscogym.simulation.rates import find_table, table_rates
 from viscogym.simulation.scene import Scene, SceneError
+from viscogym.simulation.swimmers import Swimmers
 
 
 class OrientationSwimmers(SwimmerBatch):
@@ -106,6 +107,4 @@ def make_swimmers(scene: Scene, batch: int = 1):
     chain) or :class:`OrientationSwimmers` (``model.kind = "spp"``)."""
     if scene.model.kind == "spp":
         return OrientationSwimmers(scene, batch)
-    from viscogym.simulation.swimmers import Swimmers
-
     return Swimmers(scene, batch)

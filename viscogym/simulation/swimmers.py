@@ -24,6 +24,7 @@ from viscogym.simulation.model import (IMPLICIT_DEFAULT_STEPS, chain_from_scene,
                                       verlet_dt_bound)
 from viscogym.simulation.scene import Scene, SceneError
 from viscogym.simulation.threads import parallel_allowed
+from viscogym.simulation.tolerance import steps_for_tolerance
 
 
 __all__ = ["Samples", "Swimmers", "SimulationDiverged", "SubdividedStepWarning", "straight_rod",
@@ -69,10 +70,7 @@ class Swimmers(SwimmerBatch):
                          else self.KERNELS[kernel])   # (serial, parallel)
         self._check_verlet_step(scene.integrator.steps_per_beat)
         self.steps_per_beat = steps_per_beat(scene, self.chain)
-        self.tolerance_error = None          # the pilot's error estimate, with integrator.tolerance
         if scene.integrator.tolerance is not None:
-            from viscogym.simulation.tolerance import steps_for_tolerance
-
             self.steps_per_beat, self.tolerance_error = steps_for_tolerance(scene)
         ini = scene.initial
         self.reset(np.full(self.batch, ini.theta), np.tile([ini.x, ini.y], (self.batch, 1)))

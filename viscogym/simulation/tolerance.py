@@ -13,9 +13,10 @@ at MAX_STEPS with a ToleranceWarning. Pilots are kept per process (same scene, s
 """
 from __future__ import annotations
 
+import json
 import math
 import warnings
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 
@@ -24,6 +25,9 @@ from viscogym.simulation.scene import Scene
 LADDER = (32, 48, 64, 96, 128, 192, 256, 384, 512, 768, 1024, 1536, 2048, 3072, 4096)
 MAX_STEPS = 4096
 PILOT_ALPHA, PILOT_BEATS, PILOT_TRANSIENT = 0.4, 12, 2     # viscogym measure of the paper's scene
+RICHARDSON = 4.0 / 3.0
+"""The error of a second-order integrator's run at n steps is RICHARDSON x its difference from the run
+at 2n (e(n) = 4 e(2n), so the difference is 3 e(2n) = 3/4 e(n))."""
 MARGIN = 0.5
 """The pilot's estimate must be below MARGIN x tolerance: Richardson's estimate is itself approximate
 at the coarse steps of stiff flagella (at Sp^4 = 1e4 it read 1.0 % where the error was 1.24 %)."""
@@ -91,15 +95,16 @@ def relative_error(coarse: np.ndarray, fine: np.ndarray, c0: float) -> float:
     """The largest relative error of the coarse motion, 4/3 of its change to the fine one: of Omega,
     of Omega1 (C0 = 0: Omega / (alpha cos theta) of a heading that turned differently is a quantity of
     its own) and of the speed."""
-    err = 4.0 / 3.0 * np.abs(coarse - fine)
+    err = RICHARDSON * np.abs(coarse - fine)
     worst = max(err[0] / abs(fine[0]), err[2] / abs(fine[2]))
     return float(max(worst, err[1] / abs(fine[1])) if c0 == 0.0 else worst)
 
 
-def pilot_error(scene: Scene, sigma: float, c0s, steps: int) -> float:
-    """The relative error of the beat-averaged motion at ``steps`` per beat, at one sigma."""
-    return max(relative_error(_motion(scene, sigma, c0, steps), _motion(scene, sigma, c0, 2 * steps), c0)
-               for c0 in c0s)
+def pilot_error(motion, sigma: float, c0s, steps: int) -> float:
+    """The relative error of the beat-averaged motion at ``steps`` per beat, at one sigma;
+    ``motion(sigma, c0, steps)`` is :func:`_motion` of the scene (memoised by :func:`_steps`: the
+    runs at 2n of one rung are the runs at n of another)."""
+    return max(relative_error(motion(sigma, c0, steps), motion(sigma, c0, 2 * steps), c0) for c0 in c0s)
 
 
 def _ladder(spb: int) -> list[int]:
@@ -110,30 +115,34 @@ def _ladder(spb: int) -> list[int]:
 def _steps(flagellum_json: str, spb: int, sigmas: tuple, c0s: tuple, tolerance: float) -> tuple[int, float]:
     from viscogym.simulation.scene import validate_scene
 
-    scene = validate_scene({"flagellum": __import__("json").loads(flagellum_json), "run": {"samples_per_beat": spb}})
+    scene = validate_scene({"flagellum": json.loads(flagellum_json), "run": {"samples_per_beat": spb}})
+    motion = cache(lambda sigma, c0, steps: _motion(scene, sigma, c0, steps))
     ladder = _ladder(spb)
     first = ladder[min(2, len(ladder) - 1)]                       # 64 steps per beat (or its multiple)
     need = first
     for sigma in sigmas:                                          # predicted from the error at `first`
-        e = pilot_error(scene, sigma, c0s, first)
+        e = pilot_error(motion, sigma, c0s, first)
         need = max(need, first * math.sqrt(e / (MARGIN * tolerance)))
     k = next((i for i, n in enumerate(ladder) if n >= need), len(ladder) - 1)
     while True:                                                   # confirmed at the count chosen
-        worst = max(pilot_error(scene, sigma, c0s, ladder[k]) for sigma in sigmas)
+        worst = max(pilot_error(motion, sigma, c0s, ladder[k]) for sigma in sigmas)
         if worst <= MARGIN * tolerance or k == len(ladder) - 1:
             return ladder[k], worst
         k += 1
 
 
+def tolerance_met(error: float, tolerance: float) -> bool:
+    """Whether the pilot's error estimate ``error`` meets ``tolerance`` (with the MARGIN)."""
+    return error <= MARGIN * tolerance
+
+
 def steps_for_tolerance(scene: Scene) -> tuple[int, float]:
     """(steps per beat, the pilot's error estimate at it) for ``scene``'s integrator.tolerance; a
     ToleranceWarning if even MAX_STEPS does not meet it."""
-    import json
-
     tol = scene.integrator.tolerance
     flagellum = json.dumps({**scene.flagellum.model_dump(), "c0": 0.0}, sort_keys=True)
     steps, err = _steps(flagellum, scene.run.samples_per_beat, pilot_sigmas(scene), pilot_c0s(scene), tol)
-    if err > MARGIN * tol:
+    if not tolerance_met(err, tol):
         warnings.warn(f"integrator.tolerance = {tol:g}: not met at the most steps allowed ({steps} per beat; "
                       f"estimated error {err:.2g}); the run goes on at {steps} steps per beat", ToleranceWarning,
                       stacklevel=3)
