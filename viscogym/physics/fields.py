@@ -105,7 +105,33 @@ def bicubic(values, gx, gy, periodic):
                         _catmull_rom(v))
 
 
-@kernel
+@kernel(inline="always")
+def _bicubic_slopes(values, gx, gy, periodic, rows, cols, u, v):
+    """(d/dgx, d/dgy) of :func:`bicubic` at the stencil rows x cols and fractions u, v (0 beyond a
+    clamped edge)."""
+    ny, nx = values.shape
+    sx = _bicubic_sum(values, rows, cols, _catmull_rom_slope(u), _catmull_rom(v))
+    sy = _bicubic_sum(values, rows, cols, _catmull_rom(u), _catmull_rom_slope(v))
+    if not periodic:
+        if not 0.0 <= gx <= nx - 1.0:
+            sx = 0.0
+        if not 0.0 <= gy <= ny - 1.0:
+            sy = 0.0
+    return sx, sy
+
+
+@kernel(inline="always")
+def bicubic_slopes(values, gx, gy, periodic):
+    """(d/dgx, d/dgy) of :func:`bicubic` without its value (NaN at a non-finite point)."""
+    if not (math.isfinite(gx) and math.isfinite(gy)):
+        return math.nan, math.nan
+    ny, nx = values.shape
+    i, u = _grid_coordinate(gx, nx, periodic)
+    j, v = _grid_coordinate(gy, ny, periodic)
+    return _bicubic_slopes(values, gx, gy, periodic, _stencil(j, ny, periodic), _stencil(i, nx, periodic), u, v)
+
+
+@kernel(inline="always")
 def bicubic_gradient(values, gx, gy, periodic):
     """(value, d/dgx, d/dgy) of :func:`bicubic`; the slope is 0 beyond a clamped edge (NaN at a
     non-finite point)."""
@@ -115,15 +141,8 @@ def bicubic_gradient(values, gx, gy, periodic):
     i, u = _grid_coordinate(gx, nx, periodic)
     j, v = _grid_coordinate(gy, ny, periodic)
     rows, cols = _stencil(j, ny, periodic), _stencil(i, nx, periodic)
-    wu, wv = _catmull_rom(u), _catmull_rom(v)
-    value = _bicubic_sum(values, rows, cols, wu, wv)
-    sx = _bicubic_sum(values, rows, cols, _catmull_rom_slope(u), wv)
-    sy = _bicubic_sum(values, rows, cols, wu, _catmull_rom_slope(v))
-    if not periodic:
-        if not 0.0 <= gx <= nx - 1.0:
-            sx = 0.0
-        if not 0.0 <= gy <= ny - 1.0:
-            sy = 0.0
+    value = _bicubic_sum(values, rows, cols, _catmull_rom(u), _catmull_rom(v))
+    sx, sy = _bicubic_slopes(values, gx, gy, periodic, rows, cols, u, v)
     return value, sx, sy
 
 
@@ -222,25 +241,71 @@ def log_viscosity_grid(field, i, t, xs, ys, xcm, ycm, out):
                 out[j, m] = np.log(max(CLIP_ETA, _gradient_viscosity(kind, fp, dx, dy, xs[m], ys[j], xcm, ycm)))
 
 
-@kernel
-def point_log_viscosity(kind, fp, grid, t, x, y, xc, yc):
-    """(ln(eta / eta0), d/dx, d/dy of it) at (x, y) and time t (units 1 / L) in the field of a swimmer
-    centred at (xc, yc): what the orientation model samples along the body. A comoving field is eta0
-    at that centre; the linear field below its floor is flat."""
+@kernel(inline="always")
+def _gradient_field_eta(kind, fp, t, x, y, xc, yc):
+    """(eta / eta0, d_x, d_y) at (x, y) of a linear or comoving field (d its direction at t; eta the
+    floor where the linear field is floored, flagged by a NaN direction)."""
+    dx, dy = direction_at(fp, t)
+    if kind == COMOVING:
+        return 1.0 + fp.alpha * ((x - xc) * dx + (y - yc) * dy), dx, dy
+    eta = 1.0 + fp.alpha * (x * dx + y * dy)
+    if eta <= fp.floor:
+        return fp.floor, math.nan, math.nan
+    return eta, dx, dy
+
+
+@kernel(inline="always")
+def gradient_point_log_viscosity(kind, fp, t, x, y, xc, yc):
+    """(ln(eta / eta0), d/dx, d/dy of it) at (x, y) and time t (units 1 / L) in a field that is not a
+    grid, of a swimmer centred at (xc, yc): what the orientation model samples along the body. A
+    comoving field is eta0 at that centre; the linear field below its floor is flat."""
     if kind == UNIFORM:
         return 0.0, 0.0, 0.0
-    if kind == GRID:
-        value, sx, sy = bicubic_gradient(grid, (x - fp.x0) / fp.h, (y - fp.y0) / fp.h, fp.periodic != 0)
-        return value, sx / fp.h, sy / fp.h
-    dx, dy = direction_at(fp, t)
     if kind == EXPONENTIAL:
+        dx, dy = direction_at(fp, t)
         return fp.alpha * (x * dx + y * dy), fp.alpha * dx, fp.alpha * dy
-    if kind == COMOVING:
-        eta = 1.0 + fp.alpha * ((x - xc) * dx + (y - yc) * dy)
-    else:
-        eta = 1.0 + fp.alpha * (x * dx + y * dy)
-        if eta <= fp.floor:
-            return math.log(fp.floor), 0.0, 0.0
+    eta, dx, dy = _gradient_field_eta(kind, fp, t, x, y, xc, yc)
+    if math.isnan(dx):
+        return math.log(eta), 0.0, 0.0
     if eta <= 0.0:
         return math.nan, math.nan, math.nan
     return math.log(eta), fp.alpha * dx / eta, fp.alpha * dy / eta
+
+
+@kernel(inline="always")
+def gradient_point_log_gradient(kind, fp, t, x, y, xc, yc):
+    """(d/dx, d/dy) of :func:`gradient_point_log_viscosity`, without the value (no logarithm)."""
+    if kind == UNIFORM:
+        return 0.0, 0.0
+    if kind == EXPONENTIAL:
+        dx, dy = direction_at(fp, t)
+        return fp.alpha * dx, fp.alpha * dy
+    eta, dx, dy = _gradient_field_eta(kind, fp, t, x, y, xc, yc)
+    if math.isnan(dx):
+        return 0.0, 0.0
+    if eta <= 0.0:
+        return math.nan, math.nan
+    return fp.alpha * dx / eta, fp.alpha * dy / eta
+
+
+@kernel(inline="always")
+def grid_point_log_viscosity(grid, fp, x, y):
+    """(ln(eta / eta0), d/dx, d/dy of it) at (x, y) (units 1 / L) in a grid field of node values ``grid``."""
+    value, sx, sy = bicubic_gradient(grid, (x - fp.x0) / fp.h, (y - fp.y0) / fp.h, fp.periodic != 0)
+    return value, sx / fp.h, sy / fp.h
+
+
+@kernel(inline="always")
+def grid_point_log_gradient(grid, fp, x, y):
+    """(d/dx, d/dy) of :func:`grid_point_log_viscosity`, without the value."""
+    sx, sy = bicubic_slopes(grid, (x - fp.x0) / fp.h, (y - fp.y0) / fp.h, fp.periodic != 0)
+    return sx / fp.h, sy / fp.h
+
+
+@kernel(inline="always")
+def point_log_viscosity(kind, fp, grid, t, x, y, xc, yc):
+    """(ln(eta / eta0), d/dx, d/dy of it) at (x, y) and time t in any field (``grid`` the node values of
+    a grid field): :func:`grid_point_log_viscosity` or :func:`gradient_point_log_viscosity`."""
+    if kind == GRID:
+        return grid_point_log_viscosity(grid, fp, x, y)
+    return gradient_point_log_viscosity(kind, fp, t, x, y, xc, yc)

@@ -16,12 +16,16 @@ Units: L, tau, rad.
 import math
 
 import numpy as np
+from numba import types
+from numba.extending import overload
 
-from viscogym.physics.fields import _catmull_rom, _grid_coordinate, _stencil, point_log_viscosity
+from viscogym.physics.fields import (_catmull_rom, _grid_coordinate, _stencil, gradient_point_log_gradient,
+                                     gradient_point_log_viscosity, grid_point_log_gradient, grid_point_log_viscosity,
+                                     point_log_viscosity)
 from viscogym.physics.forces import _cos_sin_small
 from viscogym.physics.jit import kernel
 from viscogym.physics.noise import next_normal
-from viscogym.physics.params import EXPONENTIAL, UNIFORM
+from viscogym.physics.params import EXPONENTIAL, GRID, UNIFORM
 from viscogym.physics.sampling import NON_FINITE, OK, VISCOSITY_RANGE, viscosity_in_range
 
 INV_LN10 = 1.0 / math.log(10.0)
@@ -80,18 +84,58 @@ BODY_REACH = 0.5
 
 
 @kernel(inline="always")
+def _simpson(centre, ahead, behind):
+    """The body average of a quantity sampled at the centre and BODY_REACH L ahead and behind."""
+    return (ahead + 4.0 * centre + behind) / 6.0
+
+
+@kernel(inline="always")
+def gradient_field_body(site, t, x, y, px, py):
+    """:func:`body_gradient` in a field that is not a grid, site = (kind, fp)."""
+    kind, fp = site
+    log_eta, gx, gy = gradient_point_log_viscosity(kind, fp, t, x, y, x, y)
+    if kind == UNIFORM or kind == EXPONENTIAL:
+        return log_eta, gx, gy
+    hx, hy = BODY_REACH * px, BODY_REACH * py
+    ax, ay = gradient_point_log_gradient(kind, fp, t, x + hx, y + hy, x, y)
+    bx, by = gradient_point_log_gradient(kind, fp, t, x - hx, y - hy, x, y)
+    return log_eta, _simpson(gx, ax, bx), _simpson(gy, ay, by)
+
+
+@kernel(inline="always")
+def grid_field_body(site, t, x, y, px, py):
+    """:func:`body_gradient` in a grid field, site = (fp, node values)."""
+    fp, grid = site
+    log_eta, gx, gy = grid_point_log_viscosity(grid, fp, x, y)
+    hx, hy = BODY_REACH * px, BODY_REACH * py
+    ax, ay = grid_point_log_gradient(grid, fp, x + hx, y + hy)
+    bx, by = grid_point_log_gradient(grid, fp, x - hx, y - hy)
+    return log_eta, _simpson(gx, ax, bx), _simpson(gy, ay, by)
+
+
+def field_body(site, t, x, y, px, py):
+    """:func:`grid_field_body` for site = (fp, node values), else :func:`gradient_field_body`, chosen
+    when compiled (by the site's type): the step loop of a field that is not a grid then touches no
+    array, which keeps numba's reference counting out of it (a third of its time in the linear field)."""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(field_body)
+def _field_body(site, t, x, y, px, py):
+    if isinstance(site[1], types.Array):
+        return lambda site, t, x, y, px, py: grid_field_body(site, t, x, y, px, py)
+    return lambda site, t, x, y, px, py: gradient_field_body(site, t, x, y, px, py)
+
+
+@kernel
 def body_gradient(kind, fp, grid, t, x, y, px, py):
     """(ln eta at the centre (x, y), and grad ln eta averaged over the body (Simpson's weights at the
     centre and BODY_REACH L along the polarity (px, py) either side)): the chain turns with the
     viscosity contrast across its length, which differs from the centre's gradient where the field
     bends on the scale of L (the linear field's floor, a landscape's patches)."""
-    log_eta, gx, gy = point_log_viscosity(kind, fp, grid, t, x, y, x, y)
-    if kind == UNIFORM or kind == EXPONENTIAL:
-        return log_eta, gx, gy
-    hx, hy = BODY_REACH * px, BODY_REACH * py
-    _, ax, ay = point_log_viscosity(kind, fp, grid, t, x + hx, y + hy, x, y)
-    _, bx, by = point_log_viscosity(kind, fp, grid, t, x - hx, y - hy, x, y)
-    return log_eta, (ax + 4.0 * gx + bx) / 6.0, (ay + 4.0 * gy + by) / 6.0
+    if kind == GRID:
+        return grid_field_body((fp, grid), t, x, y, px, py)
+    return gradient_field_body((kind, fp), t, x, y, px, py)
 
 
 def comoving_body_gradient(alpha, along):
@@ -102,54 +146,131 @@ def comoving_body_gradient(alpha, along):
 
 
 @kernel(inline="always")
-def velocity(rates, kind, fp, grid, t, c0, x, y, theta):
-    """(d theta/dt, dx/dt, dy/dt) of a swimmer at (x, y, theta) and time t."""
-    c, s = math.cos(theta), math.sin(theta)
-    log_eta, gx, gy = body_gradient(kind, fp, grid, t, x, y, c, s)
-    omega0, omega1, speed, drift = rates_at(rates, c0, rates.log10_sp4 + log_eta * INV_LN10)
+def collapse_c0(rates, c0, line):
+    """line[k, j] = the table's plane k (k < 4: the rates) interpolated in C0 at C0 L = c0, row j:
+    the first half of :func:`rates_at`, done once per call (C0 is fixed within a call)."""
+    n_c0 = rates.values.shape[2]
+    i, u = _grid_coordinate(_table_coordinate(c0, rates.c0_min, rates.c0_step, n_c0), n_c0, False)
+    cols = _stencil(i, n_c0, False)
+    u0, u1, u2, u3 = _catmull_rom(u)
+    c_0, c_1, c_2, c_3 = U(cols[0]), U(cols[1]), U(cols[2]), U(cols[3])
+    values = rates.values
+    for k in range(line.shape[0]):
+        kk = U(k)
+        for j in range(line.shape[1]):
+            r = U(j)
+            line[kk, r] = (u0 * values[kk, r, c_0] + u1 * values[kk, r, c_1] + u2 * values[kk, r, c_2]
+                           + u3 * values[kk, r, c_3])
+
+
+@kernel(inline="always")
+def _line_value(line, k, rows, wv):
+    """Row k of a collapsed table interpolated at the rows ``rows`` with the weights wv (the sum of
+    :func:`_plane`, term by term: the same result to the bit)."""
+    kk = U(k)
+    acc = 0.0
+    for m in range(4):
+        acc += wv[m] * line[kk, U(rows[m])]
+    return acc
+
+
+@kernel(inline="always")
+def line_rates(rates, line, sigma):
+    """(Omega0, Omega1, v, phi) at sigma = log10 Sp^4_eff from the table collapsed at the swimmer's
+    C0 (:func:`collapse_c0`): :func:`rates_at`, to the bit."""
+    n_sigma = line.shape[1]
+    j, v = _grid_coordinate(_table_coordinate(sigma, rates.sigma_min, rates.sigma_step, n_sigma), n_sigma, False)
+    rows, wv = _stencil(j, n_sigma, False), _catmull_rom(v)
+    return (_line_value(line, 0, rows, wv), _line_value(line, 1, rows, wv), _line_value(line, 2, rows, wv),
+            _line_value(line, 3, rows, wv))
+
+
+@kernel(inline="always")
+def _motion(rates4, gx, gy, c, s):
+    """(d theta/dt, dx/dt, dy/dt) of a swimmer with polarity (c, s) = (cos, sin) theta, its body-averaged
+    grad ln eta (gx, gy) and its rates (Omega0, Omega1, v, phi)."""
+    omega0, omega1, speed, drift = rates4
     turn = omega0 + omega1 * (c * gy - s * gx)
     cd, sd = _cos_sin_small(drift)      # the drift angle is small (|phi| < 0.1 rad): a series, not libm
     return turn, speed * (c * cd - s * sd), speed * (s * cd + c * sd)
 
 
+@kernel(inline="always")
+def _rotated(c, s, angle):
+    """(cos, sin) of theta + angle from (c, s) = (cos, sin) theta (a series for the small angle)."""
+    ca, sa = _cos_sin_small(angle)
+    return c * ca - s * sa, s * ca + c * sa
+
+
 @kernel
-def _advance_swimmer(rates, field, noise, steps, state, rec, bi):
-    """Swimmer bi's share of :func:`orientation_advance`."""
-    kind = field.kind
-    fp = field.params[bi]
-    grid = field.grids[fp.grid]
+def _midpoint_run(rates, line, site, uniform, noise, steps, state, rec, bi):
+    """Swimmer bi's midpoint steps (:func:`orientation_advance`) in its field ``site``
+    (:func:`field_body`); a ``uniform`` field's rates are looked up once."""
     dt = steps.dt
     half = 0.5 * dt
     kick = math.sqrt(2.0 * noise.rotational_diffusion * dt)
-    x, y, th, c0 = state.xy[bi, 0], state.xy[bi, 1], state.theta[bi], state.c0[bi]
+    x, y, th = state.xy[bi, 0], state.xy[bi, 1], state.theta[bi]
     k0 = round(state.t[bi] / dt)
-    if state.fresh[bi]:        # a straight rod turns while its beat starts
-        log_eta, _, _ = point_log_viscosity(kind, fp, grid, k0 * dt, x, y, x, y)
-        th += start_turn_at(rates, c0, rates.log10_sp4 + log_eta * INV_LN10)
-        state.fresh[bi] = 0
+    turn, speed, cd, sd = 0.0, 0.0, 1.0, 0.0
+    if uniform:
+        turn, _, speed, drift = line_rates(rates, line, rates.log10_sp4)
+        cd, sd = _cos_sin_small(drift)
     step = 0
     for si in range(steps.n_samples):
         for _ in range(steps.steps_per_sample):
-            t = (k0 + step) * dt
-            a1, x1, y1 = velocity(rates, kind, fp, grid, t, c0, x, y, th)
-            a2, x2, y2 = velocity(rates, kind, fp, grid, t + half, c0, x + half * x1, y + half * y1, th + half * a1)
-            th += dt * a2
-            x += dt * x2
-            y += dt * y2
+            c, s = math.cos(th), math.sin(th)
+            if uniform:       # circles: the midpoint turns at the same rate
+                c2, s2 = _rotated(c, s, half * turn)
+                th += dt * turn
+                x += dt * (speed * (c2 * cd - s2 * sd))
+                y += dt * (speed * (s2 * cd + c2 * sd))
+            else:
+                # the field first, then the table (array reads outside the field's branches keep
+                # numba's reference counting out of the loop)
+                t = (k0 + step) * dt
+                log_eta, gx, gy = field_body(site, t, x, y, c, s)
+                rates4 = line_rates(rates, line, rates.log10_sp4 + log_eta * INV_LN10)
+                a1, x1, y1 = _motion(rates4, gx, gy, c, s)
+                c2, s2 = _rotated(c, s, half * a1)
+                xm, ym = x + half * x1, y + half * y1
+                log_eta, gx, gy = field_body(site, t + half, xm, ym, c2, s2)
+                rates4 = line_rates(rates, line, rates.log10_sp4 + log_eta * INV_LN10)
+                a2, x2, y2 = _motion(rates4, gx, gy, c2, s2)
+                th += dt * a2
+                x += dt * x2
+                y += dt * y2
             step += 1
             if kick > 0.0:
                 th += kick * next_normal(state.rng, bi)
         if not math.isfinite(x + y + th):
             rec.status[bi] = NON_FINITE
-            break
+            return
         state.xy[bi, 0], state.xy[bi, 1], state.theta[bi] = x, y, th
         state.t[bi] = (k0 + step) * dt
-        if kind == EXPONENTIAL and not viscosity_in_range(field, bi, state.t[bi], state.xy[bi:bi + 1]):
-            rec.status[bi] = VISCOSITY_RANGE
-            break
         rec.theta[bi, si] = th
         rec.com[bi, si, 0] = x
         rec.com[bi, si, 1] = y
+
+
+@kernel
+def _advance_swimmer(rates, field, noise, steps, state, rec, bi, line):
+    """Swimmer bi's share of :func:`orientation_advance` (``line`` scratch for its collapsed table)."""
+    kind = field.kind
+    fp = field.params[bi]
+    grid = field.grids[fp.grid]
+    c0 = state.c0[bi]
+    if state.fresh[bi]:        # a straight rod turns while its beat starts
+        x, y = state.xy[bi, 0], state.xy[bi, 1]
+        log_eta, _, _ = point_log_viscosity(kind, fp, grid, state.t[bi], x, y, x, y)
+        state.theta[bi] += start_turn_at(rates, c0, rates.log10_sp4 + log_eta * INV_LN10)
+        state.fresh[bi] = 0
+    collapse_c0(rates, c0, line)
+    if kind == GRID:
+        _midpoint_run(rates, line, (fp, grid), False, noise, steps, state, rec, bi)
+    else:
+        _midpoint_run(rates, line, (kind, fp), kind == UNIFORM, noise, steps, state, rec, bi)
+    if kind == EXPONENTIAL and rec.status[bi] == OK and not viscosity_in_range(field, bi, state.t[bi], state.xy[bi:bi + 1]):
+        rec.status[bi] = VISCOSITY_RANGE
 
 
 @kernel
@@ -158,9 +279,10 @@ def orientation_advance(rates, field, noise, steps, state, rec):
     midpoint steps of steps.dt, in place, recording its angle and centre after every
     steps_per_sample steps. A swimmer whose state turns non-finite, or whose centre leaves the
     viscosity range, stops with that status (the state of its last good sample kept)."""
+    line = np.empty((4, rates.values.shape[1]))
     for bi in range(state.xy.shape[0]):
         if rec.status[bi] == OK:
             if viscosity_in_range(field, bi, state.t[bi], state.xy[bi:bi + 1]):
-                _advance_swimmer(rates, field, noise, steps, state, rec, bi)
+                _advance_swimmer(rates, field, noise, steps, state, rec, bi, line)
             else:
                 rec.status[bi] = VISCOSITY_RANGE
