@@ -37,7 +37,7 @@ BATCHES = (1, 16, 64)
 ACCURACY = 0.01                   # the headline's Omega1 error budget
 
 
-def _scene(n: int, kind: str, steps: int | None, **extra):
+def bench_scene(n: int, kind: str, steps: int | None, **extra):
     over = {"flagellum.beads": n, "integrator.kind": kind, "integrator.steps_per_beat": steps,
             "run.beats": BEATS, "run.transient": TRANSIENT, **extra}
     return load_scene(SCENE, over)
@@ -70,7 +70,7 @@ def timed_rate(sw, seconds: float = TIMING_SECONDS, max_chunk: int | None = 64) 
 
 
 def _run(n: int, kind: str, steps: int | None, timed: bool = True) -> dict:
-    scene = _scene(n, kind, steps)
+    scene = bench_scene(n, kind, steps)
     with warnings.catch_warnings():   # subdivided steps are counted in the table instead
         warnings.simplefilter("ignore", SubdividedStepWarning)
         row = measure_angles(scene, [scene.initial.theta])[0]
@@ -89,7 +89,7 @@ def compile_times() -> dict:
                                       ("batched", "implicit", 1, "batched"),
                                       ("batched parallel", "implicit", 2, "batched"),
                                       ("verlet", "verlet", 1, "batched")):
-        sw = Swimmers(_scene(10, kind, None), batch=batch, kernel=kernel)
+        sw = Swimmers(bench_scene(10, kind, None), batch=batch, kernel=kernel)
         t0 = time.perf_counter()
         sw.warm_up()
         out[name] = time.perf_counter() - t0
@@ -97,7 +97,7 @@ def compile_times() -> dict:
 
 
 def verlet_minimum_steps(n: int) -> int:
-    return math.ceil(1.0 / verlet_dt_bound(Swimmers(_scene(n, "verlet", None)).chain))
+    return math.ceil(1.0 / verlet_dt_bound(Swimmers(bench_scene(n, "verlet", None)).chain))
 
 
 def sweep(ns=SWEEP_N, implicit_steps=IMPLICIT_STEPS, verlet_factors=VERLET_FACTORS, progress=print):
@@ -151,7 +151,7 @@ def batch_throughput(n: int = 30, steps: int | None = None, batches=BATCHES) -> 
     for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
         numba.set_num_threads(threads)
         for b in batches:
-            rate, _ = beats_per_second(_scene(n, "implicit", steps), batch=b)
+            rate, _ = beats_per_second(bench_scene(n, "implicit", steps), batch=b)
             rows.append({"threads": threads, "B": b, "beats_per_s": rate, "per_core": rate / threads})
     numba.set_num_threads(1)
     base = {r["B"]: r["beats_per_s"] for r in rows if r["threads"] == 1}
@@ -169,7 +169,7 @@ def _kernel_pair(n: int, batch: int, threads: int = 1) -> dict:
     the batched one, timed in turn (the same machine load) at the default steps per beat."""
     numba.set_num_threads(threads)
     try:
-        scene = _scene(n, "implicit", None)
+        scene = bench_scene(n, "implicit", None)
         old, _ = beats_per_second(scene, batch, kernel="per-swimmer")
         new, _ = beats_per_second(scene, batch, kernel="batched")
     finally:
@@ -184,7 +184,7 @@ def _same_bits(n: int = 30, batch: int = 11, beats: int = 10) -> bool:
     over ``beats`` beats of ``batch`` swimmers with different C0 (a ragged batch of lanes)."""
     runs = []
     for kernel in ("per-swimmer", "batched"):
-        sw = Swimmers(_scene(n, "implicit", None), batch=batch, kernel=kernel)
+        sw = Swimmers(bench_scene(n, "implicit", None), batch=batch, kernel=kernel)
         sw.c0[:] = np.linspace(-1.0, 1.0, batch)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SubdividedStepWarning)
@@ -226,7 +226,7 @@ swimmer meets other viscosities, which change the Newton work."""
 
 
 def _field_swimmer(n: int, name: str, batch: int = 1, kernel: str = "batched") -> Swimmers:
-    sw = Swimmers(_scene(n, "implicit", None, **FIELD_SCENES[name]), batch=batch, kernel=kernel)
+    sw = Swimmers(bench_scene(n, "implicit", None, **FIELD_SCENES[name]), batch=batch, kernel=kernel)
     if name == "grid holding the linear field":
         f = sw.field
         ny, nx = f.grids.shape[1:]
@@ -262,7 +262,7 @@ def field_costs(n: int = 30, rounds: int = 5, beats: int = 20, batch: int = 1) -
 def profile(n: int = 30, steps: int | None = None) -> dict:
     """Where a beat of the implicit integrator goes: microseconds per call of each piece of a
     Newton iteration, the iterations and refactorisations per step, and the measured beat."""
-    scene = _scene(n, "implicit", steps)
+    scene = bench_scene(n, "implicit", steps)
     sw = Swimmers(scene)
     sw.warm_up()
     sw.advance(2, warn_substeps=False)
