@@ -12,7 +12,7 @@ import pytest
 from viscogym.envs.passive import run_passive
 from viscogym.simulation import load_scene
 from viscogym.simulation.orientation import make_swimmers
-from viscogym.simulation.rates import CALIBRATION_STEPS
+from viscogym.analysis.calibration import CALIBRATION_STEPS
 
 BEATS = 200
 TOLERANCE = 0.02

@@ -8,7 +8,7 @@ import pytest
 
 from viscogym.analysis.measure import measure
 from viscogym.simulation import SceneError, load_scene
-from viscogym.simulation import tolerance as tol_mod
+from viscogym.analysis import tolerance as tol_mod
 from viscogym.simulation.swimmers import Swimmers
 
 CONVERGED = 2048

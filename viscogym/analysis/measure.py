@@ -17,12 +17,14 @@ from viscogym.simulation.scene import Scene
 from viscogym.simulation import SceneError
 from viscogym.simulation.orientation import make_swimmers
 from viscogym.simulation.swimmers import Samples, Swimmers
-from viscogym.simulation.tolerance import RICHARDSON
 
 KEYS = ("omega_tau", "omega1_tau", "speed", "amplitude", "beats", "wall_s")
 """The keys of a measurement, in the order ``viscogym measure`` prints them."""
 
 ERROR_KEYS = ("omega_tau_err", "omega1_tau_err", "speed_err")
+RICHARDSON = 4.0 / 3.0
+"""The error of a second-order integrator's run at n steps is RICHARDSON x its difference from the run
+at 2n (e(n) = 4 e(2n), so the difference is 3 e(2n) = 3/4 e(n))."""
 """The error estimates of :func:`resolution_error`, one per key of the motion."""
 
 TURN_TOLERANCE = 0.5

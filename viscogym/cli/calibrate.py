@@ -22,9 +22,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from viscogym.analysis import calibration as cal
     from viscogym.cli import UsageError
     from viscogym.simulation import load_scene
-    from viscogym.simulation import rates as cal
+    from viscogym.simulation.rates import save_rates
     from viscogym.utils.tables import format_table
 
     for name, value, low in (("--c0", args.c0, 2), ("--sigma", args.sigma, 2)):
@@ -47,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     values = cal.calibrate(scene, c0_nodes, sigma_nodes, steps=steps, progress=progress)
     prov = cal.provenance(str(args.scene), steps, cal.CALIBRATION_BEATS, cal.CALIBRATION_TRANSIENT,
                           cal.CALIBRATION_ALPHA, cal.CALIBRATION_ANGLES, values["wall_s"])
-    cal.save_rates(args.out, c0_nodes, sigma_nodes, values, scene, prov)
+    save_rates(args.out, c0_nodes, sigma_nodes, values, scene, prov)
     mid = int(np.argmin(np.abs(c0_nodes)))
     rows = [{"sigma": s, "omega1": values["omega1"][j, mid], "speed": values["speed"][j, mid],
              "omega0": values["omega0"][j, -1], "drift": values["drift"][j, -1]} for j, s in enumerate(sigma_nodes)]
