@@ -27,9 +27,11 @@ harmless values that are never committed. What is rare or branchy runs per lane 
 code: the substep fallback (:func:`~viscogym.physics.implicit.substep_fallback`), exp and libm
 cos/sin, sampling (:func:`~viscogym.physics.sampling.take_sample`) and the noise draws. A grid
 field's interpolation is split: the grid coordinates, Catmull-Rom weights and stencil indices of
-all lanes in branch-free lane loops (both boundary rules computed, each lane's selected), then the
-16 node values, their sum and libm's exp lane by lane, the operations of fields.bicubic in its
-order. A chunk of at most SCALAR_BELOW swimmers runs the per-swimmer code.
+all lanes in branch-free lane loops (when every lane's grid is clamped, the clamped rule alone;
+otherwise both boundary rules computed, each lane's selected), then the 16 node values and their
+sum lane by lane, the operations of fields.bicubic in its order, then fields.fast_exp (branch-free,
+so its lane loop vectorises) of every bead once all are interpolated, as fields.fill_viscosity
+does. A chunk of at most SCALAR_BELOW swimmers runs the per-swimmer code.
 """
 import math
 
@@ -37,7 +39,7 @@ import numba
 import numpy as np
 from numba import prange
 
-from viscogym.physics.fields import _catmull_rom, direction_at
+from viscogym.physics.fields import _catmull_rom, direction_at, fast_exp
 from viscogym.physics.implicit import (ACCEPT_STRAIN, CHORD_BELOW, CHORD_CONTRACTION, NEWTON_MAX_ITER,
                                        NEWTON_TOL, _advance_swimmer, new_work, substep_fallback)
 from viscogym.physics.forces import cos_sin_series
@@ -414,6 +416,17 @@ def _wrap(j, n):
 
 
 @kernel(inline="always")
+def _catmull_rom_lanes(buf, hw):
+    """_catmull_rom's weights of every lane's fraction in header field hw, into hw .. hw + 3."""
+    for l in range(W):
+        w0, w1, w2, w3 = _catmull_rom(buf[U(hw * W + l)])
+        buf[U((hw + 0) * W + l)] = w0
+        buf[U((hw + 1) * W + l)] = w1
+        buf[U((hw + 2) * W + l)] = w2
+        buf[U((hw + 3) * W + l)] = w3
+
+
+@kernel(inline="always")
 def _grid_axis_lanes(buf, n, hg, hw, hn):
     """One axis of fields.bicubic in every lane, at the finite grid coordinate in header field hg:
     _grid_coordinate's index and fraction (both boundary rules computed, the lane's selected), then
@@ -428,12 +441,7 @@ def _grid_axis_lanes(buf, n, hg, hw, hn):
         i = min(math.floor(gg), n - 1)
         buf[U(hg * W + l)] = float(i)
         buf[U(hw * W + l)] = gg - i             # the fraction u, for the weights below
-    for l in range(W):
-        w0, w1, w2, w3 = _catmull_rom(buf[U(hw * W + l)])
-        buf[U((hw + 0) * W + l)] = w0
-        buf[U((hw + 1) * W + l)] = w1
-        buf[U((hw + 2) * W + l)] = w2
-        buf[U((hw + 3) * W + l)] = w3
+    _catmull_rom_lanes(buf, hw)
     for l in range(W):   # periodic, i is -1 when g - n floor(g / n) rounds below 0: node n - 1 (numba's wraparound)
         i = int(buf[U(hg * W + l)])
         per = buf[U(H_GPER * W + l)] != 0.0
@@ -443,14 +451,36 @@ def _grid_axis_lanes(buf, n, hg, hw, hn):
         buf[U((hn + 3) * W + l)] = float(_wrap(i + 2, n) if per else min(i + 2, n - 1))
 
 
+@kernel(inline="always")
+def _grid_axis_clamped_lanes(buf, n, hg, hw, hn):
+    """:func:`_grid_axis_lanes` when every lane's grid is clamped: the clamped rule alone (the same
+    operations, without the periodic rule's division and wraps)."""
+    for l in range(W):
+        g = buf[U(hg * W + l)]
+        gc = min(max(g, 0.0), n - 1.0)
+        i = min(math.floor(gc), n - 1)
+        buf[U(hg * W + l)] = float(i)
+        buf[U(hw * W + l)] = gc - i             # the fraction u, for the weights below
+    _catmull_rom_lanes(buf, hw)
+    for l in range(W):
+        i = int(buf[U(hg * W + l)])
+        buf[U((hn + 0) * W + l)] = float(max(i - 1, 0))
+        buf[U((hn + 1) * W + l)] = float(i)
+        buf[U((hn + 2) * W + l)] = float(min(i + 1, n - 1))
+        buf[U((hn + 3) * W + l)] = float(min(i + 2, n - 1))
+
+
 @kernel
 def _grid_viscosity_lanes(n, field, bis, buf):
-    """exp(fields.grid_log_viscosity) at every bead of every lane. Per bead: the grid coordinates,
-    weights and stencils of all lanes in lane loops without a branch (they vectorise; the same
-    operations as fields.bicubic), then the 16 node values of each lane and their sum in
-    _bicubic_sum's order, then libm's exp lane by lane."""
+    """fields.fast_exp(fields.grid_log_viscosity) at every bead of every lane. Per bead: the grid
+    coordinates, weights and stencils of all lanes in lane loops without a branch (they vectorise;
+    the same operations as fields.bicubic; the clamped rule alone when every lane is clamped), then
+    the 16 node values of each lane and their sum in _bicubic_sum's order (NaN at a non-finite
+    point), into FETA; then fast_exp of every FETA in place (a vectorised lane loop, kept apart from
+    the node reads, which LLVM cannot prove independent of the stores)."""
     grids = field.grids
     _, ny, nx = grids.shape
+    clamped = True
     for l in range(W):
         fp = field.params[bis[l]]
         buf[U(H_GIDX * W + l)] = float(fp.grid)
@@ -458,6 +488,7 @@ def _grid_viscosity_lanes(n, field, bis, buf):
         buf[U(H_GY0 * W + l)] = fp.y0
         buf[U(H_GH * W + l)] = fp.h
         buf[U(H_GPER * W + l)] = 1.0 if fp.periodic != 0 else 0.0
+        clamped = clamped and fp.periodic == 0
     for i in range(n):
         o = B0 + i * BEAD
         for l in range(W):
@@ -468,8 +499,12 @@ def _grid_viscosity_lanes(n, field, bis, buf):
             buf[U(H_GOK * W + l)] = 1.0 if ok else 0.0
             buf[U(H_GTX * W + l)] = gx if ok else 0.0
             buf[U(H_GTY * W + l)] = gy if ok else 0.0
-        _grid_axis_lanes(buf, nx, H_GTX, H_WU, H_COL)
-        _grid_axis_lanes(buf, ny, H_GTY, H_WV, H_ROW)
+        if clamped:
+            _grid_axis_clamped_lanes(buf, nx, H_GTX, H_WU, H_COL)
+            _grid_axis_clamped_lanes(buf, ny, H_GTY, H_WV, H_ROW)
+        else:
+            _grid_axis_lanes(buf, nx, H_GTX, H_WU, H_COL)
+            _grid_axis_lanes(buf, ny, H_GTY, H_WV, H_ROW)
         for l in range(W):   # _bicubic_sum, the 16 node values of the lane's grid
             g = U(buf[U(H_GIDX * W + l)])
             u0 = buf[U((H_WU + 0) * W + l)]
@@ -488,14 +523,15 @@ def _grid_viscosity_lanes(n, field, bis, buf):
             r1 = U(buf[U((H_ROW + 1) * W + l)])
             r2 = U(buf[U((H_ROW + 2) * W + l)])
             r3 = U(buf[U((H_ROW + 3) * W + l)])
-            buf[U(o + FETA * W + l)] = (
-                v0 * (u0 * grids[g, r0, c0] + u1 * grids[g, r0, c1] + u2 * grids[g, r0, c2] + u3 * grids[g, r0, c3])
-                + v1 * (u0 * grids[g, r1, c0] + u1 * grids[g, r1, c1] + u2 * grids[g, r1, c2] + u3 * grids[g, r1, c3])
-                + v2 * (u0 * grids[g, r2, c0] + u1 * grids[g, r2, c1] + u2 * grids[g, r2, c2] + u3 * grids[g, r2, c3])
-                + v3 * (u0 * grids[g, r3, c0] + u1 * grids[g, r3, c1] + u2 * grids[g, r3, c2] + u3 * grids[g, r3, c3]))
+            s = (v0 * (u0 * grids[g, r0, c0] + u1 * grids[g, r0, c1] + u2 * grids[g, r0, c2] + u3 * grids[g, r0, c3])
+                 + v1 * (u0 * grids[g, r1, c0] + u1 * grids[g, r1, c1] + u2 * grids[g, r1, c2] + u3 * grids[g, r1, c3])
+                 + v2 * (u0 * grids[g, r2, c0] + u1 * grids[g, r2, c1] + u2 * grids[g, r2, c2] + u3 * grids[g, r2, c3])
+                 + v3 * (u0 * grids[g, r3, c0] + u1 * grids[g, r3, c1] + u2 * grids[g, r3, c2] + u3 * grids[g, r3, c3]))
+            buf[U(o + FETA * W + l)] = s if buf[U(H_GOK * W + l)] != 0.0 else math.nan
+    for i in range(n):   # ln eta -> eta
+        o = B0 + i * BEAD
         for l in range(W):
-            s = buf[U(o + FETA * W + l)]
-            buf[U(o + FETA * W + l)] = math.exp(s if buf[U(H_GOK * W + l)] != 0.0 else math.nan)
+            buf[U(o + FETA * W + l)] = fast_exp(buf[U(o + FETA * W + l)])
 
 
 @kernel

@@ -18,6 +18,9 @@ value at the nearest edge point (flat outside, continuous across the edge).
 import math
 
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
 from viscogym.physics.jit import kernel
 from viscogym.physics.params import COMOVING, EXPONENTIAL, GRID, UNIFORM
@@ -91,7 +94,7 @@ def _stencil(i, n, periodic):
     return _node(i - 1, n, periodic), i, _node(i + 1, n, periodic), _node(i + 2, n, periodic)
 
 
-@kernel
+@kernel(inline="always")
 def bicubic(values, gx, gy, periodic):
     """The Catmull-Rom interpolant of the node values ``values`` (ny, nx) at the grid coordinates
     (gx, gy) (in node spacings from node [0, 0]); clamped (the nearest edge value) or periodic
@@ -146,7 +149,7 @@ def bicubic_gradient(values, gx, gy, periodic):
     return value, sx, sy
 
 
-@kernel
+@kernel(inline="always")
 def grid_log_viscosity(grid, fp, x, y):
     """ln(eta / eta0) at (x, y) from the node values ``grid`` (ny, nx) of a grid field (NaN at a
     non-finite point)."""
@@ -166,11 +169,67 @@ def _gradient_viscosity(kind, fp, dx, dy, x, y, xcm, ycm):
     return max(fp.floor, 1.0 + fp.alpha * s)
 
 
+EXP_LIMIT = 1000.0
+"""|x| beyond which :func:`fast_exp` evaluates at +-EXP_LIMIT instead (exp(-1000) = 0 and
+exp(1000) = inf in float64, so the result is the same; keeps 2^k within the exponent range)."""
+LOG2E = 1.4426950408889634
+"""1 / ln 2, rounded to float64."""
+LN2_HI = 6.93147180369123816490e-01
+"""ln 2 to 32 significant bits (fdlibm's ln2_hi): k LN2_HI is exact for |k| < 2^21."""
+LN2_LO = 1.90821492927058770002e-10
+"""ln 2 - LN2_HI (fdlibm's ln2_lo): the Cody-Waite reduction's second constant."""
+ROUND_SHIFT = 6755399441055744.0
+"""1.5 * 2^52: (y + ROUND_SHIFT) - ROUND_SHIFT rounds y to the nearest integer for |y| < 2^51."""
+EXP_BIAS = 1023
+"""The float64 exponent bias."""
+MANTISSA_BITS = 52
+"""The float64 mantissa width (the exponent field starts at this bit)."""
+EXP_C2, EXP_C3, EXP_C4, EXP_C5, EXP_C6, EXP_C7, EXP_C8, EXP_C9, EXP_C10, EXP_C11, EXP_C12, EXP_C13 = (
+    1.0 / math.factorial(m) for m in range(2, 14))
+"""The Taylor coefficients 1 / m! of exp, m = 2 .. 13 (the remainder r^14 / 14! < 5e-18 at |r| <= ln2 / 2)."""
+
+
+@intrinsic
+def _float_from_bits(typingctx, bits):
+    """The float64 whose IEEE 754 bit pattern is the int64 ``bits`` (a bit cast, no conversion)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+    return types.float64(types.int64), codegen
+
+
+@kernel(inline="always")
+def fast_exp(x):
+    """exp(x), within 1 ulp (measured at most 0.91 ulp from the exact value, at most 1 ulp from libm's
+    exp), without branches, so that a lane loop of it vectorises (libm's exp is a call). x = k ln2 + r
+    with |r| <= ln2 / 2 (Cody-Waite: r = (x - k LN2_HI) - k LN2_LO), exp(r) = 1 + r + r^2 q(r) with q
+    the Taylor polynomial to r^11 (Estrin's scheme), times 2^(k // 2) 2^(k - k // 2) built from the
+    exponent bits (so that 2^k never leaves the exponent range; one rounding when the result is
+    subnormal). exp(NaN) is that NaN, exp(+inf) = inf, exp(-inf) = 0, overflow gives inf and
+    underflow 0 (or a subnormal)."""
+    xr = x if x > -EXP_LIMIT else -EXP_LIMIT   # noqa: FURB136 (NaN -> -EXP_LIMIT, finite; restored at the end)
+    xr = xr if xr < EXP_LIMIT else EXP_LIMIT     # noqa: FURB136 (selects, not min/max: no NaN rule to rely on)
+    kf = (xr * LOG2E + ROUND_SHIFT) - ROUND_SHIFT
+    hi = xr - kf * LN2_HI
+    lo = kf * LN2_LO
+    r = hi - lo
+    r2 = r * r
+    r4 = r2 * r2
+    q = (((EXP_C2 + EXP_C3 * r) + (EXP_C4 + EXP_C5 * r) * r2)
+         + (((EXP_C6 + EXP_C7 * r) + (EXP_C8 + EXP_C9 * r) * r2)
+            + ((EXP_C10 + EXP_C11 * r) + (EXP_C12 + EXP_C13 * r) * r2) * r4) * r4)
+    p = 1.0 + (hi + (r2 * q - lo))
+    k = int(kf)
+    k1 = k >> 1
+    y = p * _float_from_bits((k1 + EXP_BIAS) << MANTISSA_BITS) * _float_from_bits((k - k1 + EXP_BIAS) << MANTISSA_BITS)
+    return y if x == x else x  # noqa: PLR0124 (x is NaN)
+
+
 @kernel
 def bead_viscosity(kind, fp, grid, t, x, y, xcm, ycm):
-    """eta / eta0 at (x, y) and time t of a swimmer centred at (xcm, ycm); ``grid`` its grid (GRID)."""
+    """eta / eta0 at (x, y) and time t of a swimmer centred at (xcm, ycm); ``grid`` its grid (GRID:
+    :func:`fast_exp` of :func:`grid_log_viscosity`, as the integrators compute it)."""
     if kind == GRID:
-        return math.exp(grid_log_viscosity(grid, fp, x, y))
+        return fast_exp(grid_log_viscosity(grid, fp, x, y))
     dx, dy = direction_at(fp, t)
     return _gradient_viscosity(kind, fp, dx, dy, x, y, xcm, ycm)
 
@@ -188,10 +247,13 @@ def centre_of_mass(pos):
 
 @kernel
 def fill_viscosity(kind, fp, grid, t, pos, eta):
-    """eta[i] = eta(r_i, t) / eta0 for one flagellum pos (N, 2); ``grid`` its grid (GRID)."""
+    """eta[i] = eta(r_i, t) / eta0 for one flagellum pos (N, 2); ``grid`` its grid (GRID: ln eta at
+    every bead, then :func:`fast_exp` in place, a loop that vectorises)."""
     if kind == GRID:
+        for i in range(pos.shape[0]):   # ln eta first (bicubic inlined), then a vectorised exp loop
+            eta[i] = grid_log_viscosity(grid, fp, pos[i, 0], pos[i, 1])
         for i in range(pos.shape[0]):
-            eta[i] = math.exp(grid_log_viscosity(grid, fp, pos[i, 0], pos[i, 1]))
+            eta[i] = fast_exp(eta[i])
         return
     dx, dy = direction_at(fp, t)
     xc, yc = centre_of_mass(pos)
