@@ -123,7 +123,7 @@ def _bicubic_slopes(values, gx, gy, periodic, rows, cols, u, v):
     return sx, sy
 
 
-@kernel(inline="always")
+@kernel
 def bicubic_slopes(values, gx, gy, periodic):
     """(d/dgx, d/dgy) of :func:`bicubic` without its value (NaN at a non-finite point)."""
     if not (math.isfinite(gx) and math.isfinite(gy)):
@@ -134,7 +134,7 @@ def bicubic_slopes(values, gx, gy, periodic):
     return _bicubic_slopes(values, gx, gy, periodic, _stencil(j, ny, periodic), _stencil(i, nx, periodic), u, v)
 
 
-@kernel(inline="always")
+@kernel
 def bicubic_gradient(values, gx, gy, periodic):
     """(value, d/dgx, d/dgy) of :func:`bicubic`; the slope is 0 beyond a clamped edge (NaN at a
     non-finite point)."""
@@ -303,7 +303,7 @@ def log_viscosity_grid(field, i, t, xs, ys, xcm, ycm, out):
                 out[j, m] = np.log(max(CLIP_ETA, _gradient_viscosity(kind, fp, dx, dy, xs[m], ys[j], xcm, ycm)))
 
 
-@kernel(inline="always")
+@kernel
 def _gradient_field_eta(kind, fp, t, x, y, xc, yc):
     """(eta / eta0, d_x, d_y) at (x, y) of a linear or comoving field (d its direction at t; eta the
     floor where the linear field is floored, flagged by a NaN direction)."""
@@ -316,7 +316,7 @@ def _gradient_field_eta(kind, fp, t, x, y, xc, yc):
     return eta, dx, dy
 
 
-@kernel(inline="always")
+@kernel
 def gradient_point_log_viscosity(kind, fp, t, x, y, xc, yc):
     """(ln(eta / eta0), d/dx, d/dy of it) at (x, y) and time t (units 1 / L) in a field that is not a
     grid, of a swimmer centred at (xc, yc): what the orientation model samples along the body. A
@@ -334,7 +334,7 @@ def gradient_point_log_viscosity(kind, fp, t, x, y, xc, yc):
     return math.log(eta), fp.alpha * dx / eta, fp.alpha * dy / eta
 
 
-@kernel(inline="always")
+@kernel
 def gradient_point_log_gradient(kind, fp, t, x, y, xc, yc):
     """(d/dx, d/dy) of :func:`gradient_point_log_viscosity`, without the value (no logarithm)."""
     if kind == UNIFORM:
@@ -350,21 +350,21 @@ def gradient_point_log_gradient(kind, fp, t, x, y, xc, yc):
     return fp.alpha * dx / eta, fp.alpha * dy / eta
 
 
-@kernel(inline="always")
+@kernel
 def grid_point_log_viscosity(grid, fp, x, y):
     """(ln(eta / eta0), d/dx, d/dy of it) at (x, y) (units 1 / L) in a grid field of node values ``grid``."""
     value, sx, sy = bicubic_gradient(grid, (x - fp.x0) / fp.h, (y - fp.y0) / fp.h, fp.periodic != 0)
     return value, sx / fp.h, sy / fp.h
 
 
-@kernel(inline="always")
+@kernel
 def grid_point_log_gradient(grid, fp, x, y):
     """(d/dx, d/dy) of :func:`grid_point_log_viscosity`, without the value."""
     sx, sy = bicubic_slopes(grid, (x - fp.x0) / fp.h, (y - fp.y0) / fp.h, fp.periodic != 0)
     return sx / fp.h, sy / fp.h
 
 
-@kernel(inline="always")
+@kernel
 def point_log_viscosity(kind, fp, grid, t, x, y, xc, yc):
     """(ln(eta / eta0), d/dx, d/dy of it) at (x, y) and time t in any field (``grid`` the node values of
     a grid field): :func:`grid_point_log_viscosity` or :func:`gradient_point_log_viscosity`."""

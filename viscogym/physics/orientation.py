@@ -83,13 +83,13 @@ BODY_REACH = 0.5
 """The body points where the gradient is sampled: the centre and BODY_REACH L ahead and behind."""
 
 
-@kernel(inline="always")
+@kernel
 def _simpson(centre, ahead, behind):
     """The body average of a quantity sampled at the centre and BODY_REACH L ahead and behind."""
     return (ahead + 4.0 * centre + behind) / 6.0
 
 
-@kernel(inline="always")
+@kernel
 def gradient_field_body(site, t, x, y, px, py):
     """:func:`body_gradient` in a field that is not a grid, site = (kind, fp)."""
     kind, fp = site
@@ -102,7 +102,7 @@ def gradient_field_body(site, t, x, y, px, py):
     return log_eta, _simpson(gx, ax, bx), _simpson(gy, ay, by)
 
 
-@kernel(inline="always")
+@kernel
 def grid_field_body(site, t, x, y, px, py):
     """:func:`body_gradient` in a grid field, site = (fp, node values)."""
     fp, grid = site
@@ -145,7 +145,7 @@ def comoving_body_gradient(alpha, along):
     return alpha * (4.0 + 1.0 / (1.0 + a) + 1.0 / (1.0 - a)) / 6.0
 
 
-@kernel(inline="always")
+@kernel
 def collapse_c0(rates, c0, line):
     """line[k, j] = the table's plane k (k < 4: the rates) interpolated in C0 at C0 L = c0, row j:
     the first half of :func:`rates_at`, done once per call (C0 is fixed within a call)."""
@@ -163,7 +163,7 @@ def collapse_c0(rates, c0, line):
                            + u3 * values[kk, r, c_3])
 
 
-@kernel(inline="always")
+@kernel
 def _line_value(line, k, rows, wv):
     """Row k of a collapsed table interpolated at the rows ``rows`` with the weights wv (the sum of
     :func:`_plane`, term by term: the same result to the bit)."""
@@ -174,7 +174,7 @@ def _line_value(line, k, rows, wv):
     return acc
 
 
-@kernel(inline="always")
+@kernel
 def line_rates(rates, line, sigma):
     """(Omega0, Omega1, v, phi) at sigma = log10 Sp^4_eff from the table collapsed at the swimmer's
     C0 (:func:`collapse_c0`): :func:`rates_at`, to the bit."""
@@ -185,7 +185,7 @@ def line_rates(rates, line, sigma):
             _line_value(line, 3, rows, wv))
 
 
-@kernel(inline="always")
+@kernel
 def _motion(rates4, gx, gy, c, s):
     """(d theta/dt, dx/dt, dy/dt) of a swimmer with polarity (c, s) = (cos, sin) theta, its body-averaged
     grad ln eta (gx, gy) and its rates (Omega0, Omega1, v, phi)."""
@@ -195,7 +195,7 @@ def _motion(rates4, gx, gy, c, s):
     return turn, speed * (c * cd - s * sd), speed * (s * cd + c * sd)
 
 
-@kernel(inline="always")
+@kernel
 def _rotated(c, s, angle):
     """(cos, sin) of theta + angle from (c, s) = (cos, sin) theta (a series for the small angle)."""
     ca, sa = _cos_sin_small(angle)
