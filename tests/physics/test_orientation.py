@@ -97,6 +97,20 @@ def test_table_interpolation_is_exact_for_a_bilinear_function_and_clamped_outsid
     assert rates_at(rates, 3.0, 9.0)[0] == pytest.approx(rates_at(rates, 1.0, 4.0)[0], abs=1e-15)
 
 
+def test_the_kernels_table_line_is_the_full_interpolation_to_the_bit():
+    """The kernel interpolates in C0 once per call (collapse_c0) and then in sigma (line_rates): the
+    same sums in the same order as rates_at, so the same numbers to the bit, also beyond the edges."""
+    from viscogym.physics.orientation import collapse_c0, line_rates
+
+    rng = np.random.default_rng(2)
+    values = rng.normal(size=(5, len(SIGMA_NODES), len(C0_NODES)))
+    rates = Rates(pad_table(values), -1.0, 0.5, 0.0, 1.0, 2.0)
+    line = np.empty((4, rates.values.shape[1]))
+    for c, s in [*rng.uniform([-1.5, -1.0], [1.5, 5.0], size=(200, 2)), (-1.0, 0.0), (1.0, 4.0)]:
+        collapse_c0(rates, c, line)
+        assert line_rates(rates, line, s) == rates_at(rates, c, s)
+
+
 def test_rotational_noise_diffuses_the_angle(tmp_path):
     """No turning: Var(theta(t) - theta(0)) = 2 D_r t (4000 swimmers: standard error 2.2 %)."""
     d_r, beats = 0.05, 10

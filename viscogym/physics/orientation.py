@@ -11,7 +11,9 @@ Sp^4_eff = Sp^4 eta(r) / eta0, interpolated (Catmull-Rom, clamped) in the calibr
 :class:`~viscogym.physics.params.Rates`. A swimmer just reset (a straight rod) first turns by the chain's start turn, the turn of its
 polarity while the beat develops. Explicit midpoint steps of dt; rotational noise is a kick
 of variance 2 D_r dt after each step from the swimmer's splitmix64 stream, as on the bead chain.
-Units: L, tau, rad.
+C0 is held within a call, so the table is interpolated in C0 once per call and swimmer
+(:func:`collapse_c0`) and in sigma at each evaluation (:func:`line_rates`), the same sums as
+:func:`rates_at`. Units: L, tau, rad.
 """
 import math
 
