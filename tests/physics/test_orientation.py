@@ -62,6 +62,26 @@ def test_uniform_gradient_turning_follows_the_gudermannian(tmp_path):
     assert sw.theta[0] == pytest.approx(exact, abs=1e-5)
 
 
+def test_a_swimmer_stops_at_the_first_sample_beyond_the_viscosity_range(tmp_path):
+    """Straight up an exponential field (ln eta = 2 x, v = 1 L/tau): ln eta passes LOG_ETA_RUN_LIMIT at
+    x = 10, mid-call; the samples up to there are recorded, the ones after it are not, and the
+    swimmer keeps the state of the first sample beyond."""
+    from viscogym.physics.params import LOG_ETA_RUN_LIMIT
+    from viscogym.physics.sampling import VISCOSITY_RANGE
+
+    alpha = 2.0
+    sw = swimmers(tmp_path, field={"field.kind": "exponential", "field.alpha": alpha, "field.direction": 0.0},
+                  speed=1.0)
+    sw.reset(np.array([0.0]), np.zeros((1, 2)))
+    s = sw.advance(20, raise_on_divergence=False)
+    assert sw.status[0] == VISCOSITY_RANGE
+    recorded = np.isfinite(s.com[0, :, 0])
+    k = int(recorded.sum())
+    assert 0 < k < recorded.size and recorded[:k].all()              # a prefix of the call's samples
+    assert alpha * s.com[0, k - 1, 0] <= LOG_ETA_RUN_LIMIT < alpha * sw.xy[0, 0]
+    assert sw.xy[0, 0] - s.com[0, k - 1, 0] == pytest.approx(1.0 / sw.scene.run.samples_per_beat, rel=1e-9)
+
+
 @pytest.mark.parametrize("theta", [0.0, 0.7, 1.5707963, 2.5, -1.2])
 def test_body_gradient_in_the_comoving_field_is_the_calibrations(theta):
     """The kernel's body-averaged gradient and the formula the calibration divides by agree."""

@@ -305,15 +305,15 @@ def log_viscosity_grid(field, i, t, xs, ys, xcm, ycm, out):
 
 @kernel
 def _gradient_field_eta(kind, fp, t, x, y, xc, yc):
-    """(eta / eta0, d_x, d_y) at (x, y) of a linear or comoving field (d its direction at t; eta the
-    floor where the linear field is floored, flagged by a NaN direction)."""
+    """(eta / eta0, d_x, d_y, floored) at (x, y) of a linear or comoving field, d its direction at t;
+    ``floored``: the linear field is at its floor there (eta the floor, flat)."""
     dx, dy = direction_at(fp, t)
     if kind == COMOVING:
-        return 1.0 + fp.alpha * ((x - xc) * dx + (y - yc) * dy), dx, dy
+        return 1.0 + fp.alpha * ((x - xc) * dx + (y - yc) * dy), dx, dy, False
     eta = 1.0 + fp.alpha * (x * dx + y * dy)
     if eta <= fp.floor:
-        return fp.floor, math.nan, math.nan
-    return eta, dx, dy
+        return fp.floor, dx, dy, True
+    return eta, dx, dy, False
 
 
 @kernel
@@ -326,8 +326,8 @@ def gradient_point_log_viscosity(kind, fp, t, x, y, xc, yc):
     if kind == EXPONENTIAL:
         dx, dy = direction_at(fp, t)
         return fp.alpha * (x * dx + y * dy), fp.alpha * dx, fp.alpha * dy
-    eta, dx, dy = _gradient_field_eta(kind, fp, t, x, y, xc, yc)
-    if math.isnan(dx):
+    eta, dx, dy, floored = _gradient_field_eta(kind, fp, t, x, y, xc, yc)
+    if floored:
         return math.log(eta), 0.0, 0.0
     if eta <= 0.0:
         return math.nan, math.nan, math.nan
@@ -342,8 +342,8 @@ def gradient_point_log_gradient(kind, fp, t, x, y, xc, yc):
     if kind == EXPONENTIAL:
         dx, dy = direction_at(fp, t)
         return fp.alpha * dx, fp.alpha * dy
-    eta, dx, dy = _gradient_field_eta(kind, fp, t, x, y, xc, yc)
-    if math.isnan(dx):
+    eta, dx, dy, floored = _gradient_field_eta(kind, fp, t, x, y, xc, yc)
+    if floored:
         return 0.0, 0.0
     if eta <= 0.0:
         return math.nan, math.nan

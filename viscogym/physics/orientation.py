@@ -205,9 +205,10 @@ def _rotated(c, s, angle):
 
 
 @kernel
-def _midpoint_run(rates, line, site, uniform, noise, steps, state, rec, bi):
-    """Swimmer bi's midpoint steps (:func:`orientation_advance`) in its field ``site``
-    (:func:`field_body`); a ``uniform`` field's rates are looked up once."""
+def _midpoint_run(rates, line, field, site, noise, steps, state, rec, bi):
+    """Swimmer bi's midpoint steps (:func:`orientation_advance`) in its ``field``, sampled through
+    ``site`` (:func:`field_body`); a uniform field's rates are looked up once."""
+    uniform = field.kind == UNIFORM
     dt = steps.dt
     half = 0.5 * dt
     kick = math.sqrt(2.0 * noise.rotational_diffusion * dt)
@@ -249,6 +250,9 @@ def _midpoint_run(rates, line, site, uniform, noise, steps, state, rec, bi):
             return
         state.xy[bi, 0], state.xy[bi, 1], state.theta[bi] = x, y, th
         state.t[bi] = (k0 + step) * dt
+        if field.kind == EXPONENTIAL and not viscosity_in_range(field, bi, state.t[bi], state.xy[bi:bi + 1]):
+            rec.status[bi] = VISCOSITY_RANGE
+            return
         rec.theta[bi, si] = th
         rec.com[bi, si, 0] = x
         rec.com[bi, si, 1] = y
@@ -268,11 +272,9 @@ def _advance_swimmer(rates, field, noise, steps, state, rec, bi, line):
         state.fresh[bi] = 0
     collapse_c0(rates, c0, line)
     if kind == GRID:
-        _midpoint_run(rates, line, (fp, grid), False, noise, steps, state, rec, bi)
+        _midpoint_run(rates, line, field, (fp, grid), noise, steps, state, rec, bi)
     else:
-        _midpoint_run(rates, line, (kind, fp), kind == UNIFORM, noise, steps, state, rec, bi)
-    if kind == EXPONENTIAL and rec.status[bi] == OK and not viscosity_in_range(field, bi, state.t[bi], state.xy[bi:bi + 1]):
-        rec.status[bi] = VISCOSITY_RANGE
+        _midpoint_run(rates, line, field, (kind, fp), noise, steps, state, rec, bi)
 
 
 @kernel
