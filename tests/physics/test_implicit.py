@@ -1,4 +1,4 @@
-"""The implicit BDF2 + Newton step against independent references: finite-difference Jacobians of
+"""The implicit BDF2 and BDF3 + Newton steps against independent references: finite-difference Jacobians of
 the step's residual, scipy's nonlinear solver on the same equations, and the documented fallback
 (backward-Euler substeps) driven deterministically."""
 from __future__ import annotations
@@ -14,7 +14,7 @@ from tests.physics.test_banded import dense_of
 from viscogym.physics.fields import fill_viscosity
 from viscogym.physics.forces import conservative_forces
 from viscogym.physics.friction import friction_blocks
-from viscogym.physics.implicit import (MAX_SUBSTEPS, NEWTON_TOL, assemble_jacobian, bdf2_step, new_work,
+from viscogym.physics.implicit import (MAX_SUBSTEPS, NEWTON_TOL, assemble_jacobian, bdf_step, new_work,
                                        newton_solve)
 from viscogym.physics.params import COMOVING, EXPONENTIAL, LINEAR, NO_GRIDS, field_params
 from viscogym.simulation.scene import load_scene
@@ -144,10 +144,10 @@ def running_swimmer():
     return sw.chain, sw.field, sw.pos[0].copy(), sw.vel[0].copy(), sw.vel_prev[0].copy(), float(sw.t[0]), sw.dt
 
 
-def _step(chain, field, p, v, vprev, t_new, dt, kind=None, fp=None):
+def _step(chain, field, p, v, vprev, t_new, dt, kind=None, fp=None, order=2):
     p, v, vprev = p.copy(), v.copy(), vprev.copy()
-    its, subs = bdf2_step(chain, field.kind if kind is None else kind, field.params[0] if fp is None else fp,
-                          field.grids[0], p, v, vprev, t_new, 0.0, dt, NEWTON_TOL * chain.b, new_work(chain.n))
+    its, subs = bdf_step(chain, field.kind if kind is None else kind, field.params[0] if fp is None else fp,
+                         field.grids[0], p, v, vprev, t_new, 0.0, dt, order, NEWTON_TOL * chain.b, new_work(chain.n))
     return its, subs, p, v, vprev
 
 
@@ -181,7 +181,7 @@ def test_failed_first_guess_is_retaken_as_two_backward_euler_substeps(running_sw
 
 def test_step_that_cannot_converge_fails_and_leaves_the_state(running_swimmer):
     """An infinite friction (exponential field, alpha r . d = 1000 > ln(max float)) makes every
-    Newton matrix non-finite: the step and all its substeps fail, bdf2_step returns -1 after 64
+    Newton matrix non-finite: the step and all its substeps fail, bdf_step returns -1 after 64
     substeps and leaves r_n, v and vprev as they were."""
     chain, field, p, v, vprev, t, dt = running_swimmer
     fp = field_params(1, 100.0, math.pi / 2, 0.05)[0]
@@ -191,3 +191,35 @@ def test_step_that_cannot_converge_fails_and_leaves_the_state(running_swimmer):
     np.testing.assert_array_equal(p2, lifted)
     np.testing.assert_array_equal(v2, v)
     np.testing.assert_array_equal(vprev2, vprev)
+
+
+# ------------------------------------------------------------------- the BDF formulas of each order
+BDF_FORMULAS = {  # order: (c dt, history weights on r_n, r_{n-1}, r_{n-2}, extrapolation weights)
+    2: (3 / 2, (4 / 3, -1 / 3, 0.0), (2.0, -1.0, 0.0)),
+    3: (11 / 6, (18 / 11, -9 / 11, 2 / 11), (3.0, -3.0, 1.0)),
+}
+"""The textbook BDF2 and BDF3 formulas, c Xi* (r - sum_j a_j r_{n-j}) = F(r), with the friction
+Xi* at the extrapolation sum_j e_j r_{n-j} of matching order."""
+
+
+@pytest.mark.parametrize("order", [2, 3])
+def test_bdf_step_solves_its_formula(order, running_swimmer):
+    """bdf_step of each order lands on the root of its BDF formula, built here from r_n, r_{n-1},
+    r_{n-2} and solved by scipy, within Newton's stopping tolerance."""
+    chain, field, p, v, vprev, t, dt = running_swimmer
+    its, subs, p_new, v_new, vprev_new = _step(chain, field, p, v, vprev, t + dt, dt, order=order)
+    assert its > 0 and subs == 0
+    np.testing.assert_array_equal(vprev_new, v)
+    past = (p, p - dt * v, p - dt * v - dt * vprev)                  # r_n, r_{n-1}, r_{n-2}
+    c_dt, hist_w, extra_w = BDF_FORMULAS[order]
+    hist = sum(a * r for a, r in zip(hist_w, past))
+    extrapolated = sum(e * r for e, r in zip(extra_w, past))
+    eta = np.empty(chain.n)
+    fill_viscosity(field.kind, field.params[0], field.grids[0], t + dt, extrapolated, eta)
+    xi_dense = np.zeros((2 * chain.n, 2 * chain.n))
+    for i, blk in enumerate(rft_tensors(extrapolated, eta, chain.xi_perp, chain.xi_par)):
+        xi_dense[2 * i:2 * i + 2, 2 * i:2 * i + 2] = blk
+    ref = _solve_reference(chain, c_dt / dt, xi_dense, hist, t + dt, 0.0, p)
+    assert np.abs(p_new - ref).max() < 2 * NEWTON_TOL * chain.b
+    other = _solve_reference(chain, BDF_FORMULAS[5 - order][0] / dt, xi_dense, hist, t + dt, 0.0, p)
+    assert np.abs(other - ref).max() > 10 * NEWTON_TOL * chain.b   # the formulas are told apart

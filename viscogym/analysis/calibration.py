@@ -34,7 +34,8 @@ def calibration_scene(scene: Scene, sigma: float, steps: int, beats: int, transi
     flagellum = {**scene.flagellum.model_dump(), "sp4": 10.0 ** sigma, "c0": 0.0}
     return validate_scene({"flagellum": flagellum,
                            "field": {"kind": "comoving", "alpha": alpha, "direction": math.pi / 2},
-                           "integrator": {"kind": "implicit", "steps_per_beat": steps},
+                           "integrator": {"kind": "implicit", "steps_per_beat": steps,
+                                          "order": scene.integrator.order},
                            "run": {"beats": beats, "transient": transient, "samples_per_beat": 32}})
 
 

@@ -22,9 +22,14 @@ KEYS = ("omega_tau", "omega1_tau", "speed", "amplitude", "beats", "wall_s")
 """The keys of a measurement, in the order ``viscogym measure`` prints them."""
 
 ERROR_KEYS = ("omega_tau_err", "omega1_tau_err", "speed_err")
-RICHARDSON = 4.0 / 3.0
-"""The error of a second-order integrator's run at n steps is RICHARDSON x its difference from the run
-at 2n (e(n) = 4 e(2n), so the difference is 3 e(2n) = 3/4 e(n))."""
+def richardson(order: int) -> float:
+    """The error of an integrator of ``order`` p at n steps is richardson(p) x its difference from
+    the run at 2n (e(n) = 2^p e(2n), so the difference is (2^p - 1) e(2n)): 4/3 for BDF2, 8/7 for BDF3."""
+    return 2.0**order / (2.0**order - 1.0)
+
+
+RICHARDSON = richardson(2)
+"""The factor of the second-order integrators (BDF2, verlet, the orientation model's midpoint)."""
 """The error estimates of :func:`resolution_error`, one per key of the motion."""
 
 TURN_TOLERANCE = 0.5
@@ -108,7 +113,7 @@ def resolution_error(scene: Scene, result: dict) -> dict:
     """Error estimates of ``result`` (a :func:`measure` of ``scene``) from the time step: the scene is
     measured again at twice the steps per beat, and for these second-order integrators (BDF2, velocity
     Verlet, the orientation model's midpoint steps) the error of the first run is 4/3 of the
-    difference (Richardson). Keys :data:`ERROR_KEYS` (absolute, in the units of their quantity), None
+    difference (Richardson; 8/7 for BDF3). Keys :data:`ERROR_KEYS` (absolute, in the units of their quantity), None
     where the quantity is undefined or the scene is noisy (its noise is drawn per step, so the two
     runs differ by their noise, not by their resolution)."""
     if scene.noise.rotational_diffusion > 0.0:
@@ -121,11 +126,12 @@ def resolution_error(scene: Scene, result: dict) -> dict:
         from viscogym.simulation.model import steps_per_beat
 
         finer = scene.with_overrides({"integrator.steps_per_beat": 2 * steps_per_beat(scene)})
+    factor = richardson(scene.integrator.order) if scene.model.kind != "spp" else RICHARDSON
     fine = measure(finer)
     out = {}
     for key in ("omega_tau", "omega1_tau", "speed"):
         a, b = result[key], fine[key]
-        out[key + "_err"] = None if a is None or b is None else RICHARDSON * abs(a - b)
+        out[key + "_err"] = None if a is None or b is None else factor * abs(a - b)
     return out
 
 

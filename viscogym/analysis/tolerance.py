@@ -4,8 +4,8 @@ beat-averaged motion within ``integrator.tolerance`` (relative) of converged.
 The integrator measures its own error on the scene's flagellum before the run (a pilot), at the
 local sperm numbers the scene can reach (Sp^4 eta / eta0 over its field, :func:`sigma_range`) and
 at C0 = 0 and the largest |C0| it can apply: ``viscogym measure`` of the chain in the paper's
-comoving gradient (alpha = 0.4, theta = 0, 12 beats). The error at n steps per beat is 4/3 of the
-change from n to 2n (Richardson, BDF2 being second order), relative to Omega1 (C0 = 0) or Omega
+comoving gradient (alpha = 0.4, theta = 0, 12 beats), with the scene's BDF order p. The error at n
+steps per beat is 2^p / (2^p - 1) of the change from n to 2n (Richardson: 4/3 for BDF2, 8/7 for BDF3), relative to Omega1 (C0 = 0) or Omega
 (C0 != 0), and to the speed. The step count is the smallest of a ladder of multiples of
 run.samples_per_beat whose estimated error is below MARGIN x the tolerance at every pilot point,
 confirmed by the pilot at that count (and raised while it is not). A scene that needs more than MAX_STEPS steps per beat runs
@@ -23,7 +23,7 @@ from functools import cache, lru_cache
 import numpy as np
 
 from viscogym.analysis.calibration import calibration_scene
-from viscogym.analysis.measure import RICHARDSON, measure
+from viscogym.analysis.measure import measure, richardson
 from viscogym.simulation.landscapes import scene_grid
 from viscogym.simulation.scene import Scene, validate_scene
 from viscogym.simulation.tolerance import MARGIN, ToleranceWarning, tolerance_met
@@ -82,20 +82,20 @@ def _motion(scene: Scene, sigma: float, c0: float, steps: int) -> np.ndarray:
     return np.array([r[k] if r[k] is not None else math.nan for k in ("omega_tau", "omega1_tau", "speed")])
 
 
-def relative_error(coarse: np.ndarray, fine: np.ndarray, c0: float) -> float:
-    """The largest relative error of the coarse motion, 4/3 of its change to the fine one: of Omega,
+def relative_error(coarse: np.ndarray, fine: np.ndarray, c0: float, order: int = 2) -> float:
+    """The largest relative error of the coarse motion, richardson(order) x its change to the fine one: of Omega,
     of Omega1 (C0 = 0: Omega / (alpha cos theta) of a heading that turned differently is a quantity of
     its own) and of the speed."""
-    err = RICHARDSON * np.abs(coarse - fine)
+    err = richardson(order) * np.abs(coarse - fine)
     worst = max(err[0] / abs(fine[0]), err[2] / abs(fine[2]))
     return float(max(worst, err[1] / abs(fine[1])) if c0 == 0.0 else worst)
 
 
-def pilot_error(motion, sigma: float, c0s, steps: int) -> float:
+def pilot_error(motion, sigma: float, c0s, steps: int, order: int = 2) -> float:
     """The relative error of the beat-averaged motion at ``steps`` per beat, at one sigma;
     ``motion(sigma, c0, steps)`` is :func:`_motion` of the scene (memoised by :func:`_steps`: the
     runs at 2n of one rung are the runs at n of another)."""
-    return max(relative_error(motion(sigma, c0, steps), motion(sigma, c0, 2 * steps), c0) for c0 in c0s)
+    return max(relative_error(motion(sigma, c0, steps), motion(sigma, c0, 2 * steps), c0, order) for c0 in c0s)
 
 
 def _ladder(spb: int) -> list[int]:
@@ -103,18 +103,20 @@ def _ladder(spb: int) -> list[int]:
 
 
 @lru_cache(maxsize=64)
-def _steps(flagellum_json: str, spb: int, sigmas: tuple, c0s: tuple, tolerance: float) -> tuple[int, float]:
-    scene = validate_scene({"flagellum": json.loads(flagellum_json), "run": {"samples_per_beat": spb}})
+def _steps(flagellum_json: str, spb: int, sigmas: tuple, c0s: tuple, tolerance: float,
+           order: int = 2) -> tuple[int, float]:
+    scene = validate_scene({"flagellum": json.loads(flagellum_json), "run": {"samples_per_beat": spb},
+                            "integrator": {"order": order}})
     motion = cache(lambda sigma, c0, steps: _motion(scene, sigma, c0, steps))
     ladder = _ladder(spb)
     first = ladder[min(2, len(ladder) - 1)]                       # 64 steps per beat (or its multiple)
     need = first
     for sigma in sigmas:                                          # predicted from the error at `first`
-        e = pilot_error(motion, sigma, c0s, first)
-        need = max(need, first * math.sqrt(e / (MARGIN * tolerance)))
+        e = pilot_error(motion, sigma, c0s, first, order)
+        need = max(need, first * (e / (MARGIN * tolerance)) ** (1.0 / order))
     k = next((i for i, n in enumerate(ladder) if n >= need), len(ladder) - 1)
     while True:                                                   # confirmed at the count chosen
-        worst = max(pilot_error(motion, sigma, c0s, ladder[k]) for sigma in sigmas)
+        worst = max(pilot_error(motion, sigma, c0s, ladder[k], order) for sigma in sigmas)
         if worst <= MARGIN * tolerance or k == len(ladder) - 1:
             return ladder[k], worst
         k += 1
@@ -125,7 +127,8 @@ def steps_for_tolerance(scene: Scene) -> tuple[int, float]:
     ToleranceWarning if even MAX_STEPS does not meet it."""
     tol = scene.integrator.tolerance
     flagellum = json.dumps({**scene.flagellum.model_dump(), "c0": 0.0}, sort_keys=True)
-    steps, err = _steps(flagellum, scene.run.samples_per_beat, pilot_sigmas(scene), pilot_c0s(scene), tol)
+    steps, err = _steps(flagellum, scene.run.samples_per_beat, pilot_sigmas(scene), pilot_c0s(scene), tol,
+                        scene.integrator.order)
     if not tolerance_met(err, tol):
         warnings.warn(f"integrator.tolerance = {tol:g}: not met at the most steps allowed ({steps} per beat; "
                       f"estimated error {err:.2g}); the run goes on at {steps} steps per beat", ToleranceWarning,

@@ -1,6 +1,7 @@
 """``viscogym bench``: the integrators' speed-accuracy trade, measured in one run.
 
-Prints, for N in {20, 30, 50} and a sweep of steps per beat: Omega1 tau, its error against the
+Prints, for N in {20, 30, 50} and a sweep of steps per beat of each integrator (implicit BDF2 and
+BDF3, verlet): Omega1 tau, its error against the
 converged value at that N, the speed error, beats per second on one core (compile time excluded
 and reported separately), and the observed order of convergence in dt. Then the discretisation
 error against N with the extrapolated N -> infinity value, the batch throughput on 1 and 2
@@ -23,13 +24,14 @@ import numpy as np
 from viscogym.analysis.measure import measure_angles
 from viscogym.physics import profile as pieces
 from viscogym.simulation import SubdividedStepWarning, Swimmers, load_scene
-from viscogym.simulation.model import verlet_dt_bound
+from viscogym.simulation.model import IMPLICIT_DEFAULT_STEPS, verlet_dt_bound
 from viscogym.utils.tables import format_table
 
 SCENE = "paper-symmetric"
 BEATS, TRANSIENT = 10, 2
 REFERENCE_STEPS = 1536
-IMPLICIT_STEPS = (32, 64, 96, 128, 192, 256, 384)  # multiples of run.samples_per_beat
+IMPLICIT_STEPS = {2: (32, 64, 96, 128, 192, 256, 384), 3: (64, 96, 128, 192)}
+"""Steps per beat of the sweep for each BDF order (multiples of run.samples_per_beat)."""
 VERLET_FACTORS = (1, 2)           # multiples of the verlet stability minimum
 SWEEP_N = (20, 30, 50)
 CONVERGENCE_N = (20, 30, 50, 80)
@@ -37,9 +39,9 @@ BATCHES = (1, 16, 64)
 ACCURACY = 0.01                   # the headline's Omega1 error budget
 
 
-def bench_scene(n: int, kind: str, steps: int | None, **extra):
+def bench_scene(n: int, kind: str, steps: int | None, order: int = 2, **extra):
     over = {"flagellum.beads": n, "integrator.kind": kind, "integrator.steps_per_beat": steps,
-            "run.beats": BEATS, "run.transient": TRANSIENT, **extra}
+            "integrator.order": order, "run.beats": BEATS, "run.transient": TRANSIENT, **extra}
     return load_scene(SCENE, over)
 
 
@@ -69,13 +71,18 @@ def timed_rate(sw, seconds: float = TIMING_SECONDS, max_chunk: int | None = 64) 
     return beats * sw.batch / wall, beats
 
 
-def _run(n: int, kind: str, steps: int | None, timed: bool = True) -> dict:
-    scene = bench_scene(n, kind, steps)
+def method(kind: str, order: int = 2) -> str:
+    """The sweep's name of an integrator: "implicit BDF2", "implicit BDF3" or "verlet"."""
+    return f"implicit BDF{order}" if kind == "implicit" else kind
+
+
+def _run(n: int, kind: str, steps: int | None, timed: bool = True, order: int = 2) -> dict:
+    scene = bench_scene(n, kind, steps, order)
     with warnings.catch_warnings():   # subdivided steps are counted in the table instead
         warnings.simplefilter("ignore", SubdividedStepWarning)
         row = measure_angles(scene, [scene.initial.theta])[0]
     rate, subdivided = beats_per_second(scene) if timed else (None, None)
-    return {"N": n, "integrator": kind, "steps_per_beat": Swimmers(scene).steps_per_beat,
+    return {"N": n, "integrator": method(kind, order), "steps_per_beat": Swimmers(scene).steps_per_beat,
             "omega1_tau": row["omega1_tau"], "speed": row["speed"], "beats_per_s": rate,
             "subdivided": subdivided if kind == "implicit" else None}
 
@@ -108,7 +115,7 @@ def sweep(ns=SWEEP_N, implicit_steps=IMPLICIT_STEPS, verlet_factors=VERLET_FACTO
         half = _run(n, "implicit", REFERENCE_STEPS // 2, timed=False)
         refs[n] = {"omega1_tau": ref["omega1_tau"], "speed": ref["speed"],
                    "change_from_half_steps": ref["omega1_tau"] / half["omega1_tau"] - 1.0}
-        runs = [_run(n, "implicit", s) for s in implicit_steps]
+        runs = [_run(n, "implicit", s, order=order) for order, steps in implicit_steps.items() for s in steps]
         vmin = verlet_minimum_steps(n)
         runs += [_run(n, "verlet", f * vmin, timed=(n < 50 or f == 1)) for f in verlet_factors]
         for r in runs:
@@ -117,14 +124,20 @@ def sweep(ns=SWEEP_N, implicit_steps=IMPLICIT_STEPS, verlet_factors=VERLET_FACTO
             if r["beats_per_s"]:
                 r["s_per_beat"] = 1.0 / r["beats_per_s"]
                 r["bead_steps_per_s"] = r["beats_per_s"] * r["steps_per_beat"] * n
-        imp = [r for r in runs if r["integrator"] == "implicit"]
-        for coarse, fine in zip(imp, imp[1:]):
-            ratio = coarse["omega1_err"] / fine["omega1_err"] if fine["omega1_err"] else math.nan
-            dt_ratio = fine["steps_per_beat"] / coarse["steps_per_beat"]
-            coarse["order"] = math.log(abs(ratio)) / math.log(dt_ratio) if ratio > 0 else None
+        for order in implicit_steps:
+            imp = [r for r in runs if r["integrator"] == method("implicit", order)]
+            _observed_order(imp)
         rows += runs
         progress(f"  N = {n}: done")
     return rows, refs
+
+
+def _observed_order(imp: list[dict]) -> None:
+    """Each row's observed order in dt to the next row of the same method (None where undefined)."""
+    for coarse, fine in zip(imp, imp[1:]):
+            ratio = coarse["omega1_err"] / fine["omega1_err"] if fine["omega1_err"] else math.nan
+            dt_ratio = fine["steps_per_beat"] / coarse["steps_per_beat"]
+            coarse["order"] = math.log(abs(ratio)) / math.log(dt_ratio) if ratio > 0 else None
 
 
 def n_convergence(ns=CONVERGENCE_N) -> dict:
@@ -165,26 +178,29 @@ KERNEL_NS = (10, 20, 30, 50, 100, 200)
 
 
 def _kernel_pair(n: int, batch: int, threads: int = 1) -> dict:
-    """Beats per second of ``batch`` swimmers on ``threads`` threads, today's per-swimmer kernel and
-    the batched one, timed in turn (the same machine load) at the default steps per beat."""
+    """Beats per second of ``batch`` swimmers on ``threads`` threads: today's per-swimmer kernel
+    (BDF2), the batched one (BDF2, the same results) and the batched one with BDF3, each at its
+    order's default steps per beat, timed in turn (the same machine load)."""
     numba.set_num_threads(threads)
     try:
         scene = bench_scene(n, "implicit", None)
         old, _ = beats_per_second(scene, batch, kernel="per-swimmer")
         new, _ = beats_per_second(scene, batch, kernel="batched")
+        bdf3, _ = beats_per_second(bench_scene(n, "implicit", None, order=3), batch, kernel="batched")
     finally:
         numba.set_num_threads(1)
     return {"N": n, "B": batch, "threads": threads, "old": old, "new": new, "ratio": new / old,
+            "bdf3": bdf3, "bdf3_ratio": bdf3 / old,
             "old_us_per_swimmer_beat": 1e6 / old, "new_us_per_swimmer_beat": 1e6 / new,
             "new_us_per_bead_beat": 1e6 / (new * n)}
 
 
-def _same_bits(n: int = 30, batch: int = 11, beats: int = 10) -> bool:
+def _same_bits(n: int = 30, batch: int = 11, beats: int = 10, order: int = 2) -> bool:
     """Whether both kernels give the same positions, velocities, samples and counters bit for bit
     over ``beats`` beats of ``batch`` swimmers with different C0 (a ragged batch of lanes)."""
     runs = []
     for kernel in ("per-swimmer", "batched"):
-        sw = Swimmers(bench_scene(n, "implicit", None), batch=batch, kernel=kernel)
+        sw = Swimmers(bench_scene(n, "implicit", None, order), batch=batch, kernel=kernel)
         sw.c0[:] = np.linspace(-1.0, 1.0, batch)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SubdividedStepWarning)
@@ -209,7 +225,9 @@ def kernel_comparison(quick: bool = False) -> dict:
         base = one.get(r["B"]) if r["threads"] > 1 and r["N"] == 30 else None
         r["old_vs_1_thread"] = r["old"] / base["old"] if base else None
         r["new_vs_1_thread"] = r["new"] / base["new"] if base else None
-    return {"rows": rows, "identical": _same_bits(beats=2 if quick else 10)}
+        r["bdf3_vs_1_thread"] = r["bdf3"] / base["bdf3"] if base else None
+    beats = 2 if quick else 10
+    return {"rows": rows, "identical": _same_bits(beats=beats) and _same_bits(beats=beats, order=3)}
 
 
 FIELD_SCENES = {
@@ -291,14 +309,15 @@ def profile(n: int = 30, steps: int | None = None) -> dict:
 def headline(rows: list[dict], ns=(30, 50)) -> list[dict]:
     out = []
     for n in ns:
-        imp = [r for r in rows if r["N"] == n and r["integrator"] == "implicit"
+        imp = [r for r in rows if r["N"] == n and r["integrator"].startswith("implicit")
                and abs(r["omega1_err"]) <= ACCURACY]
         ver = [r for r in rows if r["N"] == n and r["integrator"] == "verlet" and r["beats_per_s"]]
         if not imp or not ver:
             continue
         best = max(imp, key=lambda r: r["beats_per_s"])
         conv = min(ver, key=lambda r: r["steps_per_beat"])   # verlet at its stability minimum, already converged in dt
-        out.append({"N": n, "implicit_steps": best["steps_per_beat"], "implicit_err": best["omega1_err"],
+        out.append({"N": n, "implicit": best["integrator"], "implicit_steps": best["steps_per_beat"],
+                    "implicit_err": best["omega1_err"],
                     "implicit_beats_per_s": best["beats_per_s"], "verlet_steps": conv["steps_per_beat"],
                     "verlet_beats_per_s": conv["beats_per_s"],
                     "ratio": best["beats_per_s"] / conv["beats_per_s"]})
@@ -313,7 +332,7 @@ def run(quick: bool = False, as_json: bool = False) -> int:
     quiet("kernel first call (compile or cache load): " + ", ".join(f"{k} {v:.2f} s" for k, v in comp.items())
           + " -- excluded from every figure below")
     ns = (20, 30) if quick else SWEEP_N
-    rows, refs = sweep(ns, IMPLICIT_STEPS[:4] if quick else IMPLICIT_STEPS,
+    rows, refs = sweep(ns, {2: IMPLICIT_STEPS[2][:4], 3: IMPLICIT_STEPS[3][:2]} if quick else IMPLICIT_STEPS,
                        (1,) if quick else VERLET_FACTORS, progress=quiet)
     conv = n_convergence((20, 30, 50) if quick else CONVERGENCE_N)
     batch = batch_throughput(batches=(1, 16) if quick else BATCHES)
@@ -353,7 +372,7 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                                ("scaling", "vs 1 thread", ".2f")],
                        "Batch throughput, implicit, N = 30, default steps/beat"))
     print()
-    print(format_table(head, [("N", "N", None), ("implicit_steps", "implicit steps", None),
+    print(format_table(head, [("N", "N", None), ("implicit", "implicit", None), ("implicit_steps", "steps", None),
                               ("implicit_err", "its Omega1 err", "+.2%"),
                               ("implicit_beats_per_s", "implicit beats/s", ".1f"),
                               ("verlet_steps", "verlet steps", None),
@@ -367,18 +386,25 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                        f"Field cost, implicit, N = 30, default steps/beat, batches {' and '.join(map(str, FIELD_BATCHES))}"
                        f" (beats/s of all swimmers together, one thread; median of {3 if quick else 5} interleaved rounds)"))
     print()
-    imp30 = [r for r in rows if r["N"] == 30 and r["integrator"] == "implicit" and r["steps_per_beat"] == 128]
-    err = f"{imp30[0]['omega1_err']:+.3%}" if imp30 else "n/a"
+    def err(order):
+        steps = IMPLICIT_DEFAULT_STEPS[order]
+        hit = [r for r in rows if r["N"] == 30 and r["integrator"] == method("implicit", order)
+               and r["steps_per_beat"] == steps]
+        return f"BDF{order} at {steps} steps {hit[0]['omega1_err']:+.3%}" if hit else f"BDF{order}: n/a"
     print(format_table(kernels["rows"], [("case", "case", None), ("old", "today's beats/s", ".0f"),
                                          ("new", "batched beats/s", ".0f"), ("ratio", "RATIO", ".2f"),
+                                         ("bdf3", "batched BDF3 beats/s", ".0f"),
+                                         ("bdf3_ratio", "RATIO BDF3", ".2f"),
                                          ("old_us_per_swimmer_beat", "today us/swimmer-beat", ".0f"),
                                          ("new_us_per_swimmer_beat", "batched us/swimmer-beat", ".0f"),
                                          ("new_us_per_bead_beat", "batched us/bead-beat", ".2f"),
                                          ("old_vs_1_thread", "today vs 1 thread", ".2f"),
-                                         ("new_vs_1_thread", "batched vs 1 thread", ".2f")],
-                       f"Batched kernel against today's (implicit, N = 30 unless given, default steps/beat; "
-                       f"beats/s of all swimmers together; Omega1 err at N = 30, 128 steps: {err}, the same for "
-                       f"both kernels: bit for bit identical = {kernels['identical']})"))
+                                         ("new_vs_1_thread", "batched vs 1 thread", ".2f"),
+                                         ("bdf3_vs_1_thread", "BDF3 vs 1 thread", ".2f")],
+                       f"Batched kernel against today's (implicit BDF2, N = 30 unless given, each order's default "
+                       f"steps/beat; beats/s of all swimmers together; Omega1 err at N = 30: {err(2)}, the same "
+                       f"for both kernels, {err(3)}; both kernels bit for bit identical at either order = "
+                       f"{kernels['identical']})"))
     print()
     u = prof["us_per_call"]
     print(f"Profile, implicit, N = {prof['N']}, {prof['steps_per_beat']} steps/beat: "

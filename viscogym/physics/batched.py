@@ -1,10 +1,10 @@
 """The implicit integrator of :mod:`viscogym.physics.implicit`, W swimmers at a time in SIMD lanes.
 
-Same algorithm, lane by lane: BDF2 with the friction at the extrapolated configuration, the
-quadratic predictor, Newton with chord iterations (the factors reused once the increment is below
-CHORD_BELOW b and shrinking), the bond-strain accept test, the backward-Euler substep fallback,
+Same algorithm, lane by lane: BDF2 or BDF3 with the friction at the extrapolated configuration,
+the quadratic predictor, Newton with chord iterations (the factors reused once the increment is below
+CHORD_BELOW b and shrinking), the accept test (bond strain and fold), the backward-Euler substep fallback,
 the rotational-noise kick and the health sampling. Every lane performs the same floating-point
-operations in the same order as :func:`~viscogym.physics.implicit.bdf2_step` does for its swimmer
+operations in the same order as :func:`~viscogym.physics.implicit.bdf_step` does for its swimmer
 (no fast-math, no contraction), so the results are bit for bit those of the per-swimmer kernel.
 
 Layout. The runnable swimmers of a call are packed into chunks of W = LANES lanes (the parallel
@@ -65,7 +65,7 @@ FR = INV + 1           # Newton's iterate r (x in record 2i, y in 2i + 1)
 FP = FR + 1            # r_n
 FV = FR + 2            # (r_n - r_{n-1}) / dt
 FQ = FR + 3            # (r_{n-1} - r_{n-2}) / dt
-FH = FR + 4            # the history term (4 r_n - r_{n-1}) / 3
+FH = FR + 4            # the history term: BDF2 (4 r_n - r_{n-1}) / 3, BDF3 (18 r_n - 9 r_{n-1} + 2 r_{n-2}) / 11
 FF = FR + 5            # conservative forces
 FXI = FR + 6           # friction tensor: xx (record 2i), yy (2i + 1)
 FXY = FR + 7           # friction tensor: xy (record 2i)
@@ -87,7 +87,8 @@ H_WU = 23              # H_WU .. H_WU + 3
 H_WV = H_WU + 4
 H_COL = H_WV + 4
 H_ROW = H_COL + 4
-NH = H_ROW + 4
+H_FIRST = H_ROW + 4    # 1.0 in a lane's first step after a reset (its bonds may turn freely)
+NH = H_FIRST + 1
 B0 = NH * W            # first record
 PAD = P + 1            # records past the 2N rows: the band's identity padding (P) and one spare
 U = np.uint64          # the index cast (an unsigned index has no negative wraparound)
@@ -679,48 +680,60 @@ def newton_lanes(chain, buf, c, tol, live, its):
 
 
 @kernel
-def strained_lanes(chain, buf, bad):
-    """bad[l] |= a bond of lane l is strained beyond ACCEPT_STRAIN (implicit._accept)."""
+def strained_lanes(chain, buf, t_new, dt, bad):
+    """bad[l] |= a bond of lane l is strained beyond ACCEPT_STRAIN or, after the first step since a
+    reset, turned from r_n by more than a right angle (implicit._accept)."""
     b = chain.b
     for l in range(W):
         buf[U(H_BAD * W + l)] = 0.0
+        buf[U(H_FIRST * W + l)] = 1.0 if t_new[l] < 1.5 * dt else 0.0
     for i in range(chain.n - 1):
         o = B0 + i * BEAD
         for l in range(W):
             dx = buf[U(o + BEAD + FR * W + l)] - buf[U(o + FR * W + l)]
             dy = buf[U(o + BEAD + RR + FR * W + l)] - buf[U(o + RR + FR * W + l)]
+            ox = buf[U(o + BEAD + FP * W + l)] - buf[U(o + FP * W + l)]
+            oy = buf[U(o + BEAD + RR + FP * W + l)] - buf[U(o + RR + FP * W + l)]
             strained = abs(math.sqrt(dx * dx + dy * dy) - b) > ACCEPT_STRAIN * b
+            turned = dx * ox + dy * oy < 0.0 and buf[U(H_FIRST * W + l)] == 0.0
             was = buf[U(H_BAD * W + l)]
-            buf[U(H_BAD * W + l)] = 1.0 if strained else was
+            buf[U(H_BAD * W + l)] = 1.0 if strained or turned else was
     for l in range(W):
         bad[l] = bad[l] or buf[U(H_BAD * W + l)] != 0.0
 
 
 # ----------------------------------------------------------------------------- one step
 @kernel
-def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, tol, its, subs, w, pl):
-    """implicit.bdf2_step in every lane with live[l], to its time t_new[l]; its[l], subs[l] as
-    bdf2_step returns them; a lane's state (FP, FV, FQ) changes only if its[l] >= 0."""
+def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, subs, w, pl):
+    """implicit.bdf_step of ``order`` in every lane with live[l], to its time t_new[l]; its[l],
+    subs[l] as bdf_step returns them; a lane's state (FP, FV, FQ) changes only if its[l] >= 0."""
     n = chain.n
     for kk in range(2 * n):   # friction at the extrapolated configuration; history term
         o = B0 + kk * RR
         for l in range(W):
             p = buf[U(o + FP * W + l)]
             v = buf[U(o + FV * W + l)]
-            buf[U(o + FR * W + l)] = p + dt * v
-            buf[U(o + FH * W + l)] = p + dt * v / 3.0
+            q = buf[U(o + FQ * W + l)]
+            if order == 3:   # quadratic extrapolation (also the first guess)
+                buf[U(o + FR * W + l)] = p + dt * (2.0 * v - q)
+                buf[U(o + FH * W + l)] = p + dt * (7.0 * v - 2.0 * q) / 11.0
+            else:            # linear extrapolation
+                buf[U(o + FR * W + l)] = p + dt * v
+                buf[U(o + FH * W + l)] = p + dt * v / 3.0
     viscosity_lanes(chain, kind, field, bis, t_new, buf)
     friction_lanes(chain, buf)
-    for kk in range(2 * n):   # quadratic predictor
-        o = B0 + kk * RR
-        for l in range(W):
-            buf[U(o + FR * W + l)] += dt * (buf[U(o + FV * W + l)] - buf[U(o + FQ * W + l)])
+    if order != 3:
+        for kk in range(2 * n):   # quadratic predictor
+            o = B0 + kk * RR
+            for l in range(W):
+                buf[U(o + FR * W + l)] += dt * (buf[U(o + FV * W + l)] - buf[U(o + FQ * W + l)])
+    c = 11.0 / (6.0 * dt) if order == 3 else 1.5 / dt
     rotations_lanes(chain, buf, t_new)
-    newton_lanes(chain, buf, 1.5 / dt, tol, live, its)
+    newton_lanes(chain, buf, c, tol, live, its)
     bad = np.zeros(W, dtype=np.bool_)
     for l in range(W):
         bad[l] = its[l] < 0
-    strained_lanes(chain, buf, bad)
+    strained_lanes(chain, buf, t_new, dt, bad)
     for l in range(W):
         subs[l] = 0
         if live[l] and bad[l]:   # the substep fallback, lane by lane with the scalar code
@@ -825,7 +838,7 @@ def _advance_chunk(chain, field, noise, steps, state, rec, idx, start):
                 break
             for l in range(W):
                 t_new[l] = (k0[l] + done[l] + 1) * dt
-            step_lanes(chain, field.kind, field, bis, buf, live, t_new, dt, tol, its, subs, w, pl)
+            step_lanes(chain, field.kind, field, bis, buf, live, t_new, dt, steps.order, tol, its, subs, w, pl)
             for l in range(W):
                 if live[l]:
                     bi = bis[l]

@@ -1,17 +1,21 @@
-"""Implicit overdamped integrator: Xi(r) dr/dt = F(r, t), BDF2 in time, Newton-iterated.
+"""Implicit overdamped integrator: Xi(r) dr/dt = F(r, t), BDF2 or BDF3 in time, Newton-iterated.
 
-Each step solves  (3 / (2 dt)) Xi* (r - (4 r_n - r_{n-1}) / 3) = F(r, t_{n+1})  for r = r_{n+1},
-with the RFT friction Xi* evaluated at the extrapolated configuration 2 r_n - r_{n-1} (second
-order). Newton's Jacobian (3 / (2 dt)) Xi* + Hess U is banded: each bead couples to two
-neighbours on each side, so in the interleaved (x0, y0, x1, y1, ...) layout the half bandwidth
-is 5 and a step costs O(N). The bending energy is quadratic in r (its Hessian depends on t only);
-the bond Hessian is exact. BDF2 is L-stable, so the stiff bond modes are damped, not excited.
-A step whose Newton iteration fails, or converges to a spurious root with a bond strained beyond
-1 % (the geometric nonlinearity of stiff bonds), is retaken as backward-Euler substeps and counted.
+BDF2 (the default) solves  (3 / (2 dt)) Xi* (r - (4 r_n - r_{n-1}) / 3) = F(r, t_{n+1})  for
+r = r_{n+1}, with the RFT friction Xi* at the extrapolated configuration 2 r_n - r_{n-1} (second
+order). BDF3 solves  (11 / (6 dt)) Xi* (r - (18 r_n - 9 r_{n-1} + 2 r_{n-2}) / 11) = F(r, t_{n+1})
+with Xi* at the quadratic extrapolation 3 r_n - 3 r_{n-1} + r_{n-2} (third order). Newton's
+Jacobian c Xi* + Hess U is banded: each bead couples to two neighbours on each side, so in the
+interleaved (x0, y0, x1, y1, ...) layout the half bandwidth is 5 and a step costs O(N). The
+bending energy is quadratic in r (its Hessian depends on t only); the bond Hessian is exact. BDF2
+is L-stable and BDF3 stiffly stable (A(86 deg), damping at infinity), so the stiff bond modes,
+whose eigenvalues are real and negative, are damped, not excited. A step whose Newton iteration
+fails, or converges to a spurious root (a bond strained beyond 1 %, or turned by more than a right
+angle: the geometric nonlinearity of stiff bonds), is retaken as backward-Euler substeps and
+counted.
 
 State (:class:`~viscogym.physics.params.State`): ``pos`` r_n, ``vel`` (r_n - r_{n-1}) / dt and
-``vel_prev`` (r_{n-1} - r_{n-2}) / dt (only Newton's first guess uses it), so a restart with both
-zero starts from rest. Units: L, tau, xi_perp L.
+``vel_prev`` (r_{n-1} - r_{n-2}) / dt (BDF2's first guess, BDF3's history), so a restart with
+both zero starts from rest. Units: L, tau, xi_perp L.
 """
 import math
 from typing import NamedTuple
@@ -142,10 +146,12 @@ def newton_solve(chain, w, c, t_new, c0, tol):
 
 
 @kernel(inline="always")
-def _accept(its, r, b):
-    """Newton's answer is accepted only if it converged and no bond is strained beyond
-    ACCEPT_STRAIN: a large step can converge to a spurious, stretched root (the geometric
-    nonlinearity of stiff bonds), which must be retaken with substeps instead."""
+def _accept(its, r, r_old, b, first):
+    """Newton's answer r (from the step's start r_old) is accepted only if it converged, no bond is
+    strained beyond ACCEPT_STRAIN and, unless this is the ``first`` step after a reset (where the
+    straight rod takes the beat's shape), no bond turned by more than a right angle. A large step
+    can converge to a spurious root, stretched or folded over (the geometric nonlinearity of stiff
+    bonds), which must be retaken with substeps instead."""
     if its < 0:
         return False
     for i in range(r.shape[0] - 1):
@@ -153,18 +159,21 @@ def _accept(its, r, b):
         dy = r[i + 1, 1] - r[i, 1]
         if abs(math.sqrt(dx * dx + dy * dy) - b) > ACCEPT_STRAIN * b:
             return False
+        if not first and dx * (r_old[i + 1, 0] - r_old[i, 0]) + dy * (r_old[i + 1, 1] - r_old[i, 1]) < 0.0:
+            return False
     return True
 
 
 @kernel
 def substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w):
-    """The fallback of :func:`bdf2_step` for a step to t_new whose Newton answer was not accepted:
+    """The fallback of :func:`bdf_step` for a step to t_new whose Newton answer was not accepted:
     retaken from r_n = p as 2, 4, ... MAX_SUBSTEPS backward-Euler substeps, until one count
     succeeds. Returns (iterations, substeps), iterations = -1 if every count failed; the answer is
     left in w.pos. (Shared by the per-swimmer and the batched kernel, which calls it per lane.)"""
     n = p.shape[0]
     b = chain.b
     work_pos, hist, eta, xi = w.pos, w.hist, w.eta, w.xi
+    first = t_new < 1.5 * dt   # the first step after a reset
     its = -1
     subs = 0
     m = 2
@@ -183,7 +192,7 @@ def substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w):
             fill_viscosity(kind, fp, grid, t_sub, work_pos, eta)
             friction_blocks(chain, work_pos, eta, xi)
             sub = newton_solve(chain, w, 1.0 / h, t_sub, c0, tol)
-            if not _accept(sub, work_pos, b):
+            if not _accept(sub, work_pos, hist, b, first):
                 its = -1
                 break
             its += sub
@@ -192,30 +201,37 @@ def substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w):
 
 
 @kernel
-def bdf2_step(chain, kind, fp, grid, p, v, vprev, t_new, c0, dt, tol, w):
-    """One BDF2 step of one swimmer (p = r_n, v = (r_n - r_{n-1})/dt, field ``kind`` with
-    parameters ``fp`` and grid ``grid``) to t_new, in place; ``w`` is its :class:`Work` scratch.
+def bdf_step(chain, kind, fp, grid, p, v, vprev, t_new, c0, dt, order, tol, w):
+    """One BDF step of ``order`` 2 or 3 of one swimmer (p = r_n, v = (r_n - r_{n-1})/dt,
+    vprev = (r_{n-1} - r_{n-2})/dt, field ``kind`` with parameters ``fp`` and grid ``grid``) to
+    t_new, in place; ``w`` is its :class:`Work` scratch.
 
-    vprev = (r_{n-1} - r_{n-2})/dt gives Newton a quadratic first guess. If Newton fails, the
-    step is retaken as 2, 4, ... 64 backward-Euler substeps; so is a step whose answer has a bond
-    strained beyond ACCEPT_STRAIN (a spurious root). Returns (iterations, substeps), or
-    iterations = -1 if even the substeps failed (p and v are then unchanged).
+    Newton starts from the quadratic extrapolation 3 r_n - 3 r_{n-1} + r_{n-2}. If it fails, the
+    step is retaken as 2, 4, ... 64 backward-Euler substeps; so is a step whose answer is a
+    spurious root (:func:`_accept`). Returns (iterations, substeps), or
+    iterations = -1 if even the substeps failed (p, v and vprev are then unchanged).
     """
     n = p.shape[0]
     b = chain.b
     work_pos, hist, eta, xi = w.pos, w.hist, w.eta, w.xi
     for i in range(n):  # friction at the extrapolated configuration; history term
         for d in range(2):
-            work_pos[i, d] = p[i, d] + dt * v[i, d]
-            hist[i, d] = p[i, d] + dt * v[i, d] / 3.0   # (4 r_n - r_{n-1}) / 3
+            if order == 3:   # quadratic extrapolation (also the first guess)
+                work_pos[i, d] = p[i, d] + dt * (2.0 * v[i, d] - vprev[i, d])
+                hist[i, d] = p[i, d] + dt * (7.0 * v[i, d] - 2.0 * vprev[i, d]) / 11.0
+            else:            # linear extrapolation
+                work_pos[i, d] = p[i, d] + dt * v[i, d]
+                hist[i, d] = p[i, d] + dt * v[i, d] / 3.0   # (4 r_n - r_{n-1}) / 3
     fill_viscosity(kind, fp, grid, t_new, work_pos, eta)
     friction_blocks(chain, work_pos, eta, xi)
-    for i in range(n):  # quadratic predictor 3 r_n - 3 r_{n-1} + r_{n-2}
-        for d in range(2):
-            work_pos[i, d] += dt * (v[i, d] - vprev[i, d])
-    its = newton_solve(chain, w, 1.5 / dt, t_new, c0, tol)
+    if order != 3:
+        for i in range(n):  # quadratic predictor 3 r_n - 3 r_{n-1} + r_{n-2}
+            for d in range(2):
+                work_pos[i, d] += dt * (v[i, d] - vprev[i, d])
+    c = 11.0 / (6.0 * dt) if order == 3 else 1.5 / dt
+    its = newton_solve(chain, w, c, t_new, c0, tol)
     subs = 0
-    if not _accept(its, work_pos, b):
+    if not _accept(its, work_pos, p, b, t_new < 1.5 * dt):
         its, subs = substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w)
     if its < 0:
         return -1, subs
@@ -246,7 +262,8 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
     step = 0
     for si in range(steps.n_samples):
         for _ in range(steps.steps_per_sample):
-            its, subs = bdf2_step(chain, kind, fp, grid, p, v, vprev, (k0 + step + 1) * dt, c0, dt, tol, w)
+            its, subs = bdf_step(chain, kind, fp, grid, p, v, vprev, (k0 + step + 1) * dt, c0, dt, steps.order,
+                                 tol, w)
             rec.substeps[bi] += subs
             if its < 0:
                 rec.status[bi] = NEWTON_FAILED
@@ -264,7 +281,8 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
 @kernel(parallel=True)
 def implicit_advance(chain, field, noise, steps, state, rec):
     """Advance every swimmer whose ``rec.status`` is OK by steps.n_samples * steps.steps_per_sample
-    BDF2 steps of steps.dt, in place, recording a sample after every steps_per_sample steps.
+    BDF steps (of steps.order) of steps.dt, in place, recording a sample after every
+    steps_per_sample steps.
     ``rec.newton_iters`` accumulates the Newton iterations, ``rec.substeps`` the backward-Euler
     substeps of failed steps. Parallel over the batch, each swimmer integrated serially."""
     for bi in prange(state.pos.shape[0]):

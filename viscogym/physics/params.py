@@ -90,10 +90,12 @@ class Noise(NamedTuple):
 
 
 class Steps(NamedTuple):
-    """One kernel call: n_samples samples, each after steps_per_sample steps of dt (tau)."""
+    """One kernel call: n_samples samples, each after steps_per_sample steps of dt (tau); the
+    implicit integrator's BDF ``order`` (2 or 3; the other integrators ignore it)."""
     dt: float
     n_samples: int
     steps_per_sample: int
+    order: int = 2
 
 
 class State(NamedTuple):

@@ -55,20 +55,20 @@ def verlet_dt_bound(chain: Chain) -> float:
     return math.sqrt(chain.mass / (4.0 * chain.k + 16.0 * chain.kappa / chain.b**3))
 
 
-IMPLICIT_DEFAULT_STEPS = 128
-"""Steps per beat of the implicit integrator by default: Omega1 within 1 % of converged at
-N = 20..80 (``viscogym bench``)."""
+IMPLICIT_DEFAULT_STEPS = {2: 128, 3: 96}
+"""Steps per beat of the implicit integrator by default, per BDF order: Omega1 within 1 % of
+converged at N = 20..80 (``viscogym bench``)."""
 
 
 def steps_per_beat(scene: Scene, chain: Chain | None = None) -> int:
     """The steps per beat a run of ``scene`` takes: ``integrator.steps_per_beat``, or the
     integrator's default (verlet: twice the stability minimum 1 / verlet_dt_bound; implicit:
-    IMPLICIT_DEFAULT_STEPS), rounded up to a multiple of ``run.samples_per_beat`` so that every
+    IMPLICIT_DEFAULT_STEPS of its order), rounded up to a multiple of ``run.samples_per_beat`` so that every
     recorded sample falls on a step. Not checked against the verlet bound (Swimmers does that)."""
     steps = scene.integrator.steps_per_beat
     if steps is None and scene.integrator.kind == "verlet":
         steps = 2 * math.ceil(1.0 / verlet_dt_bound(chain or chain_from_scene(scene)))
     elif steps is None:
-        steps = IMPLICIT_DEFAULT_STEPS
+        steps = IMPLICIT_DEFAULT_STEPS[scene.integrator.order]
     spb = scene.run.samples_per_beat
     return spb * math.ceil(steps / spb)

@@ -127,6 +127,9 @@ class ViscosityField(_Section):
 
 class Integrator(_Section):
     kind: Literal["verlet", "implicit"] = "implicit"
+    order: Literal[2, 3] = Field(2, description="implicit: order of the BDF formula, 2 (L-stable; 128 steps "
+                                                "per beat by default) or 3 (stiffly stable; 96 steps per beat by "
+                                                "default, with a smaller error; docs/numerics.md)")
     steps_per_beat: int | None = Field(None, ge=1, le=10_000_000,
                                        description="time steps per beat (None: the integrator's default); "
                                                    "rounded up to a multiple of run.samples_per_beat")
@@ -140,6 +143,9 @@ class Integrator(_Section):
         if self.tolerance is not None and self.steps_per_beat is not None:
             raise ValueError(f"integrator.tolerance = {self.tolerance} and integrator.steps_per_beat = "
                              f"{self.steps_per_beat}: set one of them (the tolerance picks the steps)")
+        if self.order != 2 and self.kind != "implicit":
+            raise ValueError(f"integrator.order = {self.order}: only for integrator.kind = 'implicit' "
+                             "(verlet is a splitting of its own order); allowed: 2 with verlet")
         if self.tolerance is not None and self.kind != "implicit":
             raise ValueError(f"integrator.tolerance = {self.tolerance}: only for integrator.kind = 'implicit' "
                              "(verlet's step is set by its stability bound)")

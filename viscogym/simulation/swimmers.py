@@ -124,7 +124,8 @@ class Swimmers(SwimmerBatch):
                      self.max_strain, self.status, self.newton_iters, self.substeps)
         state = State(self.pos, self.vel, self.vel_prev, self.t, self.c0, self.theta, self.rng)
         kernel = self._kernels[self.batch > 1 and parallel_allowed()]
-        kernel(self.chain, self.field, self.noise, Steps(self.dt, n_samples, steps_per_sample), state, rec)
+        steps = Steps(self.dt, n_samples, steps_per_sample, self.scene.integrator.order)
+        kernel(self.chain, self.field, self.noise, steps, state, rec)
         return rec
 
     def warm_up(self) -> float:
