@@ -431,13 +431,22 @@ class EpisodeEngine:
 
     def info(self, i: int) -> dict[str, Any]:
         """The info dict of env i (see :class:`ViscotaxisEnv`)."""
-        out = {"com": self.com[i].copy(), "theta": float(self.theta[i]),
-               "eta": float(math.exp(self.log_eta[i])), "beat": int(self.beat[i]),
-               "direction": float(self.present_direction()[i]), "substeps": int(self.substeps[i]),
-               "diverged": bool(self.diverged[i])}
-        if self.diverged[i]:
-            out["reason"] = self.reasons[i]
-        out.update(self._tolerance_info())
+        return self.info_list([i])[0]
+
+    def info_list(self, idx) -> list[dict[str, Any]]:
+        """The info dicts of the envs idx, each array read once for all of them."""
+        direction = self.present_direction()
+        tolerance = self._tolerance_info()
+        out = []
+        for i in idx:
+            d = {"com": self.com[i].copy(), "theta": float(self.theta[i]),
+                 "eta": float(math.exp(self.log_eta[i])), "beat": int(self.beat[i]),
+                 "direction": float(direction[i]), "substeps": int(self.substeps[i]),
+                 "diverged": bool(self.diverged[i])}
+            if self.diverged[i]:
+                d["reason"] = self.reasons[i]
+            d.update(tolerance)
+            out.append(d)
         return out
 
     def _tolerance_info(self) -> dict[str, Any]:

@@ -55,7 +55,7 @@ class SB3VecEnv(VecEnv):
         for i in self._all:
             engine.seed(int(i), self._seeds[i])
         engine.reset(self._all, [option_rows(opts, 1)[0] if opts else {} for opts in self._options])
-        self.reset_infos = [engine.info(int(i)) for i in self._all]
+        self.reset_infos = engine.info_list(self._all)
         self._reset_seeds()
         self._reset_options()
         return engine.obs.copy()
@@ -67,7 +67,7 @@ class SB3VecEnv(VecEnv):
         engine = self.engine
         rewards, terminated, truncated = engine.step(self._all, self._actions)
         dones = terminated | truncated
-        infos = [engine.info(int(i)) for i in self._all]
+        infos = engine.info_list(self._all)
         obs = engine.obs.copy()
         done_idx = np.flatnonzero(dones)
         for i in done_idx:
