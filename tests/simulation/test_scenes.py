@@ -37,6 +37,10 @@ def test_bad_scenes_name_key_and_range(tmp_path):
     assert "field.alpha" in msg
     msg = _error(run={"beats": 2, "transient": 2})
     assert "run.beats" in msg and "run.transient" in msg
+    msg = _error(integrator={"order": 4})
+    assert "integrator.order" in msg and "2 or 3" in msg
+    msg = _error(integrator={"kind": "verlet", "order": 3})
+    assert "integrator.order" in msg and "implicit" in msg
     # through a scene file and through --set style overrides
     bad = tmp_path / "bad.toml"
     bad.write_text("[flagellum]\nbeads = 1\n")
@@ -149,3 +153,4 @@ def test_implicit_steps_per_beat_default_and_rounding():
     assert Swimmers(scene).steps_per_beat == 128
     assert Swimmers(scene.with_overrides({"integrator.steps_per_beat": 100})).steps_per_beat == 128
     assert Swimmers(scene.with_overrides({"integrator.steps_per_beat": 129})).steps_per_beat == 160
+    assert Swimmers(scene.with_overrides({"integrator.order": 3})).steps_per_beat == 96
