@@ -45,10 +45,10 @@ def test_normal_numbers_have_the_moments_of_the_standard_normal():
 def test_rotation_about_the_centre_is_rigid_and_turns_the_polarity_by_the_angle():
     rng = np.random.default_rng(4)
     pos = random_bent_chain(rng, 12, 1.0 / 11)
-    vel, other = rng.normal(size=pos.shape), rng.normal(size=pos.shape)
-    p, v, o = pos.copy(), vel.copy(), other.copy()
+    vel, other, third = rng.normal(size=pos.shape), rng.normal(size=pos.shape), rng.normal(size=pos.shape)
+    p, v, o, o2 = pos.copy(), vel.copy(), other.copy(), third.copy()
     angle = 0.731
-    rotate_about_centre(p, v, o, angle)
+    rotate_about_centre(p, v, o, o2, angle)
     np.testing.assert_allclose(p.mean(axis=0), pos.mean(axis=0), atol=1e-14)
     np.testing.assert_allclose(np.linalg.norm(np.diff(p, axis=0), axis=1),
                                np.linalg.norm(np.diff(pos, axis=0), axis=1), rtol=1e-13)
@@ -57,3 +57,4 @@ def test_rotation_about_the_centre_is_rigid_and_turns_the_polarity_by_the_angle(
     rot = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
     np.testing.assert_allclose(v, vel @ rot.T, atol=1e-14)
     np.testing.assert_allclose(o, other @ rot.T, atol=1e-14)
+    np.testing.assert_allclose(o2, third @ rot.T, atol=1e-14)

@@ -1,7 +1,7 @@
 """The implicit integrator of :mod:`viscogym.physics.implicit`, W swimmers at a time in SIMD lanes.
 
 Same algorithm, lane by lane: BDF2 or BDF3 with the friction at the extrapolated configuration,
-the quadratic predictor, Newton with chord iterations (the factors reused once the increment is below
+the predictor one order above, Newton with chord iterations (the factors reused once the increment is below
 CHORD_BELOW b and shrinking), the accept test (bond strain and fold), the backward-Euler substep fallback,
 the rotational-noise kick and the health sampling. Every lane performs the same floating-point
 operations in the same order as :func:`~viscogym.physics.implicit.bdf_step` does for its swimmer
@@ -75,7 +75,8 @@ FPH = FR + 10          # the wave phase recurrence at bond j: sin (record 2j), c
 FC0 = FR + 11          # the lane's C0 (record 2j; constant through a call, copied to every bead)
 FK = FR + 12           # 1.0 in the lanes whose band is restored from FS after a factorisation
 FS = FR + 13           # FS .. FS + 2P: a copy of the band row (the factors of lanes on chord iterations)
-NR = FS + 2 * P + 1    # fields of a record
+FQ2 = FS + 2 * P + 1   # (r_{n-2} - r_{n-3}) / dt
+NR = FQ2 + 1           # fields of a record
 RR = NR * W            # doubles of a record
 BEAD = 2 * RR          # doubles of a bead (two records)
 # header fields (per lane)
@@ -706,7 +707,7 @@ def strained_lanes(chain, buf, t_new, dt, bad):
 @kernel
 def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, subs, w, pl):
     """implicit.bdf_step of ``order`` in every lane with live[l], to its time t_new[l]; its[l],
-    subs[l] as bdf_step returns them; a lane's state (FP, FV, FQ) changes only if its[l] >= 0."""
+    subs[l] as bdf_step returns them; a lane's state (FP, FV, FQ, FQ2) changes only if its[l] >= 0."""
     n = chain.n
     for kk in range(2 * n):   # friction at the extrapolated configuration; history term
         o = B0 + kk * RR
@@ -714,7 +715,7 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
             p = buf[U(o + FP * W + l)]
             v = buf[U(o + FV * W + l)]
             q = buf[U(o + FQ * W + l)]
-            if order == 3:   # quadratic extrapolation (also the first guess)
+            if order == 3:   # quadratic extrapolation
                 buf[U(o + FR * W + l)] = p + dt * (2.0 * v - q)
                 buf[U(o + FH * W + l)] = p + dt * (7.0 * v - 2.0 * q) / 11.0
             else:            # linear extrapolation
@@ -722,7 +723,16 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
                 buf[U(o + FH * W + l)] = p + dt * v / 3.0
     viscosity_lanes(chain, kind, field, bis, t_new, buf)
     friction_lanes(chain, buf)
-    if order != 3:
+    if order == 3:
+        for kk in range(2 * n):   # cubic predictor
+            o = B0 + kk * RR
+            for l in range(W):
+                p = buf[U(o + FP * W + l)]
+                v = buf[U(o + FV * W + l)]
+                q = buf[U(o + FQ * W + l)]
+                q2 = buf[U(o + FQ2 * W + l)]
+                buf[U(o + FR * W + l)] = p + dt * (3.0 * v - 3.0 * q + q2)
+    else:
         for kk in range(2 * n):   # quadratic predictor
             o = B0 + kk * RR
             for l in range(W):
@@ -755,6 +765,8 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
             p = buf[U(o + FP * W + l)]
             v = buf[U(o + FV * W + l)]
             q = buf[U(o + FQ * W + l)]
+            q2 = buf[U(o + FQ2 * W + l)]
+            buf[U(o + FQ2 * W + l)] = q if ok else q2
             buf[U(o + FQ * W + l)] = v if ok else q
             buf[U(o + FV * W + l)] = (x - p) / dt if ok else v
             buf[U(o + FP * W + l)] = x if ok else p
@@ -796,6 +808,10 @@ def kick_lanes(chain, noise, rng, bis, kicked, dt, buf):
             vy = buf[U(o + RR + FQ * W + l)]
             buf[U(o + FQ * W + l)] = c * vx - s * vy if k else vx
             buf[U(o + RR + FQ * W + l)] = s * vx + c * vy if k else vy
+            vx = buf[U(o + FQ2 * W + l)]
+            vy = buf[U(o + RR + FQ2 * W + l)]
+            buf[U(o + FQ2 * W + l)] = c * vx - s * vy if k else vx
+            buf[U(o + RR + FQ2 * W + l)] = s * vx + c * vy if k else vy
 
 
 # ----------------------------------------------------------------------------- a chunk, a call
@@ -831,6 +847,8 @@ def _advance_chunk(chain, field, noise, steps, state, rec, idx, start):
             buf[U(o + RR + FV * W + l)] = state.vel[bi, i, 1]
             buf[U(o + FQ * W + l)] = state.vel_prev[bi, i, 0]
             buf[U(o + RR + FQ * W + l)] = state.vel_prev[bi, i, 1]
+            buf[U(o + FQ2 * W + l)] = state.vel_prev2[bi, i, 0]
+            buf[U(o + RR + FQ2 * W + l)] = state.vel_prev2[bi, i, 1]
     n_live = count
     for si in range(steps.n_samples):
         for _ in range(steps.steps_per_sample):
@@ -872,6 +890,8 @@ def _advance_chunk(chain, field, noise, steps, state, rec, idx, start):
             state.vel[bi, i, 1] = buf[U(o + RR + FV * W + l)]
             state.vel_prev[bi, i, 0] = buf[U(o + FQ * W + l)]
             state.vel_prev[bi, i, 1] = buf[U(o + RR + FQ * W + l)]
+            state.vel_prev2[bi, i, 0] = buf[U(o + FQ2 * W + l)]
+            state.vel_prev2[bi, i, 1] = buf[U(o + RR + FQ2 * W + l)]
         state.t[bi] = (k0[l] + done[l]) * dt
 
 

@@ -43,9 +43,9 @@ def next_normal(rng, bi):
 
 
 @kernel
-def rotate_about_centre(pos, vel, vel_prev, angle):
+def rotate_about_centre(pos, vel, vel_prev, vel_prev2, angle):
     """Rotate the chain pos (N, 2) about its centre of mass by ``angle`` (rad, anticlockwise), and
-    the per-bead vectors vel and vel_prev (N, 2) with it."""
+    the per-bead vectors vel, vel_prev and vel_prev2 (N, 2; vel_prev2 may have no rows) with it."""
     c, s = math.cos(angle), math.sin(angle)
     xc, yc = centre_of_mass(pos)
     for i in range(pos.shape[0]):
@@ -58,12 +58,17 @@ def rotate_about_centre(pos, vel, vel_prev, angle):
         vx, vy = vel_prev[i, 0], vel_prev[i, 1]
         vel_prev[i, 0] = c * vx - s * vy
         vel_prev[i, 1] = s * vx + c * vy
+    for i in range(vel_prev2.shape[0]):
+        vx, vy = vel_prev2[i, 0], vel_prev2[i, 1]
+        vel_prev2[i, 0] = c * vx - s * vy
+        vel_prev2[i, 1] = s * vx + c * vy
 
 
 @kernel
-def rotational_kick(noise, rng, bi, dt, pos, vel, vectors):
-    """After a step of dt: rotate swimmer bi (pos, and the per-bead vectors vel and ``vectors``) by a
-    N(0, 2 D_r dt) angle drawn from its stream rng[bi]; nothing if D_r = 0."""
+def rotational_kick(noise, rng, bi, dt, pos, vel, vectors, more):
+    """After a step of dt: rotate swimmer bi (pos, and the per-bead vectors vel, ``vectors`` and
+    ``more``, which may have no rows) by a N(0, 2 D_r dt) angle drawn from its stream rng[bi];
+    nothing if D_r = 0."""
     if noise.rotational_diffusion > 0.0:
         angle = math.sqrt(2.0 * noise.rotational_diffusion * dt) * next_normal(rng, bi)
-        rotate_about_centre(pos, vel, vectors, angle)
+        rotate_about_centre(pos, vel, vectors, more, angle)
