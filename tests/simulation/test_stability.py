@@ -133,8 +133,8 @@ CURVED = np.linspace(-1.0, 1.0, 64)   # C0 L of a batch in which folded roots we
 def test_no_folded_root_at_the_default_step(over, beats, order):
     """A large step can converge to a folded-over root with every bond at its rest length: the
     polarity then jumps by about pi between two samples. Without the fold check these runs did with
-    BDF2 at its default 128 steps (2.7 rad at beat 19, 2.5 rad at beat 29). At the default step the polarity must turn between
-    samples no faster than in the run at 4x the steps (within 0.2 rad)."""
+    BDF2 at its default 128 steps (2.7 rad at beat 19, 2.5 rad at beat 29). At the default step the
+    polarity must turn between samples no faster than in the run at 512 steps (within 0.2 rad)."""
     runs = [_run(_scene(order, **over, **{"run.samples_per_beat": 16, "integrator.steps_per_beat": steps}), beats)
             for steps in (None, 512)]
     coarse, fine = (np.abs(np.diff(r["samples"].theta[0])).max() for r in runs)

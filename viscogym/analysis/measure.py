@@ -22,15 +22,18 @@ KEYS = ("omega_tau", "omega1_tau", "speed", "amplitude", "beats", "wall_s")
 """The keys of a measurement, in the order ``viscogym measure`` prints them."""
 
 ERROR_KEYS = ("omega_tau_err", "omega1_tau_err", "speed_err")
+"""The error estimates of :func:`resolution_error`, one per key of the motion."""
+
+
 def richardson(order: int) -> float:
     """The error of an integrator of ``order`` p at n steps is richardson(p) x its difference from
-    the run at 2n (e(n) = 2^p e(2n), so the difference is (2^p - 1) e(2n)): 4/3 for BDF2, 8/7 for BDF3."""
+    the run at 2n (e(n) = 2^p e(2n), so the difference is (2^p - 1) e(2n)): 4/3 for BDF2, 8/7 for
+    BDF3."""
     return 2.0**order / (2.0**order - 1.0)
 
 
 RICHARDSON = richardson(2)
 """The factor of the second-order integrators (BDF2, verlet, the orientation model's midpoint)."""
-"""The error estimates of :func:`resolution_error`, one per key of the motion."""
 
 TURN_TOLERANCE = 0.5
 """Largest turn (rad) over the fit window for which Omega1 is reported without a warning. Omega1
@@ -113,8 +116,8 @@ def resolution_error(scene: Scene, result: dict) -> dict:
     """Error estimates of ``result`` (a :func:`measure` of ``scene``) from the time step: the scene is
     measured again at twice the steps per beat, and for these second-order integrators (BDF2, velocity
     Verlet, the orientation model's midpoint steps) the error of the first run is 4/3 of the
-    difference (Richardson; 8/7 for BDF3). Keys :data:`ERROR_KEYS` (absolute, in the units of their quantity), None
-    where the quantity is undefined or the scene is noisy (its noise is drawn per step, so the two
+    difference (Richardson; 8/7 for BDF3). Keys :data:`ERROR_KEYS` (absolute, in the units of their
+    quantity), None where the quantity is undefined or the scene is noisy (its noise is drawn per step, so the two
     runs differ by their noise, not by their resolution)."""
     if scene.noise.rotational_diffusion > 0.0:
         return dict.fromkeys(ERROR_KEYS)

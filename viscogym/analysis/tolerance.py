@@ -5,8 +5,8 @@ The integrator measures its own error on the scene's flagellum before the run (a
 local sperm numbers the scene can reach (Sp^4 eta / eta0 over its field, :func:`sigma_range`) and
 at C0 = 0 and the largest |C0| it can apply: ``viscogym measure`` of the chain in the paper's
 comoving gradient (alpha = 0.4, theta = 0, 12 beats), with the scene's BDF order p. The error at n
-steps per beat is 2^p / (2^p - 1) of the change from n to 2n (Richardson: 4/3 for BDF2, 8/7 for BDF3), relative to Omega1 (C0 = 0) or Omega
-(C0 != 0), and to the speed. The step count is the smallest of a ladder of multiples of
+steps per beat is 2^p / (2^p - 1) of the change from n to 2n (Richardson: 4/3 for BDF2, 8/7 for
+BDF3), relative to Omega1 (C0 = 0) or Omega (C0 != 0), and to the speed. The step count is the smallest of a ladder of multiples of
 run.samples_per_beat whose estimated error is below MARGIN x the tolerance at every pilot point,
 confirmed by the pilot at that count (and raised while it is not). A scene that needs more than MAX_STEPS steps per beat runs
 at MAX_STEPS with a ToleranceWarning. Pilots are kept per process (same scene, same answer).
@@ -83,9 +83,9 @@ def _motion(scene: Scene, sigma: float, c0: float, steps: int) -> np.ndarray:
 
 
 def relative_error(coarse: np.ndarray, fine: np.ndarray, c0: float, order: int = 2) -> float:
-    """The largest relative error of the coarse motion, richardson(order) x its change to the fine one: of Omega,
-    of Omega1 (C0 = 0: Omega / (alpha cos theta) of a heading that turned differently is a quantity of
-    its own) and of the speed."""
+    """The largest relative error of the coarse motion, richardson(order) x its change to the fine
+    one: of Omega, of Omega1 (C0 = 0: Omega / (alpha cos theta) of a heading that turned differently
+    is a quantity of its own) and of the speed."""
     err = richardson(order) * np.abs(coarse - fine)
     worst = max(err[0] / abs(fine[0]), err[2] / abs(fine[2]))
     return float(max(worst, err[1] / abs(fine[1])) if c0 == 0.0 else worst)

@@ -125,8 +125,7 @@ def sweep(ns=SWEEP_N, implicit_steps=IMPLICIT_STEPS, verlet_factors=VERLET_FACTO
                 r["s_per_beat"] = 1.0 / r["beats_per_s"]
                 r["bead_steps_per_s"] = r["beats_per_s"] * r["steps_per_beat"] * n
         for order in implicit_steps:
-            imp = [r for r in runs if r["integrator"] == method("implicit", order)]
-            _observed_order(imp)
+            _observed_order([r for r in runs if r["integrator"] == method("implicit", order)])
         rows += runs
         progress(f"  N = {n}: done")
     return rows, refs
@@ -135,9 +134,9 @@ def sweep(ns=SWEEP_N, implicit_steps=IMPLICIT_STEPS, verlet_factors=VERLET_FACTO
 def _observed_order(imp: list[dict]) -> None:
     """Each row's observed order in dt to the next row of the same method (None where undefined)."""
     for coarse, fine in zip(imp, imp[1:]):
-            ratio = coarse["omega1_err"] / fine["omega1_err"] if fine["omega1_err"] else math.nan
-            dt_ratio = fine["steps_per_beat"] / coarse["steps_per_beat"]
-            coarse["order"] = math.log(abs(ratio)) / math.log(dt_ratio) if ratio > 0 else None
+        ratio = coarse["omega1_err"] / fine["omega1_err"] if fine["omega1_err"] else math.nan
+        dt_ratio = fine["steps_per_beat"] / coarse["steps_per_beat"]
+        coarse["order"] = math.log(abs(ratio)) / math.log(dt_ratio) if ratio > 0 else None
 
 
 def n_convergence(ns=CONVERGENCE_N) -> dict:

@@ -1,11 +1,12 @@
 """The implicit integrator of :mod:`viscogym.physics.implicit`, W swimmers at a time in SIMD lanes.
 
 Same algorithm, lane by lane: BDF2 or BDF3 with the friction at the extrapolated configuration,
-the predictor one order above, Newton with chord iterations (the factors reused once the increment is below
-CHORD_BELOW b and shrinking), the accept test (bond strain and fold), the backward-Euler substep fallback,
-the rotational-noise kick and the health sampling. Every lane performs the same floating-point
-operations in the same order as :func:`~viscogym.physics.implicit.bdf_step` does for its swimmer
-(no fast-math, no contraction), so the results are bit for bit those of the per-swimmer kernel.
+the predictor one order above, Newton with chord iterations (the factors reused once the increment
+is below CHORD_BELOW b and shrinking), the accept test (bond strain and fold), the backward-Euler
+substep fallback, the rotational-noise kick and the health sampling. Every lane performs the same
+floating-point operations in the same order as :func:`~viscogym.physics.implicit.bdf_step` does
+for its swimmer (no fast-math, no contraction), so the results are bit for bit those of the
+per-swimmer kernel.
 
 Layout. The runnable swimmers of a call are packed into chunks of W = LANES lanes (the parallel
 loop runs over chunks). A chunk's whole working state is ONE flat float64 buffer: a header of
@@ -41,7 +42,7 @@ from numba import prange
 
 from viscogym.physics.fields import _catmull_rom, direction_at, fast_exp
 from viscogym.physics.implicit import (ACCEPT_STRAIN, CHORD_BELOW, CHORD_CONTRACTION, NEWTON_MAX_ITER,
-                                       NEWTON_TOL, _advance_swimmer, new_work, substep_fallback)
+                                       NEWTON_TOL, _advance_swimmer, first_step, new_work, substep_fallback)
 from viscogym.physics.forces import cos_sin_series
 from viscogym.physics.jit import kernel
 from viscogym.physics.noise import next_normal
@@ -65,7 +66,8 @@ FR = INV + 1           # Newton's iterate r (x in record 2i, y in 2i + 1)
 FP = FR + 1            # r_n
 FV = FR + 2            # (r_n - r_{n-1}) / dt
 FQ = FR + 3            # (r_{n-1} - r_{n-2}) / dt
-FH = FR + 4            # the history term: BDF2 (4 r_n - r_{n-1}) / 3, BDF3 (18 r_n - 9 r_{n-1} + 2 r_{n-2}) / 11
+FH = FR + 4            # the history term: BDF2 (4 r_n - r_{n-1}) / 3,
+                       # BDF3 (18 r_n - 9 r_{n-1} + 2 r_{n-2}) / 11
 FF = FR + 5            # conservative forces
 FXI = FR + 6           # friction tensor: xx (record 2i), yy (2i + 1)
 FXY = FR + 7           # friction tensor: xy (record 2i)
@@ -687,7 +689,7 @@ def strained_lanes(chain, buf, t_new, dt, bad):
     b = chain.b
     for l in range(W):
         buf[U(H_BAD * W + l)] = 0.0
-        buf[U(H_FIRST * W + l)] = 1.0 if t_new[l] < 1.5 * dt else 0.0
+        buf[U(H_FIRST * W + l)] = 1.0 if first_step(t_new[l], dt) else 0.0
     for i in range(chain.n - 1):
         o = B0 + i * BEAD
         for l in range(W):

@@ -15,7 +15,8 @@ counted.
 
 State (:class:`~viscogym.physics.params.State`): ``pos`` r_n, ``vel`` (r_n - r_{n-1}) / dt and
 ``vel_prev`` (r_{n-1} - r_{n-2}) / dt (BDF2's first guess, BDF3's history) and ``vel_prev2``
-(r_{n-2} - r_{n-3}) / dt (BDF3's first guess), so a restart with all three zero starts from rest. Units: L, tau, xi_perp L.
+(r_{n-2} - r_{n-3}) / dt (BDF3's first guess), so a restart with all three zero starts from rest.
+Units: L, tau, xi_perp L.
 """
 import math
 from typing import NamedTuple
@@ -146,6 +147,13 @@ def newton_solve(chain, w, c, t_new, c0, tol):
 
 
 @kernel(inline="always")
+def first_step(t_new, dt):
+    """Whether the step to t_new is the first since a reset (t = 0): the straight rod takes the
+    beat's shape there, so its bonds may turn by more than a right angle (:func:`_accept`)."""
+    return t_new < 1.5 * dt
+
+
+@kernel(inline="always")
 def _accept(its, r, r_old, b, first):
     """Newton's answer r (from the step's start r_old) is accepted only if it converged, no bond is
     strained beyond ACCEPT_STRAIN and, unless this is the ``first`` step after a reset (where the
@@ -173,7 +181,7 @@ def substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w):
     n = p.shape[0]
     b = chain.b
     work_pos, hist, eta, xi = w.pos, w.hist, w.eta, w.xi
-    first = t_new < 1.5 * dt   # the first step after a reset
+    first = first_step(t_new, dt)
     its = -1
     subs = 0
     m = 2
@@ -210,8 +218,8 @@ def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, t_new, c0, dt, order, t
     quadratic 3 r_n - 3 r_{n-1} + r_{n-2}, BDF3 from the cubic 4 r_n - 6 r_{n-1} + 4 r_{n-2} - r_{n-3}
     (the friction is at the extrapolation of the formula's own order). If Newton fails, the
     step is retaken as 2, 4, ... 64 backward-Euler substeps; so is a step whose answer is a
-    spurious root (:func:`_accept`). Returns (iterations, substeps), or
-    iterations = -1 if even the substeps failed (p, v, vprev and vprev2 are then unchanged).
+    spurious root (:func:`_accept`). Returns (iterations, substeps), or iterations = -1 if even
+    the substeps failed (p, v, vprev and vprev2 are then unchanged).
     """
     n = p.shape[0]
     b = chain.b
@@ -237,7 +245,7 @@ def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, t_new, c0, dt, order, t
     c = 11.0 / (6.0 * dt) if order == 3 else 1.5 / dt
     its = newton_solve(chain, w, c, t_new, c0, tol)
     subs = 0
-    if not _accept(its, work_pos, p, b, t_new < 1.5 * dt):
+    if not _accept(its, work_pos, p, b, first_step(t_new, dt)):
         its, subs = substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w)
     if its < 0:
         return -1, subs
