@@ -58,5 +58,5 @@ def _error(order, steps, path):
 def test_error_falls_as_dt_to_the_order(order, fine_path):
     errs = [_error(order, s, fine_path) for s in (32, 64, 128)]
     ratios = [a / b for a, b in zip(errs, errs[1:])]
-    observed = np.log2(ratios)   # measured: BDF2 1.61, 1.79; BDF3 2.80, 3.00 (nearer the order as dt falls)
+    observed = np.log2(ratios)   # measured: BDF2 1.61, 1.79; BDF3 2.80, 2.94 (nearer the order as dt falls)
     assert abs(observed[0] - order) < 0.5 and abs(observed[1] - order) < 0.3, (errs, observed)
