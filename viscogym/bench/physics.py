@@ -260,18 +260,19 @@ FIELD_BATCHES = (1, 64)
 
 def field_costs(n: int = 30, rounds: int = 5, beats: int = 20, batch: int = 1) -> list[dict]:
     """Beats per second (all ``batch`` swimmers together) in each field of FIELD_SCENES, the kinds
-    timed in turn for ``rounds`` rounds of ``beats`` beats (so a change of machine load hits them
-    alike); median per kind, and the cost per beat relative to the linear field."""
+    timed in turn for ``rounds`` rounds of ``beats`` beats; the cost per beat relative to the
+    linear field is the median over the rounds of each round's time ratio (a change of machine
+    load between rounds hits both sides of a ratio alike), the rate the median of the rounds."""
     swimmers = {name: _field_swimmer(n, name, batch) for name in FIELD_SCENES}
-    rates = {name: [] for name in swimmers}
+    times = {name: [] for name in swimmers}
     for _ in range(rounds):
         for name, sw in swimmers.items():
             t0 = time.perf_counter()
             sw.advance(beats, warn_substeps=False)
-            rates[name].append(beats * batch / (time.perf_counter() - t0))
-    med = {name: sorted(r)[len(r) // 2] for name, r in rates.items()}
-    return [{"field": name, "B": batch, "beats_per_s": med[name],
-             "cost_vs_linear": med["linear"] / med[name] - 1.0,
+            times[name].append(time.perf_counter() - t0)
+    times = {name: np.array(t) for name, t in times.items()}
+    return [{"field": name, "B": batch, "beats_per_s": beats * batch / float(np.median(times[name])),
+             "cost_vs_linear": float(np.median(times[name] / times["linear"])) - 1.0,
              "newton_per_step": float(sw.newton_iters.sum()) / (float(sw.t.sum()) * sw.steps_per_beat)}
             for name, sw in swimmers.items()]
 
@@ -338,7 +339,7 @@ def run(quick: bool = False, as_json: bool = False) -> int:
     head = headline(rows, ns=(30,) if quick else (30, 50))
     prof = profile(30, head[0]["implicit_steps"] if head else None)
     fields = [r for b in FIELD_BATCHES   # about as many swimmer-beats per round at each batch
-              for r in field_costs(30, rounds=3 if quick else 5, beats=max(1, (4 if quick else 20) // b), batch=b)]
+              for r in field_costs(30, rounds=9 if quick else 25, beats=max(1, (4 if quick else 20) // b), batch=b)]
     kernels = kernel_comparison(quick)
     result = {"kernels": kernels, "profile": prof, "fields": fields, "compile_s": comp, "reference": {str(k): v for k, v in refs.items()}, "sweep": rows,
               "n_convergence": conv, "batch": batch, "headline": head,

@@ -27,11 +27,13 @@ noise (KICK). Lanes that have converged, failed or hold no swimmer keep computin
 harmless values that are never committed. What is rare or branchy runs per lane with the scalar
 code: the substep fallback (:func:`~viscogym.physics.implicit.substep_fallback`), exp and libm
 cos/sin, sampling (:func:`~viscogym.physics.sampling.take_sample`) and the noise draws. A grid
-field's interpolation is split: the grid coordinates, Catmull-Rom weights and stencil indices of
-all lanes in branch-free lane loops (when every lane's grid is clamped, the clamped rule alone;
-otherwise both boundary rules computed, each lane's selected), then the 16 node values and their
-sum lane by lane, the operations of fields.bicubic in its order, then fields.fast_exp (branch-free,
-so its lane loop vectorises) of every bead once all are interpolated, as fields.fill_viscosity
+field's interpolation is split: the grid coordinates, node indices and Catmull-Rom weights of all
+lanes in branch-free lane loops (when every lane's grid is clamped, the clamped rule alone;
+otherwise both boundary rules computed, each lane's selected); the 16 node values of each bead's
+cell, read from the grid lane by lane only when the bead has entered another cell (else kept in
+the bead's record from the step before); their weighted sums in vectorised lane loops, the
+operations of fields.bicubic in its order; then fields.fast_exp (branch-free, so its lane loop
+vectorises) of every bead once all are interpolated, as fields.fill_viscosity
 does. A chunk of at most SCALAR_BELOW swimmers runs the per-swimmer code.
 """
 import math
@@ -40,7 +42,7 @@ import numba
 import numpy as np
 from numba import prange
 
-from viscogym.physics.fields import _catmull_rom, direction_at, fast_exp
+from viscogym.physics.fields import _catmull_rom, _stencil, direction_at, fast_exp
 from viscogym.physics.implicit import (ACCEPT_STRAIN, CHORD_BELOW, CHORD_CONTRACTION, NEWTON_MAX_ITER,
                                        NEWTON_TOL, _advance_swimmer, first_step, new_work, substep_fallback)
 from viscogym.physics.forces import cos_sin_series
@@ -78,19 +80,24 @@ FC0 = FR + 11          # the lane's C0 (record 2j; constant through a call, copi
 FK = FR + 12           # 1.0 in the lanes whose band is restored from FS after a factorisation
 FS = FR + 13           # FS .. FS + 2P: a copy of the band row (the factors of lanes on chord iterations)
 FQ2 = FS + 2 * P + 1   # (r_{n-2} - r_{n-3}) / dt
-NR = FQ2 + 1           # fields of a record
+FGN = FQ2 + 1          # FGN .. FGN + 7: a grid field's 16 stencil node values of the bead's cell
+                       # (rows 0, 1 in record 2i, rows 2, 3 in 2i + 1; 4 columns each), kept
+                       # from step to step while the bead stays in its cell
+FGK = FGN + 8          # the cell those node values belong to (record 2i; 0.0: none yet)
+NR = FGK + 1           # fields of a record
 RR = NR * W            # doubles of a record
 BEAD = 2 * RR          # doubles of a bead (two records)
 # header fields (per lane)
 H_C0, H_DX, H_DY, H_ALPHA, H_FLOOR, H_XC, H_YC, H_DM, H_ACT, H_OK, H_KICK, H_COS, H_SIN, H_BAD, H_KEEP = range(15)
-# a grid field's per-lane parameters, then one bead's interpolation data (4 weights along x, 4
-# along y, the 4 columns and 4 rows of the stencil, as floats) and whether its point is finite
+# a grid field's per-lane parameters, then one bead's interpolation data: its grid coordinates
+# (then its cell's node indices, as floats), 4 weights along x, 4 along y, its cell, the sums
+# along its stencil's rows, and whether its point is finite
 H_GIDX, H_GX0, H_GY0, H_GH, H_GPER, H_GOK, H_GTX, H_GTY = range(15, 23)
 H_WU = 23              # H_WU .. H_WU + 3
 H_WV = H_WU + 4
-H_COL = H_WV + 4
-H_ROW = H_COL + 4
-H_FIRST = H_ROW + 4    # 1.0 in a lane's first step after a reset (its bonds may turn freely)
+H_GCELL = H_WV + 4
+H_GROW = H_GCELL + 1   # H_GROW .. H_GROW + 3: the weighted sum along x of each stencil row
+H_FIRST = H_GROW + 4   # 1.0 in a lane's first step after a reset (its bonds may turn freely)
 NH = H_FIRST + 1
 B0 = NH * W            # first record
 PAD = P + 1            # records past the 2N rows: the band's identity padding (P) and one spare
@@ -409,17 +416,6 @@ def _centre_lanes(buf, n, f):
 
 
 @kernel(inline="always")
-def _wrap(j, n):
-    """j (in -2 .. n + 1) mod n, as numba's i % n and negative-index wraparound give it; selects,
-    not an integer division."""
-    j = j + n if j < 0 else j
-    j = j + n if j < 0 else j
-    j = j - n if j >= n else j
-    j = j - n if j >= n else j
-    return min(max(j, 0), n - 1)   # a no-op on the range above (keeps any other read in the grid)
-
-
-@kernel(inline="always")
 def _catmull_rom_lanes(buf, hw):
     """_catmull_rom's weights of every lane's fraction in header field hw, into hw .. hw + 3."""
     for l in range(W):
@@ -431,12 +427,12 @@ def _catmull_rom_lanes(buf, hw):
 
 
 @kernel(inline="always")
-def _grid_axis_lanes(buf, n, hg, hw, hn):
+def _grid_axis_lanes(buf, n, hg, hw):
     """One axis of fields.bicubic in every lane, at the finite grid coordinate in header field hg:
-    _grid_coordinate's index and fraction (both boundary rules computed, the lane's selected), then
-    _catmull_rom's weights into header fields hw .. hw + 3 and _stencil's node indices (as floats)
-    into hn .. hn + 3. The same floating-point operations as the scalar code, in small lane loops
-    without a branch (each one is unrolled and packed into vector instructions)."""
+    _grid_coordinate's node index (into hg, as a float; both boundary rules computed, the lane's
+    selected) and _catmull_rom's weights of its fraction (into hw .. hw + 3). The same
+    floating-point operations as the scalar code, in lane loops without a branch (each one is
+    unrolled and packed into vector instructions)."""
     for l in range(W):
         g = buf[U(hg * W + l)]
         gp = g - n * math.floor(g / n)          # periodic
@@ -446,19 +442,12 @@ def _grid_axis_lanes(buf, n, hg, hw, hn):
         buf[U(hg * W + l)] = float(i)
         buf[U(hw * W + l)] = gg - i             # the fraction u, for the weights below
     _catmull_rom_lanes(buf, hw)
-    for l in range(W):   # periodic, i is -1 when g - n floor(g / n) rounds below 0: node n - 1 (numba's wraparound)
-        i = int(buf[U(hg * W + l)])
-        per = buf[U(H_GPER * W + l)] != 0.0
-        buf[U((hn + 0) * W + l)] = float(_wrap(i - 1, n) if per else max(i - 1, 0))
-        buf[U((hn + 1) * W + l)] = float(_wrap(i, n) if per else i)
-        buf[U((hn + 2) * W + l)] = float(_wrap(i + 1, n) if per else min(i + 1, n - 1))
-        buf[U((hn + 3) * W + l)] = float(_wrap(i + 2, n) if per else min(i + 2, n - 1))
 
 
 @kernel(inline="always")
-def _grid_axis_clamped_lanes(buf, n, hg, hw, hn):
+def _grid_axis_clamped_lanes(buf, n, hg, hw):
     """:func:`_grid_axis_lanes` when every lane's grid is clamped: the clamped rule alone (the same
-    operations, without the periodic rule's division and wraps)."""
+    operations, without the periodic rule's division)."""
     for l in range(W):
         g = buf[U(hg * W + l)]
         gc = min(max(g, 0.0), n - 1.0)
@@ -466,22 +455,45 @@ def _grid_axis_clamped_lanes(buf, n, hg, hw, hn):
         buf[U(hg * W + l)] = float(i)
         buf[U(hw * W + l)] = gc - i             # the fraction u, for the weights below
     _catmull_rom_lanes(buf, hw)
+
+
+@kernel(inline="always")
+def _load_cell(buf, o, l, values, i, j, periodic):
+    """The 16 stencil node values of lane l's cell (node indices i, j of the grid ``values``) into
+    bead o's FGN fields, taken as fields.bicubic takes them (fields._stencil)."""
+    ny, nx = values.shape
+    rows = _stencil(j, ny, periodic)
+    c0, c1, c2, c3 = _stencil(i, nx, periodic)
+    for k in range(4):
+        f = o + (k // 2) * RR + (FGN + 4 * (k % 2)) * W + l
+        r = rows[k]
+        buf[U(f)] = values[r, c0]
+        buf[U(f + W)] = values[r, c1]
+        buf[U(f + 2 * W)] = values[r, c2]
+        buf[U(f + 3 * W)] = values[r, c3]
+
+
+@kernel(inline="always")
+def _row_sum_lanes(buf, hrow, a):
+    """Header field hrow = the x weights' sum over the 4 node values from buffer offset a (one
+    stencil row; a small lane loop, so it vectorises)."""
     for l in range(W):
-        i = int(buf[U(hg * W + l)])
-        buf[U((hn + 0) * W + l)] = float(max(i - 1, 0))
-        buf[U((hn + 1) * W + l)] = float(i)
-        buf[U((hn + 2) * W + l)] = float(min(i + 1, n - 1))
-        buf[U((hn + 3) * W + l)] = float(min(i + 2, n - 1))
+        buf[U(hrow * W + l)] = (buf[U(H_WU * W + l)] * buf[U(a + l)]
+                                + buf[U((H_WU + 1) * W + l)] * buf[U(a + W + l)]
+                                + buf[U((H_WU + 2) * W + l)] * buf[U(a + 2 * W + l)]
+                                + buf[U((H_WU + 3) * W + l)] * buf[U(a + 3 * W + l)])
 
 
 @kernel
 def _grid_viscosity_lanes(n, field, bis, buf):
     """fields.fast_exp(fields.grid_log_viscosity) at every bead of every lane. Per bead: the grid
-    coordinates, weights and stencils of all lanes in lane loops without a branch (they vectorise;
-    the same operations as fields.bicubic; the clamped rule alone when every lane is clamped), then
-    the 16 node values of each lane and their sum in _bicubic_sum's order (NaN at a non-finite
-    point), into FETA; then fast_exp of every FETA in place (a vectorised lane loop, kept apart from
-    the node reads, which LLVM cannot prove independent of the stores)."""
+    coordinates, node indices and weights of all lanes in lane loops without a branch (they
+    vectorise; the same operations as fields.bicubic; the clamped rule alone when every lane is
+    clamped); the 16 node values of the bead's cell, read from the grid only in the lanes where
+    the bead has entered another cell since the last step (a bead crosses a cell in tens of steps),
+    else kept in the bead's FGN fields; their sum in _bicubic_sum's order in a lane loop (it
+    vectorises: every operand is in the buffer); then fast_exp of every bead (NaN at a non-finite
+    point)."""
     grids = field.grids
     _, ny, nx = grids.shape
     clamped = True
@@ -504,33 +516,32 @@ def _grid_viscosity_lanes(n, field, bis, buf):
             buf[U(H_GTX * W + l)] = gx if ok else 0.0
             buf[U(H_GTY * W + l)] = gy if ok else 0.0
         if clamped:
-            _grid_axis_clamped_lanes(buf, nx, H_GTX, H_WU, H_COL)
-            _grid_axis_clamped_lanes(buf, ny, H_GTY, H_WV, H_ROW)
+            _grid_axis_clamped_lanes(buf, nx, H_GTX, H_WU)
+            _grid_axis_clamped_lanes(buf, ny, H_GTY, H_WV)
         else:
-            _grid_axis_lanes(buf, nx, H_GTX, H_WU, H_COL)
-            _grid_axis_lanes(buf, ny, H_GTY, H_WV, H_ROW)
-        for l in range(W):   # _bicubic_sum, the 16 node values of the lane's grid
-            g = U(buf[U(H_GIDX * W + l)])
-            u0 = buf[U((H_WU + 0) * W + l)]
-            u1 = buf[U((H_WU + 1) * W + l)]
-            u2 = buf[U((H_WU + 2) * W + l)]
-            u3 = buf[U((H_WU + 3) * W + l)]
-            v0 = buf[U((H_WV + 0) * W + l)]
-            v1 = buf[U((H_WV + 1) * W + l)]
-            v2 = buf[U((H_WV + 2) * W + l)]
-            v3 = buf[U((H_WV + 3) * W + l)]
-            c0 = U(buf[U((H_COL + 0) * W + l)])
-            c1 = U(buf[U((H_COL + 1) * W + l)])
-            c2 = U(buf[U((H_COL + 2) * W + l)])
-            c3 = U(buf[U((H_COL + 3) * W + l)])
-            r0 = U(buf[U((H_ROW + 0) * W + l)])
-            r1 = U(buf[U((H_ROW + 1) * W + l)])
-            r2 = U(buf[U((H_ROW + 2) * W + l)])
-            r3 = U(buf[U((H_ROW + 3) * W + l)])
-            s = (v0 * (u0 * grids[g, r0, c0] + u1 * grids[g, r0, c1] + u2 * grids[g, r0, c2] + u3 * grids[g, r0, c3])
-                 + v1 * (u0 * grids[g, r1, c0] + u1 * grids[g, r1, c1] + u2 * grids[g, r1, c2] + u3 * grids[g, r1, c3])
-                 + v2 * (u0 * grids[g, r2, c0] + u1 * grids[g, r2, c1] + u2 * grids[g, r2, c2] + u3 * grids[g, r2, c3])
-                 + v3 * (u0 * grids[g, r3, c0] + u1 * grids[g, r3, c1] + u2 * grids[g, r3, c2] + u3 * grids[g, r3, c3]))
+            _grid_axis_lanes(buf, nx, H_GTX, H_WU)
+            _grid_axis_lanes(buf, ny, H_GTY, H_WV)
+        moved = 0
+        for l in range(W):   # the cell: 1 + (i + 1) + (nx + 1) ((j + 1) + (ny + 1) g), i and j >= -1
+            cell = 1.0 + (buf[U(H_GTX * W + l)] + 1.0) + (nx + 1.0) * (
+                (buf[U(H_GTY * W + l)] + 1.0) + (ny + 1.0) * buf[U(H_GIDX * W + l)])
+            buf[U(H_GCELL * W + l)] = cell
+            moved += cell != buf[U(o + FGK * W + l)]
+        if moved:
+            for l in range(W):
+                if buf[U(H_GCELL * W + l)] != buf[U(o + FGK * W + l)]:
+                    _load_cell(buf, o, l, grids[int(buf[U(H_GIDX * W + l)])], int(buf[U(H_GTX * W + l)]),
+                               int(buf[U(H_GTY * W + l)]), buf[U(H_GPER * W + l)] != 0.0)
+                    buf[U(o + FGK * W + l)] = buf[U(H_GCELL * W + l)]
+        _row_sum_lanes(buf, H_GROW, o + FGN * W)   # _bicubic_sum: each stencil row's sum along x,
+        _row_sum_lanes(buf, H_GROW + 1, o + (FGN + 4) * W)
+        _row_sum_lanes(buf, H_GROW + 2, o + RR + FGN * W)
+        _row_sum_lanes(buf, H_GROW + 3, o + RR + (FGN + 4) * W)
+        for l in range(W):   # ... and the rows' sum along y
+            s = (buf[U(H_WV * W + l)] * buf[U(H_GROW * W + l)]
+                 + buf[U((H_WV + 1) * W + l)] * buf[U((H_GROW + 1) * W + l)]
+                 + buf[U((H_WV + 2) * W + l)] * buf[U((H_GROW + 2) * W + l)]
+                 + buf[U((H_WV + 3) * W + l)] * buf[U((H_GROW + 3) * W + l)])
             buf[U(o + FETA * W + l)] = s if buf[U(H_GOK * W + l)] != 0.0 else math.nan
     for i in range(n):   # ln eta -> eta
         o = B0 + i * BEAD
