@@ -384,7 +384,7 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                                 ("cost_vs_linear", "cost per beat vs linear", "+.1%"),
                                 ("newton_per_step", "Newton its/step", ".2f")],
                        f"Field cost, implicit, N = 30, default steps/beat, batches {' and '.join(map(str, FIELD_BATCHES))}"
-                       f" (beats/s of all swimmers together, one thread; median of {3 if quick else 5} interleaved rounds)"))
+                       f" (beats/s of all swimmers together, one thread; cost: median over {9 if quick else 25} interleaved rounds of the time ratio)"))
     print()
     def err(order):
         steps = IMPLICIT_DEFAULT_STEPS[order]
