@@ -338,8 +338,9 @@ def run(quick: bool = False, as_json: bool = False) -> int:
     batch = batch_throughput(batches=(1, 16) if quick else BATCHES)
     head = headline(rows, ns=(30,) if quick else (30, 50))
     prof = profile(30, head[0]["implicit_steps"] if head else None)
+    field_rounds = 9 if quick else 25
     fields = [r for b in FIELD_BATCHES   # about as many swimmer-beats per round at each batch
-              for r in field_costs(30, rounds=9 if quick else 25, beats=max(1, (4 if quick else 20) // b), batch=b)]
+              for r in field_costs(30, rounds=field_rounds, beats=max(1, (4 if quick else 20) // b), batch=b)]
     kernels = kernel_comparison(quick)
     result = {"kernels": kernels, "profile": prof, "fields": fields, "compile_s": comp, "reference": {str(k): v for k, v in refs.items()}, "sweep": rows,
               "n_convergence": conv, "batch": batch, "headline": head,
@@ -384,7 +385,7 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                                 ("cost_vs_linear", "cost per beat vs linear", "+.1%"),
                                 ("newton_per_step", "Newton its/step", ".2f")],
                        f"Field cost, implicit, N = 30, default steps/beat, batches {' and '.join(map(str, FIELD_BATCHES))}"
-                       f" (beats/s of all swimmers together, one thread; cost: median over {9 if quick else 25} interleaved rounds of the time ratio)"))
+                       f" (beats/s of all swimmers together, one thread; cost: median over {field_rounds} interleaved rounds of the time ratio)"))
     print()
     def err(order):
         steps = IMPLICIT_DEFAULT_STEPS[order]
