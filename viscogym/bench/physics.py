@@ -173,25 +173,32 @@ def batch_throughput(n: int = 30, steps: int | None = None, batches=BATCHES) -> 
 
 
 KERNEL_BATCHES = (1, 8, 16, 64, 256)
+BDF3_FEWEST_STEPS = 64
+"""The fewest steps per beat (a multiple of run.samples_per_beat = 32) at which BDF3 keeps Omega1
+within 1 % of converged at N = 30 (the sweep prints its error; 32 steps are 6 % off). Its
+default, 96, keeps a margin for stiff scenes, where 64 steps fall back to substeps more often."""
 KERNEL_NS = (10, 20, 30, 50, 100, 200)
 
 
 def _kernel_pair(n: int, batch: int, threads: int = 1) -> dict:
     """Beats per second of ``batch`` swimmers on ``threads`` threads: today's per-swimmer kernel
     (BDF2), the batched one (BDF2, the same results) and the batched one with BDF3, each at its
-    order's default steps per beat, timed in turn (the same machine load)."""
+    order's default steps per beat, and BDF3 at BDF3_FEWEST_STEPS, timed in turn (the same machine
+    load)."""
     numba.set_num_threads(threads)
     try:
         scene = bench_scene(n, "implicit", None)
         old, _ = beats_per_second(scene, batch, kernel="per-swimmer")
         new, _ = beats_per_second(scene, batch, kernel="batched")
         bdf3, _ = beats_per_second(bench_scene(n, "implicit", None, order=3), batch, kernel="batched")
+        fewest, _ = beats_per_second(bench_scene(n, "implicit", BDF3_FEWEST_STEPS, order=3), batch, kernel="batched")
     finally:
         numba.set_num_threads(1)
     return {"N": n, "B": batch, "threads": threads, "old": old, "new": new, "ratio": new / old,
-            "bdf3": bdf3, "bdf3_ratio": bdf3 / old,
+            "bdf3": bdf3, "bdf3_ratio": bdf3 / old, "bdf3_fewest": fewest, "bdf3_fewest_ratio": fewest / old,
             "old_us_per_swimmer_beat": 1e6 / old, "new_us_per_swimmer_beat": 1e6 / new,
-            "new_us_per_bead_beat": 1e6 / (new * n)}
+            "new_us_per_bead_beat": 1e6 / (new * n), "bdf3_us_per_swimmer_beat": 1e6 / bdf3,
+            "bdf3_us_per_bead_beat": 1e6 / (bdf3 * n)}
 
 
 def _same_bits(n: int = 30, batch: int = 11, beats: int = 10, order: int = 2) -> bool:
@@ -387,8 +394,8 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                        f"Field cost, implicit, N = 30, default steps/beat, batches {' and '.join(map(str, FIELD_BATCHES))}"
                        f" (beats/s of all swimmers together, one thread; cost: median over {field_rounds} interleaved rounds of the time ratio)"))
     print()
-    def err(order):
-        steps = IMPLICIT_DEFAULT_STEPS[order]
+    def err(order, steps=None):
+        steps = steps or IMPLICIT_DEFAULT_STEPS[order]
         hit = [r for r in rows if r["N"] == 30 and r["integrator"] == method("implicit", order)
                and r["steps_per_beat"] == steps]
         return f"BDF{order} at {steps} steps {hit[0]['omega1_err']:+.3%}" if hit else f"BDF{order}: n/a"
@@ -396,15 +403,19 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                                          ("new", "batched beats/s", ".0f"), ("ratio", "RATIO", ".2f"),
                                          ("bdf3", "batched BDF3 beats/s", ".0f"),
                                          ("bdf3_ratio", "RATIO BDF3", ".2f"),
+                                         ("bdf3_fewest", f"BDF3 at {BDF3_FEWEST_STEPS} steps beats/s", ".0f"),
+                                         ("bdf3_fewest_ratio", f"RATIO BDF3 {BDF3_FEWEST_STEPS}", ".2f"),
                                          ("old_us_per_swimmer_beat", "today us/swimmer-beat", ".0f"),
                                          ("new_us_per_swimmer_beat", "batched us/swimmer-beat", ".0f"),
                                          ("new_us_per_bead_beat", "batched us/bead-beat", ".2f"),
+                                         ("bdf3_us_per_swimmer_beat", "BDF3 us/swimmer-beat", ".0f"),
+                                         ("bdf3_us_per_bead_beat", "BDF3 us/bead-beat", ".2f"),
                                          ("old_vs_1_thread", "today vs 1 thread", ".2f"),
                                          ("new_vs_1_thread", "batched vs 1 thread", ".2f"),
                                          ("bdf3_vs_1_thread", "BDF3 vs 1 thread", ".2f")],
                        f"Batched kernel against today's (implicit BDF2, N = 30 unless given, each order's default "
                        f"steps/beat; beats/s of all swimmers together; Omega1 err at N = 30: {err(2)}, the same "
-                       f"for both kernels, {err(3)}; both kernels bit for bit identical at either order = "
+                       f"for both kernels, {err(3)}, {err(3, BDF3_FEWEST_STEPS)}; both kernels bit for bit identical at either order = "
                        f"{kernels['identical']})"))
     print()
     u = prof["us_per_call"]

@@ -434,16 +434,19 @@ class EpisodeEngine:
         return self.info_list([i])[0]
 
     def info_list(self, idx) -> list[dict[str, Any]]:
-        """The info dicts of the envs idx, each array read once for all of them."""
-        direction = self.present_direction()
+        """The info dicts of the envs idx, each array read once for all of them (as Python
+        numbers: one ``tolist`` per array, not a conversion per env)."""
+        idx = np.asarray(idx, dtype=np.intp)
+        com = self.com[idx]                      # a copy: the dicts do not see later beats
+        theta, beat, substeps, diverged = (a[idx].tolist() for a in (self.theta, self.beat, self.substeps, self.diverged))
+        eta = [math.exp(x) for x in self.log_eta[idx].tolist()]
+        direction = self.present_direction()[idx].tolist()
         tolerance = self._tolerance_info()
         out = []
-        for i in idx:
-            d = {"com": self.com[i].copy(), "theta": float(self.theta[i]),
-                 "eta": float(math.exp(self.log_eta[i])), "beat": int(self.beat[i]),
-                 "direction": float(direction[i]), "substeps": int(self.substeps[i]),
-                 "diverged": bool(self.diverged[i])}
-            if self.diverged[i]:
+        for k, i in enumerate(idx.tolist()):
+            d = {"com": com[k], "theta": theta[k], "eta": eta[k], "beat": beat[k], "direction": direction[k],
+                 "substeps": substeps[k], "diverged": diverged[k]}
+            if diverged[k]:
                 d["reason"] = self.reasons[i]
             d.update(tolerance)
             out.append(d)
