@@ -48,7 +48,7 @@ def test_rotation_about_the_centre_is_rigid_and_turns_the_polarity_by_the_angle(
     vel, other, third = rng.normal(size=pos.shape), rng.normal(size=pos.shape), rng.normal(size=pos.shape)
     p, v, o, o2 = pos.copy(), vel.copy(), other.copy(), third.copy()
     angle = 0.731
-    rotate_about_centre(p, v, o, o2, angle)
+    rotate_about_centre(p, (v, o, o2), angle)
     np.testing.assert_allclose(p.mean(axis=0), pos.mean(axis=0), atol=1e-14)
     np.testing.assert_allclose(np.linalg.norm(np.diff(p, axis=0), axis=1),
                                np.linalg.norm(np.diff(pos, axis=0), axis=1), rtol=1e-13)

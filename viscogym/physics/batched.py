@@ -44,7 +44,8 @@ from numba import prange
 
 from viscogym.physics.fields import _catmull_rom, _stencil, direction_at, fast_exp
 from viscogym.physics.implicit import (ACCEPT_STRAIN, CHORD_BELOW, CHORD_CONTRACTION, NEWTON_MAX_ITER,
-                                       NEWTON_TOL, _advance_swimmer, first_step, new_work, substep_fallback)
+                                       NEWTON_TOL, _advance_swimmer, bdf_coefficient, first_step, new_work,
+                                       substep_fallback)
 from viscogym.physics.forces import cos_sin_series
 from viscogym.physics.jit import kernel
 from viscogym.physics.noise import next_normal
@@ -750,7 +751,7 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
             o = B0 + kk * RR
             for l in range(W):
                 buf[U(o + FR * W + l)] += dt * (buf[U(o + FV * W + l)] - buf[U(o + FQ * W + l)])
-    c = 11.0 / (6.0 * dt) if order == 3 else 1.5 / dt
+    c = bdf_coefficient(order, dt)
     rotations_lanes(chain, buf, t_new)
     newton_lanes(chain, buf, c, tol, live, its)
     bad = np.zeros(W, dtype=np.bool_)
@@ -785,6 +786,16 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
             buf[U(o + FP * W + l)] = x if ok else p
 
 
+@kernel(inline="always")
+def _rotate_lane(buf, f, c, s, k):
+    """noise._rotate of one bead's vector at buffer offset f (x there, y one record on) in one
+    lane, if k (a select: both values computed)."""
+    vx = buf[U(f)]
+    vy = buf[U(f + RR)]
+    buf[U(f)] = c * vx - s * vy if k else vx
+    buf[U(f + RR)] = s * vx + c * vy if k else vy
+
+
 @kernel
 def kick_lanes(chain, noise, rng, bis, kicked, dt, buf):
     """noise.rotational_kick of every lane with kicked[l] (from its stream rng[bis[l]])."""
@@ -813,18 +824,9 @@ def kick_lanes(chain, noise, rng, bis, kicked, dt, buf):
             x, y = px - xc, py - yc
             buf[U(o + FP * W + l)] = xc + c * x - s * y if k else px
             buf[U(o + RR + FP * W + l)] = yc + s * x + c * y if k else py
-            vx = buf[U(o + FV * W + l)]
-            vy = buf[U(o + RR + FV * W + l)]
-            buf[U(o + FV * W + l)] = c * vx - s * vy if k else vx
-            buf[U(o + RR + FV * W + l)] = s * vx + c * vy if k else vy
-            vx = buf[U(o + FQ * W + l)]
-            vy = buf[U(o + RR + FQ * W + l)]
-            buf[U(o + FQ * W + l)] = c * vx - s * vy if k else vx
-            buf[U(o + RR + FQ * W + l)] = s * vx + c * vy if k else vy
-            vx = buf[U(o + FQ2 * W + l)]
-            vy = buf[U(o + RR + FQ2 * W + l)]
-            buf[U(o + FQ2 * W + l)] = c * vx - s * vy if k else vx
-            buf[U(o + RR + FQ2 * W + l)] = s * vx + c * vy if k else vy
+            _rotate_lane(buf, o + FV * W + l, c, s, k)
+            _rotate_lane(buf, o + FQ * W + l, c, s, k)
+            _rotate_lane(buf, o + FQ2 * W + l, c, s, k)
 
 
 # ----------------------------------------------------------------------------- a chunk, a call

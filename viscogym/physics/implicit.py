@@ -147,6 +147,12 @@ def newton_solve(chain, w, c, t_new, c0, tol):
 
 
 @kernel(inline="always")
+def bdf_coefficient(order, dt):
+    """c of the BDF step  c Xi* (r - history) = F(r): 3 / (2 dt) for BDF2, 11 / (6 dt) for BDF3."""
+    return 11.0 / (6.0 * dt) if order == 3 else 1.5 / dt
+
+
+@kernel(inline="always")
 def first_step(t_new, dt):
     """Whether the step to t_new is the first since a reset (t = 0): the straight rod takes the
     beat's shape there, so its bonds may turn by more than a right angle (:func:`_accept`)."""
@@ -242,8 +248,7 @@ def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, t_new, c0, dt, order, t
         for i in range(n):  # quadratic predictor 3 r_n - 3 r_{n-1} + r_{n-2}
             for d in range(2):
                 work_pos[i, d] += dt * (v[i, d] - vprev[i, d])
-    c = 11.0 / (6.0 * dt) if order == 3 else 1.5 / dt
-    its = newton_solve(chain, w, c, t_new, c0, tol)
+    its = newton_solve(chain, w, bdf_coefficient(order, dt), t_new, c0, tol)
     subs = 0
     if not _accept(its, work_pos, p, b, first_step(t_new, dt)):
         its, subs = substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w)
@@ -286,7 +291,7 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
                 break
             step += 1
             rec.newton_iters[bi] += its
-            rotational_kick(noise, state.rng, bi, dt, p, v, vprev, vprev2)
+            rotational_kick(noise, state.rng, bi, dt, p, (v, vprev, vprev2))
         if rec.status[bi] != OK:
             break
         if not take_sample(chain, field, p, (k0 + step) * dt, state, rec, bi, si):

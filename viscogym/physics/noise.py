@@ -42,33 +42,33 @@ def next_normal(rng, bi):
     return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
 
 
+@kernel(inline="always")
+def _rotate(v, c, s):
+    """Rotate the per-bead vectors v (N, 2) in place by the angle of cosine c and sine s."""
+    for i in range(v.shape[0]):
+        vx, vy = v[i, 0], v[i, 1]
+        v[i, 0] = c * vx - s * vy
+        v[i, 1] = s * vx + c * vy
+
+
 @kernel
-def rotate_about_centre(pos, vel, vel_prev, vel_prev2, angle):
+def rotate_about_centre(pos, vectors, angle):
     """Rotate the chain pos (N, 2) about its centre of mass by ``angle`` (rad, anticlockwise), and
-    the per-bead vectors vel, vel_prev and vel_prev2 (N, 2; vel_prev2 may have no rows) with it."""
+    the per-bead vectors of the tuple ``vectors`` (each (N, 2)) with it."""
     c, s = math.cos(angle), math.sin(angle)
     xc, yc = centre_of_mass(pos)
     for i in range(pos.shape[0]):
         x, y = pos[i, 0] - xc, pos[i, 1] - yc
         pos[i, 0] = xc + c * x - s * y
         pos[i, 1] = yc + s * x + c * y
-        vx, vy = vel[i, 0], vel[i, 1]
-        vel[i, 0] = c * vx - s * vy
-        vel[i, 1] = s * vx + c * vy
-        vx, vy = vel_prev[i, 0], vel_prev[i, 1]
-        vel_prev[i, 0] = c * vx - s * vy
-        vel_prev[i, 1] = s * vx + c * vy
-    for i in range(vel_prev2.shape[0]):
-        vx, vy = vel_prev2[i, 0], vel_prev2[i, 1]
-        vel_prev2[i, 0] = c * vx - s * vy
-        vel_prev2[i, 1] = s * vx + c * vy
+    for v in vectors:
+        _rotate(v, c, s)
 
 
 @kernel
-def rotational_kick(noise, rng, bi, dt, pos, vel, vectors, more):
-    """After a step of dt: rotate swimmer bi (pos, and the per-bead vectors vel, ``vectors`` and
-    ``more``, which may have no rows) by a N(0, 2 D_r dt) angle drawn from its stream rng[bi];
-    nothing if D_r = 0."""
+def rotational_kick(noise, rng, bi, dt, pos, vectors):
+    """After a step of dt: rotate swimmer bi (pos, and the per-bead vectors of the tuple
+    ``vectors``) by a N(0, 2 D_r dt) angle drawn from its stream rng[bi]; nothing if D_r = 0."""
     if noise.rotational_diffusion > 0.0:
         angle = math.sqrt(2.0 * noise.rotational_diffusion * dt) * next_normal(rng, bi)
-        rotate_about_centre(pos, vel, vectors, more, angle)
+        rotate_about_centre(pos, vectors, angle)

@@ -59,7 +59,7 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
                 fill_viscosity(kind, fp, grid, (k0 + step) * dt, p, eta)
                 friction_decays(chain, eta, (0.5 if last else 1.0) * dt, dec)
             exact_friction_step(p, v, dec)
-            rotational_kick(noise, state.rng, bi, dt, p, v, f, f[:0])   # f rotates with the chain
+            rotational_kick(noise, state.rng, bi, dt, p, (v, f))   # f rotates with the chain
         if not take_sample(chain, field, p, (k0 + step) * dt, state, rec, bi, si):
             break
     state.t[bi] = (k0 + step) * dt
