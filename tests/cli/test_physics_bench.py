@@ -2,6 +2,7 @@
 import pytest
 
 from viscogym.bench import physics as bench
+from viscogym.simulation.model import IMPLICIT_DEFAULT_STEPS
 
 
 def test_headline_picks_the_fastest_implicit_within_the_budget_against_converged_verlet():
@@ -35,3 +36,14 @@ def test_field_costs_compare_every_kind_and_the_grid_holding_the_linear_field_ta
     assert all(r["beats_per_s"] > 0 for r in rows.values())
     assert rows["grid holding the linear field"]["newton_per_step"] == pytest.approx(rows["linear"]["newton_per_step"],
                                                                                      rel=1e-3)
+
+
+def test_kernel_pair_times_every_configuration_and_counts_bdf3s_newton_work():
+    """One row of the kernel comparison: every rate positive, each ratio against today's kernel,
+    and BDF3's Newton iterations per step at least two (its stopping test needs two increments)."""
+    row = bench._kernel_pair(10, 2, rounds=1)
+    assert all(row[k] > 0 for k in ("old", "new", "bdf3", "bdf3_fewest"))
+    assert row["bdf3_ratio"] == pytest.approx(row["bdf3"] / row["old"])
+    assert 2.0 <= row["bdf3_newton_per_step"] <= 20.0
+    assert row["bdf3_us_per_bead_iteration"] == pytest.approx(
+        row["bdf3_us_per_bead_beat"] / (row["bdf3_newton_per_step"] * IMPLICIT_DEFAULT_STEPS[3]))

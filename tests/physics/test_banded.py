@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from viscogym.physics.banded import HALF_BAND, add_block, add_sym, band_factor, band_lu_solve, band_storage
+from viscogym.physics.banded import HALF_BAND, add_block, add_diagonal, add_sym, band_factor, band_lu_solve, band_storage
 
 
 def dense_of(band, m):
@@ -60,14 +60,24 @@ def test_zero_pivot_is_refused():
 
 def test_blocks_land_where_the_layout_says():
     """add_block(a, b) fills rows 2a, 2a+1 x columns 2b, 2b+1 of the interleaved (x0, y0, x1, ...)
-    layout; add_sym adds the transpose at (b, a)."""
+    layout; add_sym adds the transpose at (b, a), add_diagonal a symmetric block at (a, a), each
+    only the upper band unless told the lower too."""
     n = 4
     band, _ = band_storage(n)
     add_block(band, 1, 1, 1.0, 2.0, 3.0, 4.0)
-    add_sym(band, 0, 2, 5.0, 6.0, 7.0, 8.0)
+    add_sym(band, 0, 2, 5.0, 6.0, 7.0, 8.0, True)
+    add_diagonal(band, 3, 9.0, 10.0, 11.0, True)
     a = dense_of(band, 2 * n)
     want = np.zeros((8, 8))
     want[2:4, 2:4] = [[1.0, 2.0], [3.0, 4.0]]
     want[0:2, 4:6] = [[5.0, 6.0], [7.0, 8.0]]
     want[4:6, 0:2] = [[5.0, 7.0], [6.0, 8.0]]
+    want[6:8, 6:8] = [[9.0, 10.0], [10.0, 11.0]]
     assert np.array_equal(a, want)
+    upper, _ = band_storage(n)
+    add_sym(upper, 0, 2, 5.0, 6.0, 7.0, 8.0, False)
+    add_diagonal(upper, 3, 9.0, 10.0, 11.0, False)
+    want_upper = np.zeros((8, 8))
+    want_upper[0:2, 4:6] = [[5.0, 6.0], [7.0, 8.0]]
+    want_upper[6:8, 6:8] = [[9.0, 10.0], [0.0, 11.0]]
+    np.testing.assert_array_equal(dense_of(upper, 2 * n), want_upper)

@@ -82,6 +82,14 @@ def test_batches_that_are_not_a_multiple_of_the_lanes(batch):
     _both(FIELDS["comoving"], batch=batch, beats=4)
 
 
+@pytest.mark.parametrize("batch", [1, 3, 11])
+def test_bdf3_bit_for_bit_with_noise(batch):
+    """BDF3 (its own predictor and stopping test) in a chunk of lanes and, at batch 1 and in the
+    remainder of 11, in the batched kernel's per-swimmer code."""
+    _both({**FIELDS["linear, rotating"], "integrator.order": 3, "noise.rotational_diffusion": 0.5,
+           "noise.seed": 3}, batch=batch, beats=4)
+
+
 def test_rotational_noise_draws_the_same_streams():
     (sw, _), _ = _both({**FIELDS["comoving"], "noise.rotational_diffusion": 0.5, "noise.seed": 11})
     assert np.all(sw.rng != _swimmers("batched", FIELDS["comoving"], 3).rng)   # the streams advanced

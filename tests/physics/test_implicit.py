@@ -12,7 +12,7 @@ from scipy.optimize import fsolve
 from tests.physics.reference import make_chain, rft_tensors, rod
 from tests.physics.test_banded import dense_of
 from viscogym.physics.fields import fill_viscosity
-from viscogym.physics.forces import conservative_forces
+from viscogym.physics.forces import bend_rotations, conservative_forces
 from viscogym.physics.friction import friction_blocks
 from viscogym.physics.implicit import (MAX_SUBSTEPS, NEWTON_TOL, assemble_jacobian, bdf_step, new_work,
                                        newton_solve)
@@ -57,7 +57,7 @@ def test_jacobian_is_minus_force_derivative():
     fd = -_fd_jacobian(forces, pos.ravel(), 1e-7 * chain.b)
     forces(pos.ravel())  # leaves rot at this t for the assembly
     band = new_work(chain.n).band
-    assemble_jacobian(chain, pos, rot, np.zeros((chain.n, 3)), 0.0, band)
+    assemble_jacobian(chain, pos, rot, np.zeros((chain.n, 3)), 0.0, band, True)
     jac = dense_of(band, 2 * chain.n)
     assert np.allclose(jac, jac.T, atol=1e-9 * np.abs(jac).max())
     # central differences at h = 1e-7 b of forces ~ k b: error ~ 1e-16 k b / h ~ 1e-9 of max
@@ -91,11 +91,11 @@ def test_jacobian_with_friction_is_the_residual_derivative(c):
     fd = _fd_jacobian(residual, pos.ravel(), 1e-7 * chain.b)
     forces(pos.ravel())
     band = new_work(n).band
-    assemble_jacobian(chain, pos, rot, xi, c, band)
+    assemble_jacobian(chain, pos, rot, xi, c, band, True)
     jac = dense_of(band, 2 * n)
     assert np.abs(jac - fd).max() < 1e-5 * np.abs(fd).max()
     band0 = new_work(n).band
-    assemble_jacobian(chain, pos, rot, xi, 0.0, band0)
+    assemble_jacobian(chain, pos, rot, xi, 0.0, band0, True)
     np.testing.assert_allclose(jac - dense_of(band0, 2 * n), c * xi_dense, rtol=0,
                                atol=1e-12 * np.abs(jac).max())
 
@@ -109,9 +109,12 @@ def _solve_reference(chain, c, xi_dense, hist, t, c0, guess):
     return sol.reshape(-1, 2)
 
 
-def test_newton_solves_the_step_equation():
+@pytest.mark.parametrize("on_estimate", [False, True])
+def test_newton_solves_the_step_equation(on_estimate):
     """newton_solve's answer to c Xi (r - hist) = F(r, t) agrees with scipy's solver within its own
-    stopping tolerance (no bead moves more than NEWTON_TOL b in the last iteration)."""
+    stopping tolerance NEWTON_TOL b, with either stopping test (BDF2's: no bead moved more than that
+    in the last iteration; BDF3's: the remaining error estimated from the contraction is below it),
+    with the bond rotations given once or recomputed at every iteration."""
     chain = make_chain(12)
     n, b = chain.n, chain.b
     rng = np.random.default_rng(2)
@@ -123,8 +126,10 @@ def test_newton_solves_the_step_equation():
     w.hist[:] = hist
     w.pos[:] = hist
     c, t, c0 = 1.5 * 128, 0.3, -0.5
-    its = newton_solve(chain, w, c, t, c0, NEWTON_TOL * b)
-    assert 0 < its < 20
+    if on_estimate:
+        bend_rotations(chain, t, c0, w.rot)
+    its = newton_solve(chain, w, c, t, c0, NEWTON_TOL * b, on_estimate, not on_estimate)
+    assert (2 if on_estimate else 1) <= its < 20
     xi_dense = np.zeros((2 * n, 2 * n))
     for i in range(n):
         xi_dense[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[w.xi[i, 0], w.xi[i, 1]], [w.xi[i, 1], w.xi[i, 2]]]
@@ -148,7 +153,7 @@ def _step(chain, field, p, v, vprev, t_new, dt, kind=None, fp=None, order=2):
     p, v, vprev = p.copy(), v.copy(), vprev.copy()
     its, subs = bdf_step(chain, field.kind if kind is None else kind, field.params[0] if fp is None else fp,
                          field.grids[0], p, v, vprev, np.zeros_like(vprev), t_new, 0.0, dt, order, NEWTON_TOL * chain.b,
-                         new_work(chain.n))
+                         new_work(chain.n), False)
     return its, subs, p, v, vprev
 
 

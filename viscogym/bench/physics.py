@@ -180,25 +180,52 @@ default, 96, keeps a margin for stiff scenes, where 64 steps fall back to subste
 KERNEL_NS = (10, 20, 30, 50, 100, 200)
 
 
-def _kernel_pair(n: int, batch: int, threads: int = 1) -> dict:
+KERNEL_ROUNDS = 5
+"""Rounds of the kernel comparison: the configurations of a row are timed in turn, each round, and
+a ratio is the median over the rounds of that round's ratio (a change of machine load between
+rounds hits both sides of a ratio alike)."""
+
+
+def _kernel_pair(n: int, batch: int, threads: int = 1, rounds: int = KERNEL_ROUNDS) -> dict:
     """Beats per second of ``batch`` swimmers on ``threads`` threads: today's per-swimmer kernel
     (BDF2), the batched one (BDF2, the same results) and the batched one with BDF3, each at its
-    order's default steps per beat, and BDF3 at BDF3_FEWEST_STEPS, timed in turn (the same machine
-    load)."""
+    order's default steps per beat, and BDF3 at BDF3_FEWEST_STEPS, timed in turn for ``rounds``
+    rounds of at least TIMING_SECONDS / rounds each; BDF3's Newton iterations per step and its
+    cost per bead and Newton iteration."""
+    configs = {"old": (bench_scene(n, "implicit", None), "per-swimmer"),
+               "new": (bench_scene(n, "implicit", None), "batched"),
+               "bdf3": (bench_scene(n, "implicit", None, order=3), "batched"),
+               "bdf3_fewest": (bench_scene(n, "implicit", BDF3_FEWEST_STEPS, order=3), "batched")}
     numba.set_num_threads(threads)
     try:
-        scene = bench_scene(n, "implicit", None)
-        old, _ = beats_per_second(scene, batch, kernel="per-swimmer")
-        new, _ = beats_per_second(scene, batch, kernel="batched")
-        bdf3, _ = beats_per_second(bench_scene(n, "implicit", None, order=3), batch, kernel="batched")
-        fewest, _ = beats_per_second(bench_scene(n, "implicit", BDF3_FEWEST_STEPS, order=3), batch, kernel="batched")
+        swimmers = {}
+        for name, (scene, kernel) in configs.items():
+            swimmers[name] = Swimmers(scene, batch=batch, kernel=kernel)
+            swimmers[name].warm_up()
+        rates = {name: [] for name in swimmers}
+        iters = steps = 0
+        for _ in range(rounds):
+            for name, sw in swimmers.items():
+                before = int(sw.newton_iters.sum())
+                rate, beats = timed_rate(sw, TIMING_SECONDS / rounds)
+                rates[name].append(rate)
+                if name == "bdf3":
+                    iters += int(sw.newton_iters.sum()) - before
+                    steps += beats * batch * sw.steps_per_beat
     finally:
         numba.set_num_threads(1)
-    return {"N": n, "B": batch, "threads": threads, "old": old, "new": new, "ratio": new / old,
-            "bdf3": bdf3, "bdf3_ratio": bdf3 / old, "bdf3_fewest": fewest, "bdf3_fewest_ratio": fewest / old,
-            "old_us_per_swimmer_beat": 1e6 / old, "new_us_per_swimmer_beat": 1e6 / new,
-            "new_us_per_bead_beat": 1e6 / (new * n), "bdf3_us_per_swimmer_beat": 1e6 / bdf3,
-            "bdf3_us_per_bead_beat": 1e6 / (bdf3 * n)}
+    rates = {name: np.array(r) for name, r in rates.items()}
+    row = {"N": n, "B": batch, "threads": threads}
+    for name, r in rates.items():
+        row[name] = float(np.median(r))
+        if name != "old":
+            row[("ratio" if name == "new" else name + "_ratio")] = float(np.median(r / rates["old"]))
+    newton = iters / steps
+    bdf3_steps = swimmers["bdf3"].steps_per_beat
+    return {**row, "old_us_per_swimmer_beat": 1e6 / row["old"], "new_us_per_swimmer_beat": 1e6 / row["new"],
+            "new_us_per_bead_beat": 1e6 / (row["new"] * n), "bdf3_us_per_swimmer_beat": 1e6 / row["bdf3"],
+            "bdf3_us_per_bead_beat": 1e6 / (row["bdf3"] * n), "bdf3_newton_per_step": newton,
+            "bdf3_us_per_bead_iteration": 1e6 / (row["bdf3"] * n * newton * bdf3_steps)}
 
 
 def _same_bits(n: int = 30, batch: int = 11, beats: int = 10, order: int = 2) -> bool:
@@ -410,11 +437,14 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                                          ("new_us_per_bead_beat", "batched us/bead-beat", ".2f"),
                                          ("bdf3_us_per_swimmer_beat", "BDF3 us/swimmer-beat", ".0f"),
                                          ("bdf3_us_per_bead_beat", "BDF3 us/bead-beat", ".2f"),
+                                         ("bdf3_newton_per_step", "BDF3 Newton its/step", ".2f"),
+                                         ("bdf3_us_per_bead_iteration", "BDF3 us/bead/Newton it", ".4f"),
                                          ("old_vs_1_thread", "today vs 1 thread", ".2f"),
                                          ("new_vs_1_thread", "batched vs 1 thread", ".2f"),
                                          ("bdf3_vs_1_thread", "BDF3 vs 1 thread", ".2f")],
                        f"Batched kernel against today's (implicit BDF2, N = 30 unless given, each order's default "
-                       f"steps/beat; beats/s of all swimmers together; Omega1 err at N = 30: {err(2)}, the same "
+                       f"steps/beat; beats/s of all swimmers together, medians over {KERNEL_ROUNDS} interleaved "
+                       f"rounds, a RATIO the median of the rounds' ratios; Omega1 err at N = 30: {err(2)}, the same "
                        f"for both kernels, {err(3)}, {err(3, BDF3_FEWEST_STEPS)}; both kernels bit for bit identical at either order = "
                        f"{kernels['identical']})"))
     print()

@@ -26,10 +26,23 @@ def add_block(band, a, bb, m11, m12, m21, m22):
 
 
 @kernel(inline="always")
-def add_sym(band, a, bb, m11, m12, m21, m22):
-    """Add block (a, bb) and its transpose at (bb, a)."""
+def add_sym(band, a, bb, m11, m12, m21, m22, lower):
+    """Add block (a, bb), a < bb (in the upper band), and, if ``lower``, its transpose at (bb, a)."""
     add_block(band, a, bb, m11, m12, m21, m22)
-    add_block(band, bb, a, m11, m21, m12, m22)
+    if lower:
+        add_block(band, bb, a, m11, m21, m12, m22)
+
+
+@kernel(inline="always")
+def add_diagonal(band, a, m11, m12, m22, lower):
+    """Add the symmetric block [[m11, m12], [m12, m22]] at (a, a): its upper triangle, and, if
+    ``lower``, the entry below the diagonal."""
+    ra = 2 * a
+    band[ra, HALF_BAND] += m11
+    band[ra, HALF_BAND + 1] += m12
+    if lower:
+        band[ra + 1, HALF_BAND - 1] += m12
+    band[ra + 1, HALF_BAND] += m22
 
 
 @kernel

@@ -45,7 +45,7 @@ from numba import prange
 from viscogym.physics.fields import _catmull_rom, _stencil, direction_at, fast_exp
 from viscogym.physics.implicit import (ACCEPT_STRAIN, CHORD_BELOW, CHORD_CONTRACTION, NEWTON_MAX_ITER,
                                        NEWTON_TOL, _advance_swimmer, bdf_coefficient, first_step, new_work,
-                                       substep_fallback)
+                                       newton_converged, substep_fallback)
 from viscogym.physics.forces import cos_sin_series
 from viscogym.physics.jit import kernel
 from viscogym.physics.noise import next_normal
@@ -628,9 +628,10 @@ def restore_band_lanes(buf, n):
 
 
 @kernel
-def newton_lanes(chain, buf, c, tol, live, its):
+def newton_lanes(chain, buf, c, tol, on_estimate, live, its):
     """implicit.newton_solve in every lane with live[l] (from the guess in FR; the friction held
-    fixed), each lane with its own chord decisions; its[l] = iterations used, or -1 on failure."""
+    fixed), each lane with its own chord decisions and stopping test (implicit.newton_converged);
+    its[l] = iterations used, or -1 on failure."""
     n = chain.n
     b = chain.b
     act = np.zeros(W, dtype=np.bool_)
@@ -688,7 +689,7 @@ def newton_lanes(chain, buf, c, tol, live, its):
                 if not math.isfinite(dmax[l]):
                     act[l] = False
                     n_act -= 1
-                elif dmax[l] < tol:
+                elif newton_converged(it, dmax[l], dprev[l], tol, on_estimate):
                     its[l] = it + 1
                     act[l] = False
                     n_act -= 1
@@ -753,7 +754,7 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
                 buf[U(o + FR * W + l)] += dt * (buf[U(o + FV * W + l)] - buf[U(o + FQ * W + l)])
     c = bdf_coefficient(order, dt)
     rotations_lanes(chain, buf, t_new)
-    newton_lanes(chain, buf, c, tol, live, its)
+    newton_lanes(chain, buf, c, tol, order == 3, live, its)
     bad = np.zeros(W, dtype=np.bool_)
     for l in range(W):
         bad[l] = its[l] < 0
@@ -930,7 +931,7 @@ def _advance_part(chain, field, noise, steps, state, rec, idx, start):
     count = min(W, idx.shape[0] - start)
     if count <= SCALAR_BELOW:
         for l in range(count):
-            _advance_swimmer(chain, field, noise, steps, state, rec, idx[start + l])
+            _advance_swimmer(chain, field, noise, steps, state, rec, idx[start + l], False)
     else:
         _advance_chunk(chain, field, noise, steps, state, rec, idx, start)
 

@@ -99,9 +99,16 @@ def bend_energy_forces(chain, pos, rot, f):
 
 
 @kernel
+def forces_with_rotations(chain, pos, rot, f):
+    """Zero ``f``, add bond and bending forces with the bond rotations ``rot`` (N - 2, 2) of
+    :func:`bend_rotations` given; return U_bond + U_bend."""
+    f[:, :] = 0.0
+    return bond_energy_forces(chain, pos, f) + bend_energy_forces(chain, pos, rot, f)
+
+
+@kernel
 def conservative_forces(chain, pos, t, c0, rot, f):
     """Zero ``f``, add bond and bending forces at time t (mean curvature c0); return U_bond + U_bend.
     ``rot`` (N - 2, 2) receives the bond rotations of :func:`bend_rotations`."""
-    f[:, :] = 0.0
     bend_rotations(chain, t, c0, rot)
-    return bond_energy_forces(chain, pos, f) + bend_energy_forces(chain, pos, rot, f)
+    return forces_with_rotations(chain, pos, rot, f)

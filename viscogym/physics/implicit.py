@@ -26,14 +26,14 @@ from numba import prange
 
 from viscogym.physics.banded import (
     HALF_BAND,
-    add_block,
+    add_diagonal,
     add_sym,
     band_factor,
     band_lu_solve,
     band_storage,
 )
 from viscogym.physics.fields import fill_viscosity
-from viscogym.physics.forces import conservative_forces
+from viscogym.physics.forces import bend_rotations, conservative_forces, forces_with_rotations
 from viscogym.physics.friction import friction_blocks
 from viscogym.physics.jit import kernel
 from viscogym.physics.noise import rotational_kick
@@ -67,9 +67,11 @@ def new_work(n):
 
 
 @kernel
-def assemble_jacobian(chain, pos, rot, xi, c, band):
+def assemble_jacobian(chain, pos, rot, xi, c, band, lower):
     """band = c Xi + Hess(U_bond + U_bend); xi (N, 3) holds each bead's friction (xx, xy, yy),
-    rot the bond rotations of the bending energy at this time."""
+    rot the bond rotations of the bending energy at this time. The upper band, all that
+    band_factor reads, and, if ``lower``, the lower band too (today's kernel's work, kept for the
+    benchmark's comparison, and for a dense copy); the upper band is the same to the bit."""
     n = pos.shape[0]
     k = chain.k
     b = chain.b
@@ -78,7 +80,7 @@ def assemble_jacobian(chain, pos, rot, xi, c, band):
     for r in range(2 * n, band.shape[0]):
         band[r, HALF_BAND] = 1.0
     for i in range(n):
-        add_block(band, i, i, c * xi[i, 0], c * xi[i, 1], c * xi[i, 1], c * xi[i, 2])
+        add_diagonal(band, i, c * xi[i, 0], c * xi[i, 1], c * xi[i, 2], lower)
     for i in range(n - 1):  # bonds: K = k [u u^T + (1 - b/l)(I - u u^T)]
         dx = pos[i + 1, 0] - pos[i, 0]
         dy = pos[i + 1, 1] - pos[i, 1]
@@ -89,45 +91,64 @@ def assemble_jacobian(chain, pos, rot, xi, c, band):
         kxx = k * (ux * ux + s * (1.0 - ux * ux))
         kxy = k * (ux * uy * (1.0 - s))
         kyy = k * (uy * uy + s * (1.0 - uy * uy))
-        add_block(band, i, i, kxx, kxy, kxy, kyy)
-        add_block(band, i + 1, i + 1, kxx, kxy, kxy, kyy)
-        add_sym(band, i, i + 1, -kxx, -kxy, -kxy, -kyy)
+        add_diagonal(band, i, kxx, kxy, kyy, lower)
+        add_diagonal(band, i + 1, kxx, kxy, kyy, lower)
+        add_sym(band, i, i + 1, -kxx, -kxy, -kxy, -kyy, lower)
     for j in range(n - 2):  # bending: kb3 A_j^T A_j with A_j = [Q, -(I + Q), I]
         cs = rot[j, 0]
         sn = rot[j, 1]
-        add_block(band, j, j, kb3, 0.0, 0.0, kb3)
-        add_block(band, j + 2, j + 2, kb3, 0.0, 0.0, kb3)
+        add_diagonal(band, j, kb3, 0.0, kb3, lower)
+        add_diagonal(band, j + 2, kb3, 0.0, kb3, lower)
         d = kb3 * (2.0 + 2.0 * cs)
-        add_block(band, j + 1, j + 1, d, 0.0, 0.0, d)
+        add_diagonal(band, j + 1, d, 0.0, d, lower)
         # (j, j+1): -(Q^T + I); Q = [[c, -s], [s, c]], Q^T = [[c, s], [-s, c]]
-        add_sym(band, j, j + 1, -kb3 * (cs + 1.0), -kb3 * sn, kb3 * sn, -kb3 * (cs + 1.0))
+        add_sym(band, j, j + 1, -kb3 * (cs + 1.0), -kb3 * sn, kb3 * sn, -kb3 * (cs + 1.0), lower)
         # (j, j+2): Q^T
-        add_sym(band, j, j + 2, kb3 * cs, kb3 * sn, -kb3 * sn, kb3 * cs)
+        add_sym(band, j, j + 2, kb3 * cs, kb3 * sn, -kb3 * sn, kb3 * cs, lower)
         # (j+1, j+2): -(I + Q^T)
-        add_sym(band, j + 1, j + 2, -kb3 * (1.0 + cs), -kb3 * sn, kb3 * sn, -kb3 * (1.0 + cs))
+        add_sym(band, j + 1, j + 2, -kb3 * (1.0 + cs), -kb3 * sn, kb3 * sn, -kb3 * (1.0 + cs), lower)
+
+
+@kernel(inline="always")
+def newton_converged(it, dmax, dprev, tol, on_estimate):
+    """Whether Newton stops after iteration ``it`` (from 0) with increments dmax, dprev (the one
+    before; in b): when dmax < tol, or, ``on_estimate``, when the remaining error estimated from the
+    contraction theta = dmax / dprev of the last two increments, theta / (1 - theta) dmax, is below
+    tol (Hairer and Wanner's test; it needs two iterations and theta < 1)."""
+    if not on_estimate:
+        return dmax < tol
+    theta = dmax / dprev
+    return it > 0 and theta < 1.0 and theta / (1.0 - theta) * dmax < tol
 
 
 @kernel
-def newton_solve(chain, w, c, t_new, c0, tol):
+def newton_solve(chain, w, c, t_new, c0, tol, on_estimate, reference):
     """Solve c Xi (r - w.hist) = F(r, t_new) for r = w.pos (in place, from the guess in w.pos);
     the friction w.xi is held fixed.
 
     Full Newton while the increment is large, chord iterations (reusing the factors) once it is
-    below CHORD_BELOW b and shrinking fast. Returns the iterations used, or -1 on failure.
+    below CHORD_BELOW b and shrinking fast; stops by :func:`newton_converged` (``on_estimate``:
+    BDF3's test). w.rot holds the bond rotations at t_new (forces.bend_rotations). ``reference``:
+    today's kernel's work, kept for the benchmark's comparison, to the same results: the rotations
+    computed anew (into w.rot) at every iteration, the Jacobian's lower band assembled too.
+    Returns the iterations used, or -1 on failure.
     """
     r, hist, xi, band, rhs, f, rot = w.pos, w.hist, w.xi, w.band, w.rhs, w.f, w.rot
     n = r.shape[0]
     dmax = math.inf
     dprev = math.inf
     for it in range(NEWTON_MAX_ITER):
-        conservative_forces(chain, r, t_new, c0, rot, f)
+        if reference:
+            conservative_forces(chain, r, t_new, c0, rot, f)
+        else:
+            forces_with_rotations(chain, r, rot, f)
         for i in range(n):
             ex = r[i, 0] - hist[i, 0]
             ey = r[i, 1] - hist[i, 1]
             rhs[2 * i] = f[i, 0] - c * (xi[i, 0] * ex + xi[i, 1] * ey)
             rhs[2 * i + 1] = f[i, 1] - c * (xi[i, 1] * ex + xi[i, 2] * ey)
         if dmax > CHORD_BELOW * chain.b or dmax > CHORD_CONTRACTION * dprev:
-            assemble_jacobian(chain, r, rot, xi, c, band)
+            assemble_jacobian(chain, r, rot, xi, c, band, reference)
             if not band_factor(band, 2 * n):
                 return -1
         band_lu_solve(band, rhs, 2 * n)
@@ -141,7 +162,7 @@ def newton_solve(chain, w, c, t_new, c0, tol):
             dmax = max(dmax, abs(rhs[2 * i]), abs(rhs[2 * i + 1]))
         if not math.isfinite(dmax):
             return -1
-        if dmax < tol:
+        if newton_converged(it, dmax, dprev, tol, on_estimate):
             return it + 1
     return -1
 
@@ -205,7 +226,8 @@ def substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w):
             t_sub = t_new - dt + (j + 1) * h
             fill_viscosity(kind, fp, grid, t_sub, work_pos, eta)
             friction_blocks(chain, work_pos, eta, xi)
-            sub = newton_solve(chain, w, 1.0 / h, t_sub, c0, tol)
+            bend_rotations(chain, t_sub, c0, w.rot)
+            sub = newton_solve(chain, w, 1.0 / h, t_sub, c0, tol, False, False)
             if not _accept(sub, work_pos, hist, b, first):
                 its = -1
                 break
@@ -215,10 +237,11 @@ def substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w):
 
 
 @kernel
-def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, t_new, c0, dt, order, tol, w):
+def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, t_new, c0, dt, order, tol, w, reference):
     """One BDF step of ``order`` 2 or 3 of one swimmer (p = r_n, v = (r_n - r_{n-1})/dt,
     vprev = (r_{n-1} - r_{n-2})/dt, vprev2 = (r_{n-2} - r_{n-3})/dt, field ``kind`` with
-    parameters ``fp`` and grid ``grid``) to t_new, in place; ``w`` is its :class:`Work` scratch.
+    parameters ``fp`` and grid ``grid``) to t_new, in place; ``w`` is its :class:`Work` scratch;
+    ``reference``: today's kernel's work (:func:`newton_solve`'s).
 
     Newton starts from the extrapolation of one order more than the formula's: BDF2 from the
     quadratic 3 r_n - 3 r_{n-1} + r_{n-2}, BDF3 from the cubic 4 r_n - 6 r_{n-1} + 4 r_{n-2} - r_{n-3}
@@ -248,7 +271,9 @@ def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, t_new, c0, dt, order, t
         for i in range(n):  # quadratic predictor 3 r_n - 3 r_{n-1} + r_{n-2}
             for d in range(2):
                 work_pos[i, d] += dt * (v[i, d] - vprev[i, d])
-    its = newton_solve(chain, w, bdf_coefficient(order, dt), t_new, c0, tol)
+    if not reference:
+        bend_rotations(chain, t_new, c0, w.rot)
+    its = newton_solve(chain, w, bdf_coefficient(order, dt), t_new, c0, tol, order == 3, reference)
     subs = 0
     if not _accept(its, work_pos, p, b, first_step(t_new, dt)):
         its, subs = substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w)
@@ -264,9 +289,9 @@ def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, t_new, c0, dt, order, t
 
 
 @kernel
-def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
+def _advance_swimmer(chain, field, noise, steps, state, rec, bi, reference):
     """Swimmer bi's share of :func:`implicit_advance` (serial: keeps parallel lowering out of the
-    hot loop)."""
+    hot loop); ``reference``: as bdf_step's."""
     n = chain.n
     dt = steps.dt
     tol = NEWTON_TOL * chain.b
@@ -284,7 +309,7 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi):
     for si in range(steps.n_samples):
         for _ in range(steps.steps_per_sample):
             its, subs = bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, (k0 + step + 1) * dt, c0, dt,
-                                 steps.order, tol, w)
+                                 steps.order, tol, w, reference)
             rec.substeps[bi] += subs
             if its < 0:
                 rec.status[bi] = NEWTON_FAILED
@@ -305,10 +330,12 @@ def implicit_advance(chain, field, noise, steps, state, rec):
     BDF steps (of steps.order) of steps.dt, in place, recording a sample after every
     steps_per_sample steps.
     ``rec.newton_iters`` accumulates the Newton iterations, ``rec.substeps`` the backward-Euler
-    substeps of failed steps. Parallel over the batch, each swimmer integrated serially."""
+    substeps of failed steps. Parallel over the batch, each swimmer integrated serially, doing
+    today's kernel's work (the benchmark's reference; the batched kernel runs a chunk of one or two
+    swimmers with this code, less the repeated bond rotations, to the same results)."""
     for bi in prange(state.pos.shape[0]):
         if may_advance(field, state, rec, bi):
-            _advance_swimmer(chain, field, noise, steps, state, rec, bi)
+            _advance_swimmer(chain, field, noise, steps, state, rec, bi, True)
 
 
 @kernel
@@ -317,4 +344,4 @@ def implicit_advance_serial(chain, field, noise, steps, state, rec):
     (the kernel for one swimmer, and for processes forked after the parent started OpenMP)."""
     for bi in range(state.pos.shape[0]):
         if may_advance(field, state, rec, bi):
-            _advance_swimmer(chain, field, noise, steps, state, rec, bi)
+            _advance_swimmer(chain, field, noise, steps, state, rec, bi, True)

@@ -37,7 +37,7 @@ def repeat_forces(chain, pos, rot, xi, c, reps):
 def repeat_assembly(chain, pos, rot, xi, c, reps):
     band, rhs = band_storage(chain.n)
     for _ in range(reps):
-        assemble_jacobian(chain, pos, rot, xi, c, band)
+        assemble_jacobian(chain, pos, rot, xi, c, band, False)
     return band[0, 0]
 
 
@@ -46,7 +46,7 @@ def repeat_factor(chain, pos, rot, xi, c, reps):
     band, rhs = band_storage(chain.n)
     ok = True
     for _ in range(reps):
-        assemble_jacobian(chain, pos, rot, xi, c, band)
+        assemble_jacobian(chain, pos, rot, xi, c, band, False)
         ok &= band_factor(band, 2 * chain.n)
     return ok
 
@@ -55,7 +55,7 @@ def repeat_factor(chain, pos, rot, xi, c, reps):
 def repeat_solve(chain, pos, rot, xi, c, reps):
     n = chain.n
     band, rhs = band_storage(n)
-    assemble_jacobian(chain, pos, rot, xi, c, band)
+    assemble_jacobian(chain, pos, rot, xi, c, band, False)
     band_factor(band, 2 * n)
     for _ in range(reps):
         rhs[: 2 * n] = 1.0
