@@ -22,6 +22,7 @@ import numba
 import numpy as np
 
 from viscogym.analysis.measure import measure_angles
+from viscogym.physics.implicit import bdf_coefficient
 from viscogym.physics import profile as pieces
 from viscogym.simulation import SubdividedStepWarning, Swimmers, load_scene
 from viscogym.simulation.model import IMPLICIT_DEFAULT_STEPS, verlet_dt_bound
@@ -311,16 +312,16 @@ def field_costs(n: int = 30, rounds: int = 5, beats: int = 20, batch: int = 1) -
             for name, sw in swimmers.items()]
 
 
-def profile(n: int = 30, steps: int | None = None) -> dict:
+def profile(n: int = 30, steps: int | None = None, order: int = 2) -> dict:
     """Where a beat of the implicit integrator goes: microseconds per call of each piece of a
     Newton iteration, the iterations and refactorisations per step, and the measured beat."""
-    scene = bench_scene(n, "implicit", steps)
+    scene = bench_scene(n, "implicit", steps, order)
     sw = Swimmers(scene)
     sw.warm_up()
     sw.advance(2, warn_substeps=False)
     pos = sw.pos[0].copy()
     rot, xi = pieces.newton_inputs(sw.chain, pos, 0.3, 0.0)
-    c = 1.5 * sw.steps_per_beat
+    c = bdf_coefficient(order, sw.dt)
     reps = 20000
     timings = {}
     for name, fn in pieces.PIECES:
@@ -334,7 +335,7 @@ def profile(n: int = 30, steps: int | None = None) -> dict:
     beat_us = (time.perf_counter() - t0) / 20 * 1e6
     iters = (int(sw.newton_iters[0]) - iters0) / (20 * sw.steps_per_beat)
     full = timings["forces"] + timings["assembly+factor"] + timings["triangular solves"]
-    return {"N": n, "steps_per_beat": sw.steps_per_beat, "newton_per_step": iters,
+    return {"N": n, "order": order, "steps_per_beat": sw.steps_per_beat, "newton_per_step": iters,
             "us_per_call": timings, "us_per_full_newton_iteration": full,
             "us_per_beat_measured": beat_us, "beats_per_s": 1e6 / beat_us,
             "us_per_beat_if_all_full_newton": full * iters * sw.steps_per_beat}
@@ -371,7 +372,8 @@ def run(quick: bool = False, as_json: bool = False) -> int:
     conv = n_convergence((20, 30, 50) if quick else CONVERGENCE_N)
     batch = batch_throughput(batches=(1, 16) if quick else BATCHES)
     head = headline(rows, ns=(30,) if quick else (30, 50))
-    prof = profile(30, head[0]["implicit_steps"] if head else None)
+    prof = (profile(30, head[0]["implicit_steps"], 3 if head[0]["implicit"] == method("implicit", 3) else 2)
+            if head else profile(30))
     field_rounds = 9 if quick else 25
     fields = [r for b in FIELD_BATCHES   # about as many swimmer-beats per round at each batch
               for r in field_costs(30, rounds=field_rounds, beats=max(1, (4 if quick else 20) // b), batch=b)]
@@ -449,7 +451,7 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                        f"{kernels['identical']})"))
     print()
     u = prof["us_per_call"]
-    print(f"Profile, implicit, N = {prof['N']}, {prof['steps_per_beat']} steps/beat: "
+    print(f"Profile, implicit BDF{prof['order']}, N = {prof['N']}, {prof['steps_per_beat']} steps/beat, one swimmer: "
           f"{prof['newton_per_step']:.2f} Newton iterations per step; microseconds per call: "
           f"forces {u['forces']:.2f}, Jacobian assembly {u['assembly']:.2f}, assembly + banded LU "
           f"{u['assembly+factor']:.2f}, triangular solves {u['triangular solves']:.2f}. A full Newton "

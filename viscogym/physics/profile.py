@@ -1,13 +1,14 @@
 """Timing loops over the pieces of one Newton iteration of the implicit integrator (numba).
 
 Each function repeats one piece ``reps`` times on a given configuration, so that ``viscogym bench``
-can time it from Python: the conservative forces, the Jacobian assembly, assembly plus banded
-factorisation, and the triangular solves. They compute nothing the simulation uses.
+can time it from Python: the conservative forces (the bond rotations given: they are computed once
+per step), the Jacobian assembly (its upper band), assembly plus banded factorisation, and the
+triangular solves. They compute nothing the simulation uses.
 """
 import numpy as np
 
 from viscogym.physics.banded import band_factor, band_lu_solve, band_storage
-from viscogym.physics.forces import bend_rotations, conservative_forces
+from viscogym.physics.forces import bend_rotations, forces_with_rotations
 from viscogym.physics.friction import friction_blocks
 from viscogym.physics.implicit import assemble_jacobian
 from viscogym.physics.jit import kernel
@@ -29,7 +30,7 @@ def repeat_forces(chain, pos, rot, xi, c, reps):
     f = np.empty((chain.n, 2))
     acc = 0.0
     for _ in range(reps):
-        acc += conservative_forces(chain, pos, 0.3, 0.0, rot, f)
+        acc += forces_with_rotations(chain, pos, rot, f)
     return acc
 
 
