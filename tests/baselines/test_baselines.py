@@ -147,6 +147,18 @@ def test_hyperparameter_file_has_a_section_per_env_and_matches_the_shipped_agent
         T.load_config("Viscotaxis-v0", overrides=["normalize=true"])
 
 
+def test_throughput_file_changes_only_the_cost_of_an_update_and_the_model():
+    """hyperparams/ppo_throughput.yml's Viscotaxis-v0 section is ppo.yml's with the orientation
+    model and a cheaper update: the same 4096 beats per rollout, split into whole minibatches."""
+    fast = T.load_config("Viscotaxis-v0", T.HYPERPARAMS_DIR / "ppo_throughput.yml")
+    shipped = T.load_config("Viscotaxis-v0")
+    changed = {k for k in set(fast) | set(shipped) if fast.get(k) != shipped.get(k)}
+    assert changed == {"n_envs", "n_steps", "batch_size", "n_epochs", "torch_threads", "env_kwargs"}
+    assert fast["env_kwargs"] == {"model": "spp"}
+    assert fast["n_envs"] * fast["n_steps"] == shipped["n_envs"] * shipped["n_steps"] == 4096
+    assert (fast["n_envs"] * fast["n_steps"]) % fast["batch_size"] == 0
+
+
 def test_installed_package_finds_its_data_from_another_directory(tmp_path):
     """From a directory that is not the repository (cwd = tmp_path, no PYTHONPATH), the package
     finds its hyperparameter file, its trained agents and its reference table."""

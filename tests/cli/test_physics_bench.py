@@ -47,3 +47,13 @@ def test_kernel_pair_times_every_configuration_and_counts_bdf3s_newton_work():
     assert 2.0 <= row["bdf3_newton_per_step"] <= 20.0
     assert row["bdf3_us_per_bead_iteration"] == pytest.approx(
         row["bdf3_us_per_bead_beat"] / (row["bdf3_newton_per_step"] * IMPLICIT_DEFAULT_STEPS[3]))
+
+
+def test_thread_scaling_times_one_and_more_threads_of_each_kernel():
+    import numba
+
+    threads = min(2, numba.config.NUMBA_NUM_THREADS)
+    out = bench.thread_scaling(10, 16, threads, rounds=1)
+    assert set(out) == {"old_vs_1_thread", "new_vs_1_thread", "bdf3_vs_1_thread"}
+    assert all(0.2 < v < 2.0 * threads for v in out.values())
+    assert numba.get_num_threads() == 1            # left as the bench's other figures expect

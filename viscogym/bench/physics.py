@@ -229,6 +229,31 @@ def _kernel_pair(n: int, batch: int, threads: int = 1, rounds: int = KERNEL_ROUN
             "bdf3_us_per_bead_iteration": 1e6 / (row["bdf3"] * n * newton * bdf3_steps)}
 
 
+def thread_scaling(n: int, batch: int, threads: int, rounds: int = KERNEL_ROUNDS) -> dict:
+    """Beats per second on ``threads`` threads over one thread of today's kernel, the batched BDF2
+    and the batched BDF3 (each order's default steps): in every round each is timed on one thread,
+    then on ``threads``; the median of the rounds' ratios (the same parallel kernel both times)."""
+    configs = {"old": (bench_scene(n, "implicit", None), "per-swimmer"),
+               "new": (bench_scene(n, "implicit", None), "batched"),
+               "bdf3": (bench_scene(n, "implicit", None, order=3), "batched")}
+    swimmers = {}
+    for name, (scene, kernel) in configs.items():
+        swimmers[name] = Swimmers(scene, batch=batch, kernel=kernel)
+        swimmers[name].warm_up()
+    ratios = {name: [] for name in swimmers}
+    try:
+        for _ in range(rounds):
+            for name, sw in swimmers.items():
+                rate = {}
+                for t in (1, threads):
+                    numba.set_num_threads(t)
+                    rate[t], _ = timed_rate(sw, TIMING_SECONDS / rounds)
+                ratios[name].append(rate[threads] / rate[1])
+    finally:
+        numba.set_num_threads(1)
+    return {f"{name}_vs_1_thread": float(np.median(r)) for name, r in ratios.items()}
+
+
 def _same_bits(n: int = 30, batch: int = 11, beats: int = 10, order: int = 2) -> bool:
     """Whether both kernels give the same positions, velocities, samples and counters bit for bit
     over ``beats`` beats of ``batch`` swimmers with different C0 (a ragged batch of lanes)."""
@@ -253,13 +278,7 @@ def kernel_comparison(quick: bool = False) -> dict:
     rows += [dict(_kernel_pair(n, 64), case=f"N = {n}, batch 64, 1 thread") for n in ns if n != 30]
     two = min(2, numba.config.NUMBA_NUM_THREADS)
     if two > 1:
-        rows.append(dict(_kernel_pair(30, 64, two), case=f"batch 64, {two} threads"))
-    one = {r["B"]: r for r in rows if r["N"] == 30 and r["threads"] == 1}
-    for r in rows:
-        base = one.get(r["B"]) if r["threads"] > 1 and r["N"] == 30 else None
-        r["old_vs_1_thread"] = r["old"] / base["old"] if base else None
-        r["new_vs_1_thread"] = r["new"] / base["new"] if base else None
-        r["bdf3_vs_1_thread"] = r["bdf3"] / base["bdf3"] if base else None
+        rows.append(dict(_kernel_pair(30, 64, two), **thread_scaling(30, 64, two), case=f"batch 64, {two} threads"))
     beats = 2 if quick else 10
     return {"rows": rows, "identical": _same_bits(beats=beats) and _same_bits(beats=beats, order=3)}
 
