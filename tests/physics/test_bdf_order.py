@@ -21,9 +21,9 @@ def _scene(order, steps):
 
 
 def _fine_path():
-    """Positions of the fine run at every fine step from START - 3/32 tau to START + SPAN."""
+    """Positions of the fine run at every fine step from START - 4/32 tau to START + SPAN."""
     sw = Swimmers(_scene(3, FINE))
-    first = round((START - 3 / 32) * FINE)
+    first = round((START - 4 / 32) * FINE)
     sw._call(1, first)
     path = {first: sw.pos[0].copy()}
     for k in range(first + 1, round((START + SPAN) * FINE) + 1):
@@ -40,14 +40,15 @@ def fine_path():
 
 def _error(order, steps, path):
     """Largest bead distance (L) from the fine run after SPAN, started at START from the fine run's
-    positions at START, START - dt, START - 2 dt and START - 3 dt (the history the coarse BDF and
-    its first guess expect)."""
+    positions at START, START - dt, ..., START - 4 dt (the history the coarse BDF and its first
+    guess expect)."""
     sw = Swimmers(_scene(order, steps))
     m = FINE // steps                     # fine steps per coarse step
     k0 = round(START * FINE)
-    r0, r1, r2, r3 = path[k0], path[k0 - m], path[k0 - 2 * m], path[k0 - 3 * m]
+    r0, r1, r2, r3, r4 = (path[k0 - j * m] for j in range(5))
     dt = 1.0 / steps
-    sw.pos[0], sw.vel[0], sw.vel_prev[0], sw.vel_prev2[0] = r0, (r0 - r1) / dt, (r1 - r2) / dt, (r2 - r3) / dt
+    sw.pos[0], sw.vel[0], sw.vel_prev[0] = r0, (r0 - r1) / dt, (r1 - r2) / dt
+    sw.vel_prev2[0], sw.vel_prev3[0] = (r2 - r3) / dt, (r3 - r4) / dt
     sw.t[0] = START
     sw._call(1, round(SPAN * steps))
     assert sw.substeps[0] == 0 and sw.t[0] == pytest.approx(START + SPAN)

@@ -17,6 +17,7 @@ from viscogym.physics.verlet import verlet_advance
 def _run_frictionless(chain, pos0, vel0, c0, dt, calls, steps_per_call):
     """verlet_advance with xi = 0 (the friction step is the identity): energy after every call."""
     state = State(pos0[None].copy(), vel0[None].copy(), np.zeros((1,) + pos0.shape), np.zeros((1,) + pos0.shape),
+                  np.zeros((1,) + pos0.shape),
                   np.zeros(1),
                   np.array([c0]), np.zeros(1), np.zeros(1, np.uint64))
     field = Field(UNIFORM, field_params(1, 0.0, math.pi / 2, 0.05))

@@ -81,7 +81,8 @@ FC0 = FR + 11          # the lane's C0 (record 2j; constant through a call, copi
 FK = FR + 12           # 1.0 in the lanes whose band is restored from FS after a factorisation
 FS = FR + 13           # FS .. FS + 2P: a copy of the band row (the factors of lanes on chord iterations)
 FQ2 = FS + 2 * P + 1   # (r_{n-2} - r_{n-3}) / dt
-FGN = FQ2 + 1          # FGN .. FGN + 7: a grid field's 16 stencil node values of the bead's cell
+FQ3 = FQ2 + 1          # (r_{n-3} - r_{n-4}) / dt
+FGN = FQ3 + 1          # FGN .. FGN + 7: a grid field's 16 stencil node values of the bead's cell
                        # (rows 0, 1 in record 2i, rows 2, 3 in 2i + 1; 4 columns each), kept
                        # from step to step while the bead stays in its cell
 FGK = FGN + 8          # the cell those node values belong to (record 2i; 0.0: none yet)
@@ -722,7 +723,7 @@ def strained_lanes(chain, buf, t_new, dt, bad):
 @kernel
 def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, subs, w, pl):
     """implicit.bdf_step of ``order`` in every lane with live[l], to its time t_new[l]; its[l],
-    subs[l] as bdf_step returns them; a lane's state (FP, FV, FQ, FQ2) changes only if its[l] >= 0."""
+    subs[l] as bdf_step returns them; a lane's state (FP, FV, FQ, FQ2, FQ3) changes only if its[l] >= 0."""
     n = chain.n
     for kk in range(2 * n):   # friction at the extrapolated configuration; history term
         o = B0 + kk * RR
@@ -739,14 +740,15 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
     viscosity_lanes(chain, kind, field, bis, t_new, buf)
     friction_lanes(chain, buf)
     if order == 3:
-        for kk in range(2 * n):   # cubic predictor
+        for kk in range(2 * n):   # quartic predictor
             o = B0 + kk * RR
             for l in range(W):
                 p = buf[U(o + FP * W + l)]
                 v = buf[U(o + FV * W + l)]
                 q = buf[U(o + FQ * W + l)]
                 q2 = buf[U(o + FQ2 * W + l)]
-                buf[U(o + FR * W + l)] = p + dt * (3.0 * v - 3.0 * q + q2)
+                q3 = buf[U(o + FQ3 * W + l)]
+                buf[U(o + FR * W + l)] = p + dt * (4.0 * v - 6.0 * q + 4.0 * q2 - q3)
     else:
         for kk in range(2 * n):   # quadratic predictor
             o = B0 + kk * RR
@@ -781,6 +783,8 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
             v = buf[U(o + FV * W + l)]
             q = buf[U(o + FQ * W + l)]
             q2 = buf[U(o + FQ2 * W + l)]
+            q3 = buf[U(o + FQ3 * W + l)]
+            buf[U(o + FQ3 * W + l)] = q2 if ok else q3
             buf[U(o + FQ2 * W + l)] = q if ok else q2
             buf[U(o + FQ * W + l)] = v if ok else q
             buf[U(o + FV * W + l)] = (x - p) / dt if ok else v
@@ -828,6 +832,7 @@ def kick_lanes(chain, noise, rng, bis, kicked, dt, buf):
             _rotate_lane(buf, o + FV * W + l, c, s, k)
             _rotate_lane(buf, o + FQ * W + l, c, s, k)
             _rotate_lane(buf, o + FQ2 * W + l, c, s, k)
+            _rotate_lane(buf, o + FQ3 * W + l, c, s, k)
 
 
 # ----------------------------------------------------------------------------- a chunk, a call
@@ -865,6 +870,8 @@ def _advance_chunk(chain, field, noise, steps, state, rec, idx, start):
             buf[U(o + RR + FQ * W + l)] = state.vel_prev[bi, i, 1]
             buf[U(o + FQ2 * W + l)] = state.vel_prev2[bi, i, 0]
             buf[U(o + RR + FQ2 * W + l)] = state.vel_prev2[bi, i, 1]
+            buf[U(o + FQ3 * W + l)] = state.vel_prev3[bi, i, 0]
+            buf[U(o + RR + FQ3 * W + l)] = state.vel_prev3[bi, i, 1]
     n_live = count
     for si in range(steps.n_samples):
         for _ in range(steps.steps_per_sample):
@@ -908,6 +915,8 @@ def _advance_chunk(chain, field, noise, steps, state, rec, idx, start):
             state.vel_prev[bi, i, 1] = buf[U(o + RR + FQ * W + l)]
             state.vel_prev2[bi, i, 0] = buf[U(o + FQ2 * W + l)]
             state.vel_prev2[bi, i, 1] = buf[U(o + RR + FQ2 * W + l)]
+            state.vel_prev3[bi, i, 0] = buf[U(o + FQ3 * W + l)]
+            state.vel_prev3[bi, i, 1] = buf[U(o + RR + FQ3 * W + l)]
         state.t[bi] = (k0[l] + done[l]) * dt
 
 

@@ -14,8 +14,9 @@ angle: the geometric nonlinearity of stiff bonds), is retaken as backward-Euler 
 counted.
 
 State (:class:`~viscogym.physics.params.State`): ``pos`` r_n, ``vel`` (r_n - r_{n-1}) / dt and
-``vel_prev`` (r_{n-1} - r_{n-2}) / dt (BDF2's first guess, BDF3's history) and ``vel_prev2``
-(r_{n-2} - r_{n-3}) / dt (BDF3's first guess), so a restart with all three zero starts from rest.
+``vel_prev`` (r_{n-1} - r_{n-2}) / dt (BDF2's first guess, BDF3's history), ``vel_prev2``
+(r_{n-2} - r_{n-3}) / dt and ``vel_prev3`` (r_{n-3} - r_{n-4}) / dt (BDF3's first guess), so a
+restart with all four zero starts from rest.
 Units: L, tau, xi_perp L.
 """
 import math
@@ -237,18 +238,19 @@ def substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w):
 
 
 @kernel
-def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, t_new, c0, dt, order, tol, w, reference):
+def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, order, tol, w, reference):
     """One BDF step of ``order`` 2 or 3 of one swimmer (p = r_n, v = (r_n - r_{n-1})/dt,
-    vprev = (r_{n-1} - r_{n-2})/dt, vprev2 = (r_{n-2} - r_{n-3})/dt, field ``kind`` with
+    vprev = (r_{n-1} - r_{n-2})/dt, vprev2 = (r_{n-2} - r_{n-3})/dt, vprev3 = (r_{n-3} - r_{n-4})/dt, field ``kind`` with
     parameters ``fp`` and grid ``grid``) to t_new, in place; ``w`` is its :class:`Work` scratch;
     ``reference``: today's kernel's work (:func:`newton_solve`'s).
 
-    Newton starts from the extrapolation of one order more than the formula's: BDF2 from the
-    quadratic 3 r_n - 3 r_{n-1} + r_{n-2}, BDF3 from the cubic 4 r_n - 6 r_{n-1} + 4 r_{n-2} - r_{n-3}
-    (the friction is at the extrapolation of the formula's own order). If Newton fails, the
+    Newton starts from an extrapolation of higher order than the formula's: BDF2 from the
+    quadratic 3 r_n - 3 r_{n-1} + r_{n-2}, BDF3 from the quartic
+    5 r_n - 10 r_{n-1} + 10 r_{n-2} - 5 r_{n-3} + r_{n-4} (the friction is at the extrapolation of
+    the formula's own order). If Newton fails, the
     step is retaken as 2, 4, ... 64 backward-Euler substeps; so is a step whose answer is a
     spurious root (:func:`_accept`). Returns (iterations, substeps), or iterations = -1 if even
-    the substeps failed (p, v, vprev and vprev2 are then unchanged).
+    the substeps failed (p and the velocities are then unchanged).
     """
     n = p.shape[0]
     b = chain.b
@@ -264,9 +266,9 @@ def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, t_new, c0, dt, order, t
     fill_viscosity(kind, fp, grid, t_new, work_pos, eta)
     friction_blocks(chain, work_pos, eta, xi)
     if order == 3:
-        for i in range(n):  # cubic predictor r_n + dt (3 v - 3 vprev + vprev2)
+        for i in range(n):  # quartic predictor r_n + dt (4 v - 6 vprev + 4 vprev2 - vprev3)
             for d in range(2):
-                work_pos[i, d] = p[i, d] + dt * (3.0 * v[i, d] - 3.0 * vprev[i, d] + vprev2[i, d])
+                work_pos[i, d] = p[i, d] + dt * (4.0 * v[i, d] - 6.0 * vprev[i, d] + 4.0 * vprev2[i, d] - vprev3[i, d])
     else:
         for i in range(n):  # quadratic predictor 3 r_n - 3 r_{n-1} + r_{n-2}
             for d in range(2):
@@ -281,6 +283,7 @@ def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, t_new, c0, dt, order, t
         return -1, subs
     for i in range(n):
         for d in range(2):
+            vprev3[i, d] = vprev2[i, d]
             vprev2[i, d] = vprev[i, d]
             vprev[i, d] = v[i, d]
             v[i, d] = (work_pos[i, d] - p[i, d]) / dt
@@ -302,13 +305,14 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi, reference):
     v = state.vel[bi]
     vprev = state.vel_prev[bi]
     vprev2 = state.vel_prev2[bi]
+    vprev3 = state.vel_prev3[bi]
     c0 = state.c0[bi]
     w = new_work(n)
     k0 = round(state.t[bi] / dt)   # steps since reset: times are whole steps, however a run is split
     step = 0
     for si in range(steps.n_samples):
         for _ in range(steps.steps_per_sample):
-            its, subs = bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, (k0 + step + 1) * dt, c0, dt,
+            its, subs = bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, (k0 + step + 1) * dt, c0, dt,
                                  steps.order, tol, w, reference)
             rec.substeps[bi] += subs
             if its < 0:
@@ -316,7 +320,7 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi, reference):
                 break
             step += 1
             rec.newton_iters[bi] += its
-            rotational_kick(noise, state.rng, bi, dt, p, (v, vprev, vprev2))
+            rotational_kick(noise, state.rng, bi, dt, p, (v, vprev, vprev2, vprev3))
         if rec.status[bi] != OK:
             break
         if not take_sample(chain, field, p, (k0 + step) * dt, state, rec, bi, si):

@@ -104,6 +104,7 @@ class State(NamedTuple):
     vel: np.ndarray        # (B, N, 2) verlet: velocities; implicit: (r_n - r_{n-1}) / dt
     vel_prev: np.ndarray   # (B, N, 2) implicit: (r_{n-1} - r_{n-2}) / dt (BDF2's first guess, BDF3's history)
     vel_prev2: np.ndarray  # (B, N, 2) implicit: (r_{n-2} - r_{n-3}) / dt (BDF3's first guess)
+    vel_prev3: np.ndarray  # (B, N, 2) implicit: (r_{n-3} - r_{n-4}) / dt (BDF3's first guess)
     t: np.ndarray          # (B,) time, tau
     c0: np.ndarray         # (B,) mean spontaneous curvature C0, 1 / L
     theta: np.ndarray      # (B,) last polarity angle, unwrapped, rad

@@ -41,7 +41,7 @@ class Swimmers(SwimmerBatch):
     """The state of a batch of ``batch`` flagella of one scene, and the integrator that steps it.
 
     Attributes: ``chain`` and ``field`` (the kernels' parameter bundles), ``pos``, ``vel``,
-    ``vel_prev``, ``vel_prev2`` (B, N, 2), ``t``, ``c0``, ``theta`` (B,) (time in tau, C0 in 1/L, unwrapped
+    ``vel_prev``, ``vel_prev2``, ``vel_prev3`` (B, N, 2), ``t``, ``c0``, ``theta`` (B,) (time in tau, C0 in 1/L, unwrapped
     polarity angle), and the health counters ``status``, ``newton_iters``, ``substeps``,
     ``max_strain`` (B,).
 
@@ -98,6 +98,7 @@ class Swimmers(SwimmerBatch):
             self.vel = np.zeros_like(rods)
             self.vel_prev = np.zeros_like(rods)
             self.vel_prev2 = np.zeros_like(rods)
+            self.vel_prev3 = np.zeros_like(rods)
             self.t = np.zeros(self.batch)
             self.c0 = np.full(self.batch, self.scene.flagellum.c0)
             self.theta = np.asarray(theta, dtype=float).copy()
@@ -113,6 +114,7 @@ class Swimmers(SwimmerBatch):
             self.vel[which] = 0.0
             self.vel_prev[which] = 0.0
             self.vel_prev2[which] = 0.0
+            self.vel_prev3[which] = 0.0
             self.t[which] = 0.0
             self.theta[which] = np.asarray(theta, dtype=float)
             self.status[which] = OK
@@ -124,7 +126,7 @@ class Swimmers(SwimmerBatch):
     def _call(self, n_samples: int, steps_per_sample: int) -> Record:
         rec = Record(np.full((self.batch, n_samples), np.nan), np.full((self.batch, n_samples, 2), np.nan),
                      self.max_strain, self.status, self.newton_iters, self.substeps)
-        state = State(self.pos, self.vel, self.vel_prev, self.vel_prev2, self.t, self.c0, self.theta, self.rng)
+        state = State(self.pos, self.vel, self.vel_prev, self.vel_prev2, self.vel_prev3, self.t, self.c0, self.theta, self.rng)
         kernel = self._kernels[self.batch > 1 and parallel_allowed()]
         steps = Steps(self.dt, n_samples, steps_per_sample, self.scene.integrator.order)
         kernel(self.chain, self.field, self.noise, steps, state, rec)
