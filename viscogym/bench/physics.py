@@ -177,7 +177,7 @@ KERNEL_BATCHES = (1, 8, 16, 64, 256)
 BDF3_FEWEST_STEPS = 64
 """The fewest steps per beat (a multiple of run.samples_per_beat = 32) at which BDF3 keeps Omega1
 within 1 % of converged at N = 30 (the sweep prints its error; 32 steps are 6 % off). Its
-default, 96, keeps a margin for stiff scenes, where 64 steps fall back to substeps more often."""
+default, 96, keeps Newton's work per step the same at every N; at 64 it grows with N."""
 KERNEL_NS = (10, 20, 30, 50, 100, 200)
 
 
