@@ -57,3 +57,8 @@ def test_thread_scaling_times_one_and_more_threads_of_each_kernel():
     assert set(out) == {"old_vs_1_thread", "new_vs_1_thread", "bdf3_vs_1_thread"}
     assert all(0.2 < v < 2.0 * threads for v in out.values())
     assert numba.get_num_threads() == 1            # left as the bench's other figures expect
+
+
+def test_bead_scaling_is_relative_to_thirty_beads():
+    out = bench.bead_scaling((10, 30), batch=2, rounds=1)
+    assert out[30] == 1.0 and 0.2 < out[10] < 5.0

@@ -254,6 +254,22 @@ def thread_scaling(n: int, batch: int, threads: int, rounds: int = KERNEL_ROUNDS
     return {f"{name}_vs_1_thread": float(np.median(r)) for name, r in ratios.items()}
 
 
+def bead_scaling(ns=KERNEL_NS, batch: int = 64, rounds: int = KERNEL_ROUNDS) -> dict:
+    """The batched BDF3's cost per bead-beat (its default steps, ``batch`` swimmers, one thread) at
+    each N of ``ns`` relative to N = 30: every round times each N in turn; the median over the
+    rounds of each round's ratio (linear cost in N: 1.0 at every N)."""
+    swimmers = {n: Swimmers(bench_scene(n, "implicit", None, order=3), batch=batch) for n in ns}
+    for sw in swimmers.values():
+        sw.warm_up()
+    per_bead = {n: [] for n in ns}
+    for _ in range(rounds):
+        for n, sw in swimmers.items():
+            rate, _ = timed_rate(sw, TIMING_SECONDS / rounds)
+            per_bead[n].append(1.0 / (rate * n))
+    base = np.array(per_bead[30])
+    return {n: float(np.median(np.array(t) / base)) for n, t in per_bead.items()}
+
+
 def _same_bits(n: int = 30, batch: int = 11, beats: int = 10, order: int = 2) -> bool:
     """Whether both kernels give the same positions, velocities, samples and counters bit for bit
     over ``beats`` beats of ``batch`` swimmers with different C0 (a ragged batch of lanes)."""
@@ -264,7 +280,8 @@ def _same_bits(n: int = 30, batch: int = 11, beats: int = 10, order: int = 2) ->
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SubdividedStepWarning)
             smp = sw.advance(beats)
-        runs.append([sw.pos, sw.vel, sw.vel_prev, sw.t, sw.newton_iters, sw.substeps, smp.theta, smp.com])
+        runs.append([sw.pos, sw.vel, sw.vel_prev, sw.vel_prev2, sw.vel_prev3, sw.t, sw.newton_iters, sw.substeps,
+                     smp.theta, smp.com])
     return all(np.array_equal(a, b) for a, b in zip(*runs))
 
 
@@ -276,6 +293,10 @@ def kernel_comparison(quick: bool = False) -> dict:
     ns = (10, 30) if quick else KERNEL_NS
     rows = [dict(_kernel_pair(30, b), case=f"batch {b}, 1 thread") for b in batches]
     rows += [dict(_kernel_pair(n, 64), case=f"N = {n}, batch 64, 1 thread") for n in ns if n != 30]
+    in_n = bead_scaling(tuple(sorted(set(ns) | {30})))
+    for r in rows:
+        if r["B"] == 64 and r["threads"] == 1:
+            r["bdf3_per_bead_vs_30"] = in_n[r["N"]]
     two = min(2, numba.config.NUMBA_NUM_THREADS)
     if two > 1:
         rows.append(dict(_kernel_pair(30, 64, two), **thread_scaling(30, 64, two), case=f"batch 64, {two} threads"))
@@ -458,6 +479,7 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                                          ("new_us_per_bead_beat", "batched us/bead-beat", ".2f"),
                                          ("bdf3_us_per_swimmer_beat", "BDF3 us/swimmer-beat", ".0f"),
                                          ("bdf3_us_per_bead_beat", "BDF3 us/bead-beat", ".2f"),
+                                         ("bdf3_per_bead_vs_30", "BDF3 per bead-beat vs N = 30", ".2f"),
                                          ("bdf3_newton_per_step", "BDF3 Newton its/step", ".2f"),
                                          ("bdf3_us_per_bead_iteration", "BDF3 us/bead/Newton it", ".4f"),
                                          ("old_vs_1_thread", "today vs 1 thread", ".2f"),
@@ -465,7 +487,8 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                                          ("bdf3_vs_1_thread", "BDF3 vs 1 thread", ".2f")],
                        f"Batched kernel against today's (implicit BDF2, N = 30 unless given, each order's default "
                        f"steps/beat; beats/s of all swimmers together, medians over {KERNEL_ROUNDS} interleaved "
-                       f"rounds, a RATIO the median of the rounds' ratios; Omega1 err at N = 30: {err(2)}, the same "
+                       f"rounds, a RATIO the median of the rounds' ratios, BDF3's cost per bead-beat against N = 30 the "
+                       f"same, every N timed in turn in each round; Omega1 err at N = 30: {err(2)}, the same "
                        f"for both kernels, {err(3)}, {err(3, BDF3_FEWEST_STEPS)}; both kernels bit for bit identical at either order = "
                        f"{kernels['identical']})"))
     print()

@@ -240,17 +240,17 @@ def substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w):
 @kernel
 def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, order, tol, w, reference):
     """One BDF step of ``order`` 2 or 3 of one swimmer (p = r_n, v = (r_n - r_{n-1})/dt,
-    vprev = (r_{n-1} - r_{n-2})/dt, vprev2 = (r_{n-2} - r_{n-3})/dt, vprev3 = (r_{n-3} - r_{n-4})/dt, field ``kind`` with
-    parameters ``fp`` and grid ``grid``) to t_new, in place; ``w`` is its :class:`Work` scratch;
-    ``reference``: today's kernel's work (:func:`newton_solve`'s).
+    vprev = (r_{n-1} - r_{n-2})/dt, vprev2 = (r_{n-2} - r_{n-3})/dt, vprev3 = (r_{n-3} - r_{n-4})/dt,
+    field ``kind`` with parameters ``fp`` and grid ``grid``) to t_new, in place; ``w`` is its
+    :class:`Work` scratch; ``reference``: today's kernel's work (:func:`newton_solve`'s).
 
     Newton starts from an extrapolation of higher order than the formula's: BDF2 from the
     quadratic 3 r_n - 3 r_{n-1} + r_{n-2}, BDF3 from the quartic
     5 r_n - 10 r_{n-1} + 10 r_{n-2} - 5 r_{n-3} + r_{n-4} (the friction is at the extrapolation of
-    the formula's own order). If Newton fails, the
-    step is retaken as 2, 4, ... 64 backward-Euler substeps; so is a step whose answer is a
-    spurious root (:func:`_accept`). Returns (iterations, substeps), or iterations = -1 if even
-    the substeps failed (p and the velocities are then unchanged).
+    the formula's own order). If Newton fails, the step is retaken as 2, 4, ... 64 backward-Euler
+    substeps; so is a step whose answer is a spurious root (:func:`_accept`). Returns (iterations,
+    substeps), or iterations = -1 if even the substeps failed (p and the velocities are then
+    unchanged).
     """
     n = p.shape[0]
     b = chain.b
@@ -268,7 +268,8 @@ def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, 
     if order == 3:
         for i in range(n):  # quartic predictor r_n + dt (4 v - 6 vprev + 4 vprev2 - vprev3)
             for d in range(2):
-                work_pos[i, d] = p[i, d] + dt * (4.0 * v[i, d] - 6.0 * vprev[i, d] + 4.0 * vprev2[i, d] - vprev3[i, d])
+                work_pos[i, d] = p[i, d] + dt * (4.0 * v[i, d] - 6.0 * vprev[i, d] + 4.0 * vprev2[i, d]
+                                                 - vprev3[i, d])
     else:
         for i in range(n):  # quadratic predictor 3 r_n - 3 r_{n-1} + r_{n-2}
             for d in range(2):

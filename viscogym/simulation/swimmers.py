@@ -41,8 +41,8 @@ class Swimmers(SwimmerBatch):
     """The state of a batch of ``batch`` flagella of one scene, and the integrator that steps it.
 
     Attributes: ``chain`` and ``field`` (the kernels' parameter bundles), ``pos``, ``vel``,
-    ``vel_prev``, ``vel_prev2``, ``vel_prev3`` (B, N, 2), ``t``, ``c0``, ``theta`` (B,) (time in tau, C0 in 1/L, unwrapped
-    polarity angle), and the health counters ``status``, ``newton_iters``, ``substeps``,
+    ``vel_prev``, ``vel_prev2``, ``vel_prev3`` (B, N, 2), ``t``, ``c0``, ``theta`` (B,) (time in
+    tau, C0 in 1/L, unwrapped polarity angle), and the health counters ``status``, ``newton_iters``, ``substeps``,
     ``max_strain`` (B,).
 
     ``kernel`` picks the implicit integrator's kernel (the verlet one has a single kernel):
@@ -126,7 +126,8 @@ class Swimmers(SwimmerBatch):
     def _call(self, n_samples: int, steps_per_sample: int) -> Record:
         rec = Record(np.full((self.batch, n_samples), np.nan), np.full((self.batch, n_samples, 2), np.nan),
                      self.max_strain, self.status, self.newton_iters, self.substeps)
-        state = State(self.pos, self.vel, self.vel_prev, self.vel_prev2, self.vel_prev3, self.t, self.c0, self.theta, self.rng)
+        state = State(self.pos, self.vel, self.vel_prev, self.vel_prev2, self.vel_prev3, self.t, self.c0, self.theta,
+                      self.rng)
         kernel = self._kernels[self.batch > 1 and parallel_allowed()]
         steps = Steps(self.dt, n_samples, steps_per_sample, self.scene.integrator.order)
         kernel(self.chain, self.field, self.noise, steps, state, rec)
