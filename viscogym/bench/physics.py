@@ -187,22 +187,32 @@ a ratio is the median over the rounds of that round's ratio (a change of machine
 rounds hits both sides of a ratio alike)."""
 
 
+def _kernel_swimmers(n: int, batch: int, fewest: bool = True) -> dict:
+    """Warmed-up ``batch`` swimmers of N = n in each configuration of the kernel comparison:
+    today's per-swimmer kernel ("old", BDF2), the batched one ("new", BDF2) and the batched BDF3
+    ("bdf3"), each at its order's default steps per beat, and, if ``fewest``, the batched BDF3 at
+    BDF3_FEWEST_STEPS ("bdf3_fewest")."""
+    configs = {"old": (bench_scene(n, "implicit", None), "per-swimmer"),
+               "new": (bench_scene(n, "implicit", None), "batched"),
+               "bdf3": (bench_scene(n, "implicit", None, order=3), "batched")}
+    if fewest:
+        configs["bdf3_fewest"] = (bench_scene(n, "implicit", BDF3_FEWEST_STEPS, order=3), "batched")
+    swimmers = {}
+    for name, (scene, kernel) in configs.items():
+        swimmers[name] = Swimmers(scene, batch=batch, kernel=kernel)
+        swimmers[name].warm_up()
+    return swimmers
+
+
 def _kernel_pair(n: int, batch: int, threads: int = 1, rounds: int = KERNEL_ROUNDS) -> dict:
     """Beats per second of ``batch`` swimmers on ``threads`` threads: today's per-swimmer kernel
     (BDF2), the batched one (BDF2, the same results) and the batched one with BDF3, each at its
     order's default steps per beat, and BDF3 at BDF3_FEWEST_STEPS, timed in turn for ``rounds``
     rounds of at least TIMING_SECONDS / rounds each; BDF3's Newton iterations per step and its
     cost per bead and Newton iteration."""
-    configs = {"old": (bench_scene(n, "implicit", None), "per-swimmer"),
-               "new": (bench_scene(n, "implicit", None), "batched"),
-               "bdf3": (bench_scene(n, "implicit", None, order=3), "batched"),
-               "bdf3_fewest": (bench_scene(n, "implicit", BDF3_FEWEST_STEPS, order=3), "batched")}
     numba.set_num_threads(threads)
     try:
-        swimmers = {}
-        for name, (scene, kernel) in configs.items():
-            swimmers[name] = Swimmers(scene, batch=batch, kernel=kernel)
-            swimmers[name].warm_up()
+        swimmers = _kernel_swimmers(n, batch)
         rates = {name: [] for name in swimmers}
         iters = steps = 0
         for _ in range(rounds):
@@ -233,13 +243,7 @@ def thread_scaling(n: int, batch: int, threads: int, rounds: int = KERNEL_ROUNDS
     """Beats per second on ``threads`` threads over one thread of today's kernel, the batched BDF2
     and the batched BDF3 (each order's default steps): in every round each is timed on one thread,
     then on ``threads``; the median of the rounds' ratios (the same parallel kernel both times)."""
-    configs = {"old": (bench_scene(n, "implicit", None), "per-swimmer"),
-               "new": (bench_scene(n, "implicit", None), "batched"),
-               "bdf3": (bench_scene(n, "implicit", None, order=3), "batched")}
-    swimmers = {}
-    for name, (scene, kernel) in configs.items():
-        swimmers[name] = Swimmers(scene, batch=batch, kernel=kernel)
-        swimmers[name].warm_up()
+    swimmers = _kernel_swimmers(n, batch, fewest=False)
     ratios = {name: [] for name in swimmers}
     try:
         for _ in range(rounds):
