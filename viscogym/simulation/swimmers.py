@@ -42,8 +42,8 @@ class Swimmers(SwimmerBatch):
 
     Attributes: ``chain`` and ``field`` (the kernels' parameter bundles), ``pos``, ``vel``,
     ``vel_prev``, ``vel_prev2``, ``vel_prev3`` (B, N, 2), ``t``, ``c0``, ``theta`` (B,) (time in
-    tau, C0 in 1/L, unwrapped polarity angle), and the health counters ``status``, ``newton_iters``, ``substeps``,
-    ``max_strain`` (B,).
+    tau, C0 in 1/L, unwrapped polarity angle), and the health counters ``status``,
+    ``newton_iters``, ``substeps``, ``max_strain`` (B,).
 
     ``kernel`` picks the implicit integrator's kernel (the verlet one has a single kernel):
     ``"batched"`` (default, :mod:`viscogym.physics.batched`) integrates the swimmers in chunks of
