@@ -90,6 +90,14 @@ def test_bdf3_bit_for_bit_with_noise(batch):
            "noise.seed": 3}, batch=batch, beats=4)
 
 
+@pytest.mark.parametrize("order", [2, 3])
+def test_long_chains_bit_for_bit(order):
+    """N = 60: loops over rows this long are where LLVM would vectorise across rows (from N = 44 in
+    one measured build), so their code differs from the short chains' of the other tests."""
+    _both({**FIELDS["linear, rotating"], "flagellum.beads": 60, "integrator.order": order,
+           "noise.rotational_diffusion": 0.5, "noise.seed": 5}, batch=9, beats=2)
+
+
 def test_rotational_noise_draws_the_same_streams():
     (sw, _), _ = _both({**FIELDS["comoving"], "noise.rotational_diffusion": 0.5, "noise.seed": 11})
     assert np.all(sw.rng != _swimmers("batched", FIELDS["comoving"], 3).rng)   # the streams advanced

@@ -18,7 +18,9 @@ always r records further on. Every innermost loop runs over the W lanes with off
 by compile-time constants, so LLVM proves the loads and stores independent and packs each lane
 loop into vector instructions (SLP; numba leaves SLP off by default, so :func:`batched_advance`
 turns it on while it compiles; indices are cast to unsigned so that numba emits no negative-index
-wraparound). A select reads both of its values first (a conditional load would be a branch).
+wraparound). A loop over rows whose iterations are independent ends with jit.row_barrier, so that
+LLVM's loop vectoriser does not pack rows instead of lanes (gathers and scatters). A select
+reads both of its values first (a conditional load would be a branch).
 
 Per-lane decisions are masks: a lane still iterating (ACT), a lane whose Jacobian is refactored
 this iteration (its own chord rule; when only some lanes refactor, the others' factors are saved
@@ -43,11 +45,11 @@ import numpy as np
 from numba import prange
 
 from viscogym.physics.fields import _catmull_rom, _stencil, direction_at, fast_exp
+from viscogym.physics.forces import cos_sin_series
 from viscogym.physics.implicit import (ACCEPT_STRAIN, CHORD_BELOW, CHORD_CONTRACTION, NEWTON_MAX_ITER,
                                        NEWTON_TOL, _advance_swimmer, bdf_coefficient, first_step, new_work,
                                        newton_converged, substep_fallback)
-from viscogym.physics.forces import cos_sin_series
-from viscogym.physics.jit import kernel
+from viscogym.physics.jit import kernel, row_barrier
 from viscogym.physics.noise import next_normal
 from viscogym.physics.params import COMOVING, EXPONENTIAL, GRID, UNIFORM
 from viscogym.physics.sampling import NEWTON_FAILED, may_advance, take_sample
@@ -549,6 +551,7 @@ def _grid_viscosity_lanes(n, field, bis, buf):
         o = B0 + i * BEAD
         for l in range(W):
             buf[U(o + FETA * W + l)] = fast_exp(buf[U(o + FETA * W + l)])
+        row_barrier()
 
 
 @kernel
@@ -563,6 +566,7 @@ def viscosity_lanes(chain, kind, field, bis, t_new, buf):
             o = B0 + i * BEAD
             for l in range(W):
                 buf[U(o + FETA * W + l)] = 1.0
+            row_barrier()
         return
     for l in range(W):
         fp = field.params[bis[l]]
@@ -587,6 +591,7 @@ def viscosity_lanes(chain, kind, field, bis, t_new, buf):
             else:
                 eta = max(buf[U(H_FLOOR * W + l)], 1.0 + alpha * s)
             buf[U(o + FETA * W + l)] = eta
+        row_barrier()
 
 
 # ----------------------------------------------------------------------------- Newton
@@ -614,6 +619,7 @@ def save_band_lanes(buf, n):
         for cc in range(2 * P + 1):
             for l in range(W):
                 buf[U(o + (FS + cc) * W + l)] = buf[U(o + cc * W + l)]
+        row_barrier()
 
 
 @kernel
@@ -626,6 +632,7 @@ def restore_band_lanes(buf, n):
                 x = buf[U(o + cc * W + l)]
                 saved = buf[U(o + (FS + cc) * W + l)]   # both loaded first: a select, not a branch
                 buf[U(o + cc * W + l)] = saved if buf[U(o + FK * W + l)] != 0.0 else x
+        row_barrier()
 
 
 @kernel
@@ -679,11 +686,13 @@ def newton_lanes(chain, buf, c, tol, on_estimate, live, its):
                 d = buf[U(o + RHS * W + l)]
                 x = buf[U(o + FR * W + l)]
                 buf[U(o + FR * W + l)] = x + d if buf[U(H_ACT * W + l)] != 0.0 else x
+            row_barrier()
         for i in range(n):
             o = B0 + i * BEAD
             for l in range(W):
                 buf[U(H_DM * W + l)] = max(buf[U(H_DM * W + l)], abs(buf[U(o + RHS * W + l)]),
                                            abs(buf[U(o + RR + RHS * W + l)]))
+            row_barrier()
         for l in range(W):
             if act[l]:
                 dmax[l] = buf[U(H_DM * W + l)]
@@ -737,6 +746,7 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
             else:            # linear extrapolation
                 buf[U(o + FR * W + l)] = p + dt * v
                 buf[U(o + FH * W + l)] = p + dt * v / 3.0
+        row_barrier()
     viscosity_lanes(chain, kind, field, bis, t_new, buf)
     friction_lanes(chain, buf)
     if order == 3:
@@ -749,11 +759,13 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
                 q2 = buf[U(o + FQ2 * W + l)]
                 q3 = buf[U(o + FQ3 * W + l)]
                 buf[U(o + FR * W + l)] = p + dt * (4.0 * v - 6.0 * q + 4.0 * q2 - q3)
+            row_barrier()
     else:
         for kk in range(2 * n):   # quadratic predictor
             o = B0 + kk * RR
             for l in range(W):
                 buf[U(o + FR * W + l)] += dt * (buf[U(o + FV * W + l)] - buf[U(o + FQ * W + l)])
+            row_barrier()
     c = bdf_coefficient(order, dt)
     rotations_lanes(chain, buf, t_new)
     newton_lanes(chain, buf, c, tol, order == 3, live, its)
@@ -789,6 +801,7 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
             buf[U(o + FQ * W + l)] = v if ok else q
             buf[U(o + FV * W + l)] = (x - p) / dt if ok else v
             buf[U(o + FP * W + l)] = x if ok else p
+        row_barrier()
 
 
 @kernel(inline="always")
@@ -833,6 +846,7 @@ def kick_lanes(chain, noise, rng, bis, kicked, dt, buf):
             _rotate_lane(buf, o + FQ * W + l, c, s, k)
             _rotate_lane(buf, o + FQ2 * W + l, c, s, k)
             _rotate_lane(buf, o + FQ3 * W + l, c, s, k)
+        row_barrier()
 
 
 # ----------------------------------------------------------------------------- a chunk, a call
