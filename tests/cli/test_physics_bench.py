@@ -61,4 +61,5 @@ def test_thread_scaling_times_one_and_more_threads_of_each_kernel():
 
 def test_bead_scaling_is_relative_to_thirty_beads():
     out = bench.bead_scaling((10, 30), batch=2, rounds=1)
-    assert out[30] == 1.0 and 0.2 < out[10] < 5.0
+    assert out[30] == {"per_bead_beat": 1.0, "per_bead_iteration": 1.0}
+    assert 0.2 < out[10]["per_bead_beat"] < 5.0 and 0.2 < out[10]["per_bead_iteration"] < 5.0

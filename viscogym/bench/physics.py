@@ -259,19 +259,25 @@ def thread_scaling(n: int, batch: int, threads: int, rounds: int = KERNEL_ROUNDS
 
 
 def bead_scaling(ns=KERNEL_NS, batch: int = 64, rounds: int = KERNEL_ROUNDS) -> dict:
-    """The batched BDF3's cost per bead-beat (its default steps, ``batch`` swimmers, one thread) at
-    each N of ``ns`` relative to N = 30: every round times each N in turn; the median over the
-    rounds of each round's ratio (linear cost in N: 1.0 at every N)."""
+    """The batched BDF3's cost (its default steps, ``batch`` swimmers, one thread) at each N of
+    ``ns`` relative to N = 30, per bead-beat and per bead and Newton iteration: every round times
+    each N in turn; the median over the rounds of each round's ratio (linear cost in N: 1.0 at
+    every N). {N: {"per_bead_beat": ratio, "per_bead_iteration": ratio}}."""
     swimmers = {n: Swimmers(bench_scene(n, "implicit", None, order=3), batch=batch) for n in ns}
     for sw in swimmers.values():
         sw.warm_up()
     per_bead = {n: [] for n in ns}
+    per_iteration = {n: [] for n in ns}
     for _ in range(rounds):
         for n, sw in swimmers.items():
-            rate, _ = timed_rate(sw, TIMING_SECONDS / rounds)
+            before = int(sw.newton_iters.sum())
+            rate, beats = timed_rate(sw, TIMING_SECONDS / rounds)
+            iterations_per_beat = (int(sw.newton_iters.sum()) - before) / (beats * batch)
             per_bead[n].append(1.0 / (rate * n))
-    base = np.array(per_bead[30])
-    return {n: float(np.median(np.array(t) / base)) for n, t in per_bead.items()}
+            per_iteration[n].append(1.0 / (rate * n * iterations_per_beat))
+    return {n: {"per_bead_beat": float(np.median(np.array(per_bead[n]) / np.array(per_bead[30]))),
+                "per_bead_iteration": float(np.median(np.array(per_iteration[n]) / np.array(per_iteration[30])))}
+            for n in ns}
 
 
 def _same_bits(n: int = 30, batch: int = 11, beats: int = 10, order: int = 2) -> bool:
@@ -300,7 +306,8 @@ def kernel_comparison(quick: bool = False) -> dict:
     in_n = bead_scaling(tuple(sorted(set(ns) | {30})))
     for r in rows:
         if r["B"] == 64 and r["threads"] == 1:
-            r["bdf3_per_bead_vs_30"] = in_n[r["N"]]
+            r["bdf3_per_bead_vs_30"] = in_n[r["N"]]["per_bead_beat"]
+            r["bdf3_per_iteration_vs_30"] = in_n[r["N"]]["per_bead_iteration"]
     two = min(2, numba.config.NUMBA_NUM_THREADS)
     if two > 1:
         rows.append(dict(_kernel_pair(30, 64, two), **thread_scaling(30, 64, two), case=f"batch 64, {two} threads"))
@@ -485,14 +492,15 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                                          ("bdf3_us_per_bead_beat", "BDF3 us/bead-beat", ".2f"),
                                          ("bdf3_per_bead_vs_30", "BDF3 per bead-beat vs N = 30", ".2f"),
                                          ("bdf3_newton_per_step", "BDF3 Newton its/step", ".2f"),
+                                         ("bdf3_per_iteration_vs_30", "BDF3 per bead-iteration vs N = 30", ".2f"),
                                          ("bdf3_us_per_bead_iteration", "BDF3 us/bead/Newton it", ".4f"),
                                          ("old_vs_1_thread", "today vs 1 thread", ".2f"),
                                          ("new_vs_1_thread", "batched vs 1 thread", ".2f"),
                                          ("bdf3_vs_1_thread", "BDF3 vs 1 thread", ".2f")],
                        f"Batched kernel against today's (implicit BDF2, N = 30 unless given, each order's default "
                        f"steps/beat; beats/s of all swimmers together, medians over {KERNEL_ROUNDS} interleaved "
-                       f"rounds, a RATIO the median of the rounds' ratios, BDF3's cost per bead-beat against N = 30 the "
-                       f"same, every N timed in turn in each round; Omega1 err at N = 30: {err(2)}, the same "
+                       f"rounds, a RATIO the median of the rounds' ratios, BDF3's cost per bead-beat and per bead and Newton "
+                       f"iteration against N = 30 the same, every N timed in turn in each round; Omega1 err at N = 30: {err(2)}, the same "
                        f"for both kernels, {err(3)}, {err(3, BDF3_FEWEST_STEPS)}; both kernels bit for bit identical at either order = "
                        f"{kernels['identical']})"))
     print()
