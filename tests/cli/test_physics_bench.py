@@ -59,6 +59,15 @@ def test_thread_scaling_times_one_and_more_threads_of_each_kernel():
     assert numba.get_num_threads() == 1            # left as the bench's other figures expect
 
 
+def test_bead_exponent_fits_the_power_of_n():
+    """A cost per bead-beat of (N / 30)^0.5, i.e. a cost per swimmer ~ N^1.5, gives p = 1.5; a flat
+    cost per bead and iteration gives p = 1."""
+    in_n = {n: {"per_bead_beat": (n / 30) ** 0.5, "per_bead_iteration": 1.0} for n in (10, 30, 200)}
+    p = bench.bead_exponent(in_n)
+    assert p["per_beat"] == pytest.approx(1.5) and p["per_iteration"] == pytest.approx(1.0)
+    assert p["N"] == (10, 200)
+
+
 def test_bead_scaling_is_relative_to_thirty_beads():
     out = bench.bead_scaling((10, 30), batch=2, rounds=1)
     assert out[30] == {"per_bead_beat": 1.0, "per_bead_iteration": 1.0}

@@ -312,7 +312,20 @@ def kernel_comparison(quick: bool = False) -> dict:
     if two > 1:
         rows.append(dict(_kernel_pair(30, 64, two), **thread_scaling(30, 64, two), case=f"batch 64, {two} threads"))
     beats = 2 if quick else 10
-    return {"rows": rows, "identical": _same_bits(beats=beats) and _same_bits(beats=beats, order=3)}
+    return {"rows": rows, "identical": _same_bits(beats=beats) and _same_bits(beats=beats, order=3),
+            "bead_exponent": bead_exponent(in_n)}
+
+
+def bead_exponent(in_n: dict) -> dict:
+    """The exponents p of BDF3's cost per swimmer-beat ~ N^p and of its cost per swimmer and
+    Newton iteration ~ N^p, least squares in log-log over the N of :func:`bead_scaling`'s
+    output ``in_n`` (1.0: linear in N)."""
+    ns = np.array(sorted(in_n), dtype=float)
+    def slope(key):
+        cost = ns * np.array([in_n[n][key] for n in sorted(in_n)])   # cost per swimmer, in N = 30's per bead
+        return float(np.polyfit(np.log(ns), np.log(cost), 1)[0])
+    return {"per_beat": slope("per_bead_beat"), "per_iteration": slope("per_bead_iteration"),
+            "N": (int(ns[0]), int(ns[-1]))}
 
 
 FIELD_SCENES = {
@@ -503,6 +516,9 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                        f"iteration against N = 30 the same, every N timed in turn in each round; Omega1 err at N = 30: {err(2)}, the same "
                        f"for both kernels, {err(3)}, {err(3, BDF3_FEWEST_STEPS)}; both kernels bit for bit identical at either order = "
                        f"{kernels['identical']})"))
+    p = kernels["bead_exponent"]
+    print(f"BDF3, batch 64, N = {p['N'][0]} .. {p['N'][1]}: cost per swimmer-beat ~ N^{p['per_beat']:.3f}, per "
+          f"swimmer and Newton iteration ~ N^{p['per_iteration']:.3f} (least squares in log-log; 1 = linear in N)")
     print()
     u = prof["us_per_call"]
     print(f"Profile, implicit BDF{prof['order']}, N = {prof['N']}, {prof['steps_per_beat']} steps/beat, one swimmer: "
