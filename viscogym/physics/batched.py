@@ -3,10 +3,10 @@
 Same algorithm, lane by lane: BDF2 or BDF3 with the friction at the extrapolated configuration,
 each order's predictor and Newton stopping test, Newton with chord iterations (the factors reused
 once the increment is below CHORD_BELOW b and shrinking), the accept test (bond strain and fold),
-the backward-Euler substep fallback, the rotational-noise kick and the health sampling. Every lane performs the same
-floating-point operations in the same order as :func:`~viscogym.physics.implicit.bdf_step` does
-for its swimmer (no fast-math, no contraction), so the results are bit for bit those of the
-per-swimmer kernel.
+the backward-Euler substep fallback, the rotational-noise kick and the health sampling. Every
+lane performs the same floating-point operations in the same order as
+:func:`~viscogym.physics.implicit.bdf_step` does for its swimmer (no fast-math, no contraction),
+so the results are bit for bit those of the per-swimmer kernel.
 
 Layout. The runnable swimmers of a call are packed into chunks of W = LANES lanes (the parallel
 loop runs over chunks). A chunk's whole working state is ONE flat float64 buffer: a header of
