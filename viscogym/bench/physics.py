@@ -275,9 +275,10 @@ def bead_scaling(ns=KERNEL_NS, batch: int = 64, rounds: int = KERNEL_ROUNDS) -> 
             iterations_per_beat = (int(sw.newton_iters.sum()) - before) / (beats * batch)
             per_bead[n].append(1.0 / (rate * n))
             per_iteration[n].append(1.0 / (rate * n * iterations_per_beat))
-    return {n: {"per_bead_beat": float(np.median(np.array(per_bead[n]) / np.array(per_bead[30]))),
-                "per_bead_iteration": float(np.median(np.array(per_iteration[n]) / np.array(per_iteration[30])))}
-            for n in ns}
+
+    def vs_30(cost, n):
+        return float(np.median(np.array(cost[n]) / np.array(cost[30])))
+    return {n: {"per_bead_beat": vs_30(per_bead, n), "per_bead_iteration": vs_30(per_iteration, n)} for n in ns}
 
 
 def _same_bits(n: int = 30, batch: int = 11, beats: int = 10, order: int = 2) -> bool:
@@ -320,9 +321,11 @@ def bead_exponent(in_n: dict) -> dict:
     """The exponents p of BDF3's cost per swimmer-beat ~ N^p and of its cost per swimmer and
     Newton iteration ~ N^p, least squares in log-log over the N of :func:`bead_scaling`'s
     output ``in_n`` (1.0: linear in N)."""
-    ns = np.array(sorted(in_n), dtype=float)
+    order = sorted(in_n)
+    ns = np.array(order, dtype=float)
+
     def slope(key):
-        cost = ns * np.array([in_n[n][key] for n in sorted(in_n)])   # cost per swimmer, in N = 30's per bead
+        cost = ns * np.array([in_n[n][key] for n in order])   # cost per swimmer, in N = 30's per bead
         return float(np.polyfit(np.log(ns), np.log(cost), 1)[0])
     return {"per_beat": slope("per_bead_beat"), "per_iteration": slope("per_bead_iteration"),
             "N": (int(ns[0]), int(ns[-1]))}
