@@ -27,12 +27,14 @@ same episodes (:mod:`baselines.evaluation`). Columns:
 - beats to 30 deg: beats until the heading is first within 30 degrees of the gradient (0: already at
   the reset observation), mean over the episodes that get there, and how many do.
 
-- ceiling: the physics bound ln(1 + alpha v0 T) on the return (:func:`ceiling`), the same for every
+- ceiling: the physics bound on the return (:func:`ceiling`: alpha Y(T), the climb Y of a swimmer
+  heading straight up at the fastest speed there is at each viscosity), the same for every
   row of an env; the printed table shows it as its last row. ViscotaxisLandscape-v0 (:data:`LANDSCAPES`):
   the per-episode bound ln(eta_max / eta_start) + 1 (:func:`baselines.landscape.ceiling`), its mean
   over the episodes as ``ceiling`` and the half-width of its 95 % interval as ``ceiling_ci95``;
 - top reached: episodes that ended before their last beat without diverging (reached the landscape's
-  top region, which ends the episode; 0 in the envs that never end early). The landscape's table
+  top region, which ends the episode; in a gradient task the bottom, eta <= env.min_eta, printed as
+  "bottom reached"; 0 in the envs that never end early). The landscape's table
   shows it instead of climb, efficiency and beats to 30 deg, which need a gradient direction (NaN in
   its CSV rows).
 
@@ -108,7 +110,48 @@ def passive_speed(env_id: str) -> float:
 
 
 def ceiling(env_id: str, v0: float, beats: int | None = None) -> float:
-    """The physics bound on the episode return of the linear-gradient tasks, ln(1 + alpha v0 T).
+    """The physics bound on the episode return of a gradient task: :func:`exponential_ceiling` for
+    the exponential field of the shipped tasks, ln(1 + alpha v0 T) for a linear one (below)."""
+    import gymnasium as gym
+
+    env = gym.make(env_id).unwrapped
+    T = int(beats or env.engine.max_beats)
+    if env.scene.field.kind == "exponential":
+        return exponential_ceiling(env.scene, T)
+    return linear_ceiling(env.scene.field.alpha, v0, T)
+
+
+def exponential_ceiling(scene, beats: int, substeps: int = 8) -> float:
+    """The bound on ln(eta_end / eta_start) in the field ln eta = alpha s (s along the gradient, L):
+    alpha Y(T), where Y climbs straight up at the fastest speed there is at each height,
+    dY/dt = v_max(Sp^4 exp(alpha Y)), Y(0) = 0, T = ``beats`` tau.
+
+    v_max(Sp^4) is the largest beat-averaged speed over C0 of the orientation model's calibration
+    table of the scene's flagellum (the bead chain measured at 384 steps per beat, C0 L from -1 to
+    1, log10 Sp^4 from 0 to 4; the largest is at C0 = 0 at every Sp^4 of the table), linear in
+    log10 Sp^4 between its nodes, 0.25 decades apart (a bound to that resolution), and held at its
+    last node beyond (an upper bound: the speed keeps falling with Sp^4). A swimmer's
+    climb rate never exceeds its speed, and that never exceeds v_max at its eta: after the last time
+    t* it is at s = 0 it stays above, so s(T) <= Y(T - t*) <= Y(T), whatever it does. Integrated by
+    the midpoint rule, ``substeps`` per beat (Y changes by < 0.15 L per beat)."""
+    from viscogym.simulation.rates import find_table
+
+    table = find_table(scene)
+    sigma = table["log10_sp4"]["min"] + table["log10_sp4"]["step"] * np.arange(table["log10_sp4"]["count"])
+    vmax = np.max(np.asarray(table["speed"], dtype=float), axis=1)
+    alpha, sp4 = abs(scene.field.alpha), scene.flagellum.sp4
+
+    def speed(y: float) -> float:
+        return float(np.interp(math.log10(sp4) + alpha * y / math.log(10.0), sigma, vmax))
+
+    y, dt = 0.0, 1.0 / substeps
+    for _ in range(beats * substeps):
+        y += dt * speed(y + 0.5 * dt * speed(y))
+    return alpha * y
+
+
+def linear_ceiling(alpha: float, v0: float, T: int) -> float:
+    """The physics bound on the episode return in a linear field, ln(1 + alpha v0 T).
 
     The field is eta = eta0 (1 + alpha s), s the position along the gradient (L), and the swimmer
     starts at s = 0. Its speed never exceeds v0, the passive speed at eta0, where eta >= eta0
@@ -119,11 +162,7 @@ def ceiling(env_id: str, v0: float, beats: int | None = None) -> float:
     T = ``beats`` (default the env's max_beats, 200). The reward counts from the end of the reset's
     warm-up beat, whose centre is within ~0.05 L of the start: a correction of order alpha x 0.05 =
     0.02 at most, and of either sign (baselines/README.md)."""
-    import gymnasium as gym
-
-    env = gym.make(env_id).unwrapped
-    T = int(beats or env.engine.max_beats)
-    return math.log1p(env.scene.field.alpha * v0 * T)
+    return math.log1p(alpha * v0 * T)
 
 
 def episode_speed(ep: Episodes, beats: int = 10) -> float:
@@ -150,7 +189,8 @@ def summarise(ep: Episodes, v0: float, returns=None, climb=None, name=None, boun
 
 
 def top_reached(ep: Episodes) -> np.ndarray:
-    """Per episode: it ended before its last beat without diverging (terminated: the landscape's top)."""
+    """Per episode: it ended before its last beat without diverging (terminated: the landscape's
+    top, or in a gradient task the bottom, eta <= env.min_eta)."""
     return (ep.length < ep.com.shape[1] - 1) & ~ep.diverged
 
 
@@ -160,7 +200,8 @@ def format_table(rows: list[dict]) -> str:
     cells = [{"policy": r["policy"], "return": f"{r['return_mean']:.3f} [{r['return_lo']:.3f}, {r['return_hi']:.3f}]",
               "climb": r["climb_mean"], "efficiency": r["efficiency"],
               "t30": None if math.isnan(r["beats_to_30deg_mean"]) else r["beats_to_30deg_mean"],
-              "reached": f"{r['reached_30deg']}/{r['episodes']}"} for r in rows]
+              "reached": f"{r['reached_30deg']}/{r['episodes']}",
+              "bottom": f"{r['top_reached']}/{r['episodes']}"} for r in rows]
     bound = rows[0].get("ceiling", float("nan")) if rows else float("nan")
     if rows and rows[0]["env_id"] in LANDSCAPES:
         for c, r in zip(cells, rows):
@@ -173,7 +214,8 @@ def format_table(rows: list[dict]) -> str:
         cells.append({"policy": "ceiling (physics bound)", "return": f"{bound:.3f}"})
     return tables.format_table(cells, [("policy", "policy", None), ("return", "return (95% CI)", None),
                                        ("climb", "climb L/tau", ".4f"), ("efficiency", "efficiency", ".3f"),
-                                       ("t30", "beats to 30deg", ".1f"), ("reached", "reached", None)])
+                                       ("t30", "beats to 30deg", ".1f"), ("reached", "reached", None),
+                                       ("bottom", "bottom reached", None)])
 
 
 def verdicts(rows: list[dict]) -> list[str]:
@@ -211,23 +253,15 @@ def write_csv(path: Path, rows: list[dict], fields) -> None:
             w.writerow({k: (repr(float(v)) if isinstance(v, (float, np.floating)) else v) for k, v in r.items()})
 
 
-def check_against(reference: Path, path: Path, episodes_path: Path | None = None) -> tuple[bool, str]:
-    """Compare a table with a reference table, field by field, exactly (floats as their repr)."""
-    def rows(p):
-        with open(p, newline="") as fh:
-            return {(r["env_id"], r["policy"]): r for r in csv.DictReader(fh)}
-    ref, new = rows(reference), rows(path)
-    diffs = [f"{key}: not in the reference" for key in new if key not in ref]
-    for key, r in ref.items():
-        if key not in new:
-            diffs.append(f"{key}: missing")
-            continue
-        for f in TABLE_FIELDS:
-            if r.get(f) != new[key].get(f):
-                diffs.append(f"{key} {f}: {new[key].get(f)} != {r.get(f)} (reference)")
-    if diffs:
-        return False, "\n".join(diffs[:20])
-    return True, f"every number of {reference} reproduced bit for bit ({len(ref)} rows)"
+def check_against(reference: Path, path: Path) -> tuple[bool, str]:
+    """Compare a table (and the episodes.csv beside it) with a reference table (and its own) with the
+    tolerances that hold across machines (:mod:`baselines.reference`): (ok, every difference)."""
+    from .reference import check_table
+
+    result = check_table(Path(reference), Path(path), TABLE_FIELDS)
+    with open(reference, newline="", encoding="utf-8") as fh:
+        rows = sum(1 for _ in csv.DictReader(fh))
+    return result.ok, result.message(Path(reference), rows)
 
 
 # ------------------------------------------------------------------------------------------ models
@@ -273,7 +307,7 @@ def _field(env_id: str):
     import gymnasium as gym
 
     f = gym.make(env_id).unwrapped.scene.field
-    return f.alpha, f.floor
+    return f.kind, f.alpha, f.floor
 
 
 def plot_learning_curves(curves: dict[str, list[tuple[str, Path]]], refs: dict[str, dict[str, float]], path: Path):
@@ -323,7 +357,7 @@ def plot_trajectories(env_id: str, eps: list[Episodes], path: Path, n: int = SAM
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    alpha, floor = _field(env_id)
+    kind, alpha, floor = _field(env_id)
     paths = {}
     lo, hi = np.array([np.inf, np.inf]), np.array([-np.inf, -np.inf])
     for ep in eps:
@@ -339,7 +373,7 @@ def plot_trajectories(env_id: str, eps: list[Episodes], path: Path, n: int = SAM
     pad = 1.0
     lo, hi = lo - pad, hi + pad
     gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 200), np.linspace(lo[1], hi[1], 200))
-    log_eta = np.log(np.maximum(floor, 1.0 + alpha * gy))
+    log_eta = alpha * gy if kind == "exponential" else np.log(np.maximum(floor, 1.0 + alpha * gy))
     cols = min(len(eps), 4)
     nrows = math.ceil(len(eps) / cols)
     fig, axes = plt.subplots(nrows, cols, figsize=(3.4 * cols + 1.0, 4.4 * nrows), squeeze=False,
@@ -441,7 +475,7 @@ def compare_env(env_id: str, models: list[tuple[str, Path, Path]], episodes: int
     log(f"  passive speed v0 = {v0:.5f} L/tau (physics); passive episodes, first 10 beats: "
         f"{episode_speed(eps[0]):.5f} L/tau; " + (f"ceiling (per-episode ln(eta_max / eta_start) + 1, mean) = {bound:.4f} "
                                                   f"+- {bound_ci:.4f}" if env_id in LANDSCAPES else
-                                                  f"ceiling ln(1 + alpha v0 T) = {bound:.4f}"))
+                                                  f"ceiling (the straight climb at the fastest speed at each eta) = {bound:.4f}"))
     return rows, eps + ppo_eps, per_episode
 
 

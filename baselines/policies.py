@@ -157,8 +157,8 @@ class SensingSteering(Policy):
 
     It uses only the observations. Dead reckoning: the path starts at p = 0 at the reset observation
     and advances by ``speed`` * (cos theta, sin theta) per beat, theta the observed beat-averaged
-    heading. The field is linear in position (eta = 1 + alpha r . d, above its floor), so a running
-    least-squares fit eta ~ c + g . p of the sensed eta = exp(obs[2]) on the dead-reckoned positions
+    heading. ln eta is linear in position in the gradient tasks (ln eta = alpha r . d), so a running
+    least-squares fit ln eta ~ c + g . p of the sensed ln eta = obs[2] on the dead-reckoned positions
     estimates the gradient vector g, and its direction atan2(g_y, g_x) is the target of the
     proportional law of :func:`steer`.
 
@@ -167,7 +167,7 @@ class SensingSteering(Policy):
     across its narrowest direction (the smaller eigenvalue of sum (p - mean)(p - mean)^T, the
     information of the fit across the path; it never decreases). Until then (the first beats) the
     swimmer explores: it swims straight for ``straight_beats`` beats (the change of eta along the
-    initial heading), then turns at full rate (``explore_action``; -1 turns anticlockwise) if eta
+    initial heading), then turns at full rate (``explore_action``; -1 turns anticlockwise) if ln eta
     fell along the way and gently (``explore_action * gentle``) if it rose, so a swimmer already
     heading up the gradient keeps most of its heading while it gathers the cross-path information.
     """
@@ -188,10 +188,10 @@ class SensingSteering(Policy):
         self.beats = np.zeros(n, dtype=np.int64)     # observations seen this episode
         self.pos = np.zeros((n, 2))                   # dead-reckoned position of the last observation
         self.gram = np.zeros((n, 3, 3))               # sum phi phi^T, phi = (1, x, y)
-        self.rhs = np.zeros((n, 3))                   # sum phi eta
-        self.eta0 = np.zeros(n)                       # eta sensed at the reset observation
+        self.rhs = np.zeros((n, 3))                   # sum phi ln eta
+        self.eta0 = np.zeros(n)                       # ln eta sensed at the reset observation
         self.trusted = np.zeros(n, dtype=bool)
-        self.gradient = np.zeros((n, 2))              # the latest estimate of g (grad eta, eta0 / L)
+        self.gradient = np.zeros((n, 2))              # the latest estimate of g (grad ln eta, 1 / L)
 
     def reset_envs(self, mask) -> None:
         m = np.asarray(mask, dtype=bool)
@@ -205,7 +205,7 @@ class SensingSteering(Policy):
 
     def _act(self, obs, info):
         theta = heading(obs)
-        eta = np.exp(obs[:, 2].astype(np.float64))
+        eta = obs[:, 2].astype(np.float64)          # ln eta: linear in position
         first = self.beats == 0
         step = self.speed * np.stack([np.cos(theta), np.sin(theta)], axis=1)
         self.pos = np.where(first[:, None], 0.0, self.pos + step)

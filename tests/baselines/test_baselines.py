@@ -78,7 +78,8 @@ def test_sensing_heuristic_beats_passive_on_random_gradient():
     env_id = "ViscotaxisRandomGradient-v0"
     passive, sensing = _paired(P.SensingSteering(), env_id)
     p, s = passive.returns(), sensing.returns()
-    assert np.all(s >= p - 0.05)          # exploring costs a little where passive already heads up
+    # exploring costs a little where passive already heads up: up to 0.25 L of climb, 0.1 in ln eta
+    assert np.all(s >= p - 0.1)
     assert s.mean() > p.mean() + 0.5
     assert mean_ci(s)[0] - mean_ci(s)[1] > p.mean()
     assert np.all(np.isfinite(sensing.beats_to_heading()))
@@ -386,13 +387,12 @@ def test_comparison_writes_its_table_and_plots(tmp_path):
         assert (tmp_path / "learning_curves.png").stat().st_size > 0
 
 
-def _change_one_field(src, dst, row=3, field="return_mean"):
-    """Copy the table src to dst with the last digit of one float field changed; returns the row key."""
+def _change_one_field(src, dst, row=3, field="return_mean", factor=1.01):
+    """Copy the table src to dst with one float field multiplied by ``factor``; returns the row key."""
     with open(src, newline="") as fh:
         rows = list(csv.DictReader(fh))
         fields = list(rows[0])
-    value = rows[row][field]
-    rows[row][field] = value[:-1] + ("1" if value[-1] != "1" else "2")
+    rows[row][field] = repr(float(rows[row][field]) * factor)
     with open(dst, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=fields)
         w.writeheader()
@@ -406,11 +406,18 @@ def test_the_check_finds_one_changed_field_of_the_shipped_table(tmp_path):
     shutil.copyfile(reference, same)
     ok, msg = compare.check_against(reference, same)
     assert ok, msg
-    changed = tmp_path / "changed.csv"
+    assert msg.startswith("every number") and "bit for bit" in msg
+    rounded = tmp_path / "rounded.csv"                # another machine's rounding: passes, and is listed
+    key = _change_one_field(reference, rounded, factor=1 + 1e-9)
+    ok, msg = compare.check_against(reference, rounded)
+    assert ok, msg
+    assert f"{key} return_mean:" in msg and "within" in msg
+    changed = tmp_path / "changed.csv"                # a regression of 1 %: fails
     key = _change_one_field(reference, changed)
     ok, msg = compare.check_against(reference, changed)
     assert not ok
-    assert msg.splitlines() == [msg.splitlines()[0]] and f"{key} return_mean:" in msg
+    assert [line for line in msg.splitlines() if line.startswith("FAIL")] == [
+        line for line in msg.splitlines() if f"{key} return_mean:" in line]
 
 
 @pytest.mark.slow

@@ -45,9 +45,13 @@ def test_env_options_of_the_physics_bench_are_one_line_errors(capsys):
 
 def test_bench_env_quick_runs(capsys):
     assert cli.main(["bench", "env", "--quick", "--episodes", "16", "--beats", "2", "--beads", "10", "--json"]) == 0
-    rows = json.loads(capsys.readouterr().out)
+    out = json.loads(capsys.readouterr().out)
+    rows = out["configurations"]
     assert [r["num_envs"] for r in rows] == [1, 16]
     assert all(r["beats"] == 32 and r["beats_per_s"] > 0 for r in rows)
+    against = out["default_against_earlier"]          # the default against 0.1.0's path, 1 and 64 swimmers
+    assert [r["swimmers"] for r in against] == [1, 64]
+    assert all(r["ratio"] > 0 and r["default"] > 0 and r["earlier"] > 0 for r in against)
 
 
 def test_passive_writes_into_out(tmp_path, capsys):

@@ -8,13 +8,13 @@ from viscogym.envs.registration import ENVIRONMENTS
 IDS = list(ENVIRONMENTS)
 FAST = {"max_beats": 6}           # short episodes keep the tests fast
 
-# Viscotaxis-v0's field (envs/viscotaxis.toml), written out: eta / eta0 = max(floor, 1 + alpha y / L)
-VISCOTAXIS_ALPHA, VISCOTAXIS_FLOOR = 0.4, 0.05
+# Viscotaxis-v0's field (envs/viscotaxis.toml), written out: eta / eta0 = exp(alpha y / L)
+VISCOTAXIS_ALPHA = 0.4
 
 
 def viscotaxis_log_eta(y):
     """ln(eta / eta0) of Viscotaxis-v0 at height y (L), independent of the package."""
-    return np.log(np.maximum(VISCOTAXIS_FLOOR, 1.0 + VISCOTAXIS_ALPHA * np.asarray(y, dtype=float)))
+    return VISCOTAXIS_ALPHA * np.asarray(y, dtype=float)
 
 
 def actions(steps, num=None, seed=0):

@@ -89,4 +89,4 @@ def test_a_turning_gradient_reports_its_present_direction():
         assert info["direction"] == pytest.approx(0.4 + 0.05 * (beat + 1))
         phi = info["direction"]
         x, y = info["com"]
-        assert info["eta"] == pytest.approx(max(0.05, 1 + 0.4 * (x * math.cos(phi) + y * math.sin(phi))), rel=1e-12)
+        assert info["eta"] == pytest.approx(math.exp(0.4 * (x * math.cos(phi) + y * math.sin(phi))), rel=1e-12)

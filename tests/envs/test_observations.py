@@ -77,7 +77,7 @@ def noisy_run():
     autoreset), each sub-env one noise draw per beat: 8 x 500 = 4000 draws in 8 compiled calls.
     N = 6 beads and 32 steps per beat keep it cheap (a crude swimmer, but the noise and the
     reward's bookkeeping do not depend on the physics).
-    The starts are spread over y0 in [-3, 3], so eta covers [0.05 (the floor), 2.2]."""
+    The starts are spread over y0 in [-3, 3], so eta covers about [0.3, 3.3]."""
     venv = gym.make_vec("Viscotaxis-v0", num_envs=NUM, max_beats=BEATS, sensing_noise=SIGMA,
                         beads=6, steps_per_beat=32)
     rng = np.random.default_rng(1)
@@ -127,7 +127,7 @@ def test_reward_is_the_true_log_eta_difference_under_noise(noisy_run):
     eta, com, reward, obs = noisy_run["eta"], noisy_run["com"], noisy_run["reward"], noisy_run["obs"]
     log_eta = np.log(eta)
     np.testing.assert_allclose(log_eta, viscotaxis_log_eta(com[..., 1]), rtol=0, atol=1e-12)
-    assert (eta.min() < 0.06) and (eta.max() > 1.8)            # the floor and the top of the range are in
+    assert (eta.min() < 0.4) and (eta.max() > 2.5)             # both ends of the range are in
     np.testing.assert_allclose(reward, np.diff(log_eta, axis=1), rtol=0, atol=1e-12)
     np.testing.assert_allclose(reward, np.diff(viscotaxis_log_eta(com[..., 1]), axis=1), rtol=0, atol=1e-12)
     np.testing.assert_allclose(reward.sum(axis=1), np.log(eta[:, -1] / eta[:, 0]), rtol=0, atol=1e-12)

@@ -25,7 +25,7 @@ def test_every_id_is_registered_from_its_scene_file():
 
 def test_scene_files_define_the_variants():
     base = gym.make("Viscotaxis-v0").unwrapped.scene
-    assert (base.field.kind, base.field.alpha, base.field.floor) == ("linear", 0.4, 0.05)
+    assert (base.field.kind, base.field.alpha) == ("exponential", 0.4)
     assert base.field.direction == pytest.approx(math.pi / 2)
     assert base.integrator.kind == "implicit" and base.env.random_theta and not base.env.random_direction
     assert (base.initial.x, base.initial.y) == (0.0, 0.0)

@@ -186,9 +186,9 @@ def test_frame_field_is_drawn_the_right_way_up():
         assert np.mean(plain | contour) == 1.0, np.flatnonzero(~(plain | contour))
         assert np.mean(plain) > 0.9
     top, bottom = frame[:20, :20].reshape(-1, 3).astype(int), frame[-40:-25, :10].reshape(-1, 3).astype(int)
-    assert np.all(top[:, 0] > top[:, 2] + 30)          # red-ish (pale): eta = 1.9 eta0
-    assert np.all(bottom[:, 2] > bottom[:, 0] + 30)    # blue-ish (pale): eta = 0.4 eta0
-    assert log_eta[0] > 0.5 and log_eta[-1] < -1.0
+    assert np.all(top[:, 0] > top[:, 2] + 30)          # red-ish (pale): eta = 2.3 eta0
+    assert np.all(bottom[:, 2] > bottom[:, 0] + 20)    # blue-ish (pale): eta = 0.55 eta0
+    assert log_eta[0] > 0.5 and log_eta[-1] < -0.5
 
 
 def test_frame_head_flagellum_and_trail_are_where_the_swimmer_is():

@@ -8,8 +8,6 @@ import pytest
 
 from tests.envs.common import FAST, actions
 from viscogym.analysis import fits as analysis
-from viscogym.physics.fields import bead_viscosity
-from viscogym.physics.params import FIELD_KINDS
 from viscogym.simulation.swimmers import Swimmers
 
 
@@ -74,9 +72,7 @@ def test_reset_options_set_the_start_exactly():
     assert env.engine.start_theta[0] == theta0 and tuple(env.engine.start_com[0]) == xy
     assert info["beat"] == 0
     x, y = s.com[0, -1]
-    assert info["eta"] == pytest.approx(bead_viscosity(FIELD_KINDS["linear"], sw.field.params[0], sw.field.grids[0], 0.0, x, y, x, y),
-                                        rel=1e-14)
-    assert info["eta"] == pytest.approx(max(0.05, 1.0 + 0.4 * y), rel=1e-14)   # the scene's field, written out
+    assert info["eta"] == pytest.approx(math.exp(0.4 * y), rel=1e-14)      # Viscotaxis-v0: ln eta = 0.4 y / L
     # the direction option of the random-gradient variant
     rnd = gym.make("ViscotaxisRandomGradient-v0").unwrapped
     _, info = rnd.reset(seed=0, options={"direction": 0.3})

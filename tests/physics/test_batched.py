@@ -123,7 +123,7 @@ def test_the_substep_fallback_lane_by_lane():
 def test_a_failed_first_guess_is_retaken_in_its_lane_only():
     def nan_guess(sw):
         sw.vel_prev[1] = np.nan       # Newton's first guess of swimmer 1 is NaN: one fallback
-    (sw, _), _ = _both(FIELDS["comoving"], beats=2, setup=nan_guess)
+    (sw, _), _ = _both({**FIELDS["comoving"], "integrator.order": 2}, beats=2, setup=nan_guess)   # BDF2's guess
     assert sw.substeps[1] == 2 and sw.substeps[0] == sw.substeps[2] == 0
     assert np.all(sw.status == OK)
 

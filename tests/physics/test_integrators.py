@@ -14,7 +14,8 @@ from viscogym.simulation.swimmers import Swimmers
 
 
 def _scene(**over):
-    base = {"flagellum.beads": 20, "integrator.kind": "implicit", "run.beats": 10, "run.transient": 2}
+    base = {"flagellum.beads": 20, "integrator.kind": "implicit", "integrator.order": 2, "run.beats": 10,
+            "run.transient": 2}
     return load_scene("paper-symmetric", {**base, **over})
 
 

@@ -82,8 +82,8 @@ def test_failed_first_guess_is_subdivided_and_said_so():
     """Newton's first guess 3 r_n - 3 r_{n-1} + r_{n-2} is built from vel_prev alone; NaN there makes
     the first step's Newton iteration fail by construction, so exactly that step is retaken as 2
     backward-Euler substeps (vel_prev is then rebuilt from the finite history). The same run without
-    the NaN takes no substeps."""
-    scene = _scene(**{"flagellum.beads": 20})
+    the NaN takes no substeps. (BDF2's guess; BDF3's adds vel_prev2 and vel_prev3.)"""
+    scene = _scene(**{"flagellum.beads": 20, "integrator.order": 2})
     control = Swimmers(scene)
     control.advance(1)
     assert control.substeps[0] == 0

@@ -13,7 +13,7 @@ from viscogym.simulation import Swimmers, load_scene, validate_scene
 from viscogym.simulation.landscapes import generate, grid_origin
 from viscogym.simulation.scene import SceneError
 
-BASE = {"flagellum": {"beads": 16}, "run": {"beats": 6, "samples_per_beat": 16}}
+BASE = {"flagellum": {"beads": 16}, "run": {"beats": 6, "samples_per_beat": 16}, "integrator": {"order": 2}}
 
 
 def scene(**field):

@@ -71,7 +71,7 @@ def test_linear_field_from_floor_to_twenty(order):
 
 def test_exponential_field_three_decades_along_the_path(order):
     over = {"field.kind": "exponential", "field.alpha": 4.0, "field.direction": 0.0, "initial.x": -1.5,
-            "run.beats": 20}
+            "run.beats": 20, "flagellum.sp4": 400.0, "env.min_eta": 2e-3}   # Sp^4 eta / eta0 from 1 up (BDF3: >= 0.1)
     r = _converged(over, "speed", 0.02, order=order)
     eta_path = _eta(r["sw"], r["samples"].com[0])
     assert max(eta_path) / _eta(r["sw"], [-1.5, 0.0])[0] >= 1000.0

@@ -42,11 +42,13 @@ def test_tolerance_and_steps_are_exclusive_and_implicit_only():
 
 
 def test_sigma_range_covers_the_fields_reach():
-    sc = load_scene("viscotaxis", {"flagellum.sp4": 100.0})           # linear, alpha 0.4, floor 0.05
+    sc = load_scene("viscotaxis", {"flagellum.sp4": 100.0, "field.kind": "linear", "field.floor": 0.05})
     lo, hi = tol_mod.sigma_range(sc)
     reach = tol_mod.SWIM_SPEED_BOUND * 200
     assert lo == pytest.approx(2.0 + math.log10(0.05))
     assert hi == pytest.approx(2.0 + math.log10(1.0 + 0.4 * reach))
+    lo, hi = tol_mod.sigma_range(load_scene("viscotaxis"))             # exponential, alpha 0.4, min_eta 0.05
+    assert (lo, hi) == (pytest.approx(2.0 + math.log10(0.05)), pytest.approx(min(4.0, 2.0 + 0.4 * reach / math.log(10.0))))
     assert tol_mod.sigma_range(load_scene("viscotaxis-paper")) == (2.0, 2.0)  # comoving: eta0 at the centre
     assert tol_mod.sigma_range(load_scene("viscotaxis", {"flagellum.sp4": 5e4, "field.kind": "uniform"})) == (4.0, 4.0)
 

@@ -35,7 +35,7 @@ def calibration_scene(scene: Scene, sigma: float, steps: int, beats: int, transi
     return validate_scene({"flagellum": flagellum,
                            "field": {"kind": "comoving", "alpha": alpha, "direction": math.pi / 2},
                            "integrator": {"kind": "implicit", "steps_per_beat": steps,
-                                          "order": scene.integrator.order},
+                                          "order": scene.bdf_order},
                            "run": {"beats": beats, "transient": transient, "samples_per_beat": 32}})
 
 

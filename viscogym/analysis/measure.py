@@ -125,11 +125,16 @@ def resolution_error(scene: Scene, result: dict) -> dict:
         steps = scene.model.steps_per_beat
         spb = scene.run.samples_per_beat
         finer = scene.with_overrides({"model.steps_per_beat": 2 * spb * math.ceil(steps / spb)})
+    elif scene.integrator.tolerance is not None:      # the steps the tolerance chose, then twice them
+        from viscogym.analysis.tolerance import steps_for_tolerance
+
+        steps, _ = steps_for_tolerance(scene)
+        finer = scene.with_overrides({"integrator.tolerance": None, "integrator.steps_per_beat": 2 * steps})
     else:
         from viscogym.simulation.model import steps_per_beat
 
         finer = scene.with_overrides({"integrator.steps_per_beat": 2 * steps_per_beat(scene)})
-    factor = richardson(scene.integrator.order) if scene.model.kind != "spp" else RICHARDSON
+    factor = richardson(scene.bdf_order) if scene.model.kind != "spp" else RICHARDSON
     fine = measure(finer)
     out = {}
     for key in ("omega_tau", "omega1_tau", "speed"):

@@ -25,7 +25,7 @@ import numpy as np
 from viscogym.analysis.calibration import calibration_scene
 from viscogym.analysis.measure import measure, richardson
 from viscogym.simulation.landscapes import scene_grid
-from viscogym.simulation.scene import Scene, validate_scene
+from viscogym.simulation.scene import SWIM_SPEED_BOUND, Scene, validate_scene
 from viscogym.simulation.tolerance import MARGIN, ToleranceWarning, tolerance_met
 
 LADDER = (32, 48, 64, 96, 128, 192, 256, 384, 512, 768, 1024, 1536, 2048, 3072, 4096)
@@ -33,8 +33,6 @@ MAX_STEPS = 4096
 PILOT_ALPHA, PILOT_BEATS, PILOT_TRANSIENT = 0.4, 12, 2     # viscogym measure of the paper's scene
 SIGMA_LIMITS = (0.0, 4.0)
 """log10 Sp^4_eff the pilot covers (the supported Sp^4 range 1 .. 1e4); beyond it, its edge."""
-SWIM_SPEED_BOUND = 0.16
-"""L / tau no swimmer exceeds (the passive speed at eta0 is 0.147 at N = 30): the reach of a run."""
 
 
 def sigma_range(scene: Scene) -> tuple[float, float]:
@@ -54,6 +52,8 @@ def sigma_range(scene: Scene) -> tuple[float, float]:
         lo, hi = math.log(f.floor), math.log(max(f.floor, 1.0 + abs(f.alpha) * reach))
     elif f.kind == "exponential":
         lo, hi = -abs(f.alpha) * reach, abs(f.alpha) * reach
+        if scene.env.min_eta is not None:        # the environments end an episode there
+            lo = max(lo, math.log(scene.env.min_eta))
     clamp = lambda s: min(max(s, SIGMA_LIMITS[0]), SIGMA_LIMITS[1])   # noqa: E731
     return clamp(base + lo / math.log(10.0)), clamp(base + hi / math.log(10.0))
 
@@ -128,7 +128,7 @@ def steps_for_tolerance(scene: Scene) -> tuple[int, float]:
     tol = scene.integrator.tolerance
     flagellum = json.dumps({**scene.flagellum.model_dump(), "c0": 0.0}, sort_keys=True)
     steps, err = _steps(flagellum, scene.run.samples_per_beat, pilot_sigmas(scene), pilot_c0s(scene), tol,
-                        scene.integrator.order)
+                        scene.bdf_order)
     if not tolerance_met(err, tol):
         warnings.warn(f"integrator.tolerance = {tol:g}: not met at the most steps allowed ({steps} per beat; "
                       f"estimated error {err:.2g}); the run goes on at {steps} steps per beat", ToleranceWarning,

@@ -83,6 +83,66 @@ def run_bench(env_id: str = "Viscotaxis-v0", episodes: int = 64, beats: int = 10
 
 QUICK_CONFIGS = (("single env", "single", 1), ("native vector x16", "native", 16))
 
+EARLIER_PATH = ({"integrator.order": 2}, "per-swimmer")
+"""The integrator path every env ran up to package 0.1.0 (commit 07d4b9d): BDF2 at its default 128
+steps per beat, one swimmer at a time (the per-swimmer kernel). The default is BDF3 in the batched
+kernel (64 steps per beat at N = 30)."""
+DEFAULT_GOALS = {1: 2.5, 64: 5.0}
+"""The default's beats/s over the earlier path's, one thread, by number of swimmers."""
+
+
+def _passive_env(env_id: str, num: int, overrides: dict, kernel: str, beats: int, **env_kwargs):
+    """A warmed-up env of ``num`` swimmers (a single env for 1, the native vector env else) with
+    room for ``beats`` more beats, its zero action and its engine."""
+    import gymnasium as gym
+
+    from viscogym.envs import registration  # noqa: F401
+
+    kw = {"overrides": overrides, "max_beats": 10 * beats + 10, **env_kwargs}
+    env = (gym.make(env_id, max_episode_steps=10 * beats + 10, **kw) if num == 1
+           else gym.make_vec(env_id, num_envs=num, vectorization_mode="vector_entry_point", **kw))
+    engine = env.unwrapped.engine
+    engine.swimmers.use_kernel(kernel)
+    env.reset(seed=0)
+    action = np.zeros(1 if num == 1 else (num, 1), dtype=np.float32)
+    env.step(action)                           # compiled before the timing
+    return env, action
+
+
+def default_against_earlier(env_id: str = "Viscotaxis-v0", nums=(1, 64), beats: int = 20, rounds: int = 5,
+                            **env_kwargs) -> list[dict]:
+    """Beats per second of the default env against :data:`EARLIER_PATH`, passive (action 0), on one
+    thread: each round steps ``beats`` beats of either in turn; rates are medians over the rounds,
+    the ratio the median of the rounds' ratios (both measured in one run, so the machine's load
+    moves them together)."""
+    import numba
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    rows = []
+    try:
+        for num in nums:
+            steps = 3 * beats if num == 1 else max(2, beats // 4)      # about 0.1 s and 0.5 s a round
+            envs = {"default": _passive_env(env_id, num, {}, "batched", rounds * steps, **env_kwargs),
+                    "earlier": _passive_env(env_id, num, EARLIER_PATH[0], EARLIER_PATH[1], rounds * steps,
+                                            **env_kwargs)}
+            rates = {k: [] for k in envs}
+            for _ in range(rounds):
+                for name, (env, action) in envs.items():
+                    t0 = time.perf_counter()
+                    for _ in range(steps):
+                        env.step(action)
+                    rates[name].append(num * steps / (time.perf_counter() - t0))
+            for env, _ in envs.values():
+                env.close()
+            ratio = float(np.median(np.array(rates["default"]) / np.array(rates["earlier"])))
+            rows.append({"swimmers": num, "default": float(np.median(rates["default"])),
+                         "earlier": float(np.median(rates["earlier"])), "ratio": ratio,
+                         "goal": f">= {DEFAULT_GOALS[num]:g}x" if num in DEFAULT_GOALS else None})
+    finally:
+        numba.set_num_threads(threads)
+    return rows
+
 
 def run(env_id: str = "Viscotaxis-v0", episodes: int | None = None, beats: int | None = None,
         beads: int | None = None, quick: bool = False, as_json: bool = False) -> int:
@@ -98,8 +158,9 @@ def run(env_id: str = "Viscotaxis-v0", episodes: int | None = None, beats: int |
     kwargs = {} if beads is None else {"beads": beads}
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     results = run_bench(env_id, episodes, beats, configs, **kwargs)
+    against = default_against_earlier(env_id, beats=4 if quick else 20, rounds=3 if quick else 5, **kwargs)
     if as_json:
-        print(json.dumps(results))
+        print(json.dumps({"configurations": results, "default_against_earlier": against}))
         return 0
     scene = load_scene(ENVIRONMENTS.get(env_id, env_id))
     n = beads or scene.flagellum.beads
@@ -117,4 +178,12 @@ def run(env_id: str = "Viscotaxis-v0", episodes: int | None = None, beats: int |
     worst = max(r["overhead"] for r in results if r["config"] != "sync")
     print(f"goals: {widest['label']} >= {SPEEDUP_GOAL}x single on 2 cores: {widest['vs_single']:.2f}x; "
           f"Python overhead < {OVERHEAD_GOAL:.0%} (single and native): {100 * worst:.2f} %")
+    print()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(format_table(against, [("swimmers", "swimmers", None), ("default", "default beats/s", ".0f"),
+                                 ("earlier", "earlier path beats/s", ".0f"), ("ratio", "RATIO", ".2f"),
+                                 ("goal", "goal", None)],
+                       f"{env_id}, passive, one thread: the default (BDF{scene.bdf_order}, batched kernel) against "
+                       f"the path of package 0.1.0 (BDF2 at 128 steps per beat, per-swimmer kernel), the same "
+                       f"scene otherwise; median of interleaved rounds (load average {load:.2f} after the run)"))
     return 0

@@ -19,6 +19,7 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 
 from viscogym.simulation import Samples, Scene, load_scene
+from viscogym.simulation.landscapes import grid_origin
 from viscogym.simulation.orientation import make_swimmers
 from viscogym.simulation.scene import LOG_ETA_RUN_LIMIT, POSITION_LIMIT, one_line, start_log_eta_error
 from viscogym.simulation.scene import Env as EnvSection
@@ -100,6 +101,27 @@ def real_actions(actions, num: int) -> np.ndarray:
     return a
 
 
+START_TOP_DISTANCE = 4.0
+"""L: a landscape episode starts at least this far from every grid node of its top region (4 body
+lengths, about one patch width; a landscape that does not allow it is replaced at the reset)."""
+START_TOP_TRIES = 1000
+"""New landscapes drawn at most per reset to meet START_TOP_DISTANCE."""
+
+
+def top_distance(grid: np.ndarray, spacing: float, periodic: bool, log_top: float, xy) -> float:
+    """Distance (L) from the point xy to the nearest node of ``grid`` (ln eta, centred on the
+    origin) where ln eta >= log_top; with ``periodic``, to the nearest image of that node."""
+    x0, y0 = grid_origin(grid.shape, spacing)
+    rows, cols = np.nonzero(grid >= log_top)
+    dx = x0 + cols * spacing - xy[0]
+    dy = y0 + rows * spacing - xy[1]
+    if periodic:
+        px, py = grid.shape[1] * spacing, grid.shape[0] * spacing
+        dx -= px * np.round(dx / px)
+        dy -= py * np.round(dy / py)
+    return float(np.sqrt(dx * dx + dy * dy).min()) if rows.size else math.inf
+
+
 EGOCENTRIC_QUARTERS = 4
 """Sensing times per beat of the egocentric observation (at the ends of the beat's quarters)."""
 EGOCENTRIC_SCALE = 100.0
@@ -175,6 +197,7 @@ class EpisodeEngine:
         env = scene.env
         self.c0_max, self.max_beats, self.noise = env.c0_max, env.max_beats, env.sensing_noise
         self.log_target = None if env.target_eta is None else math.log(env.target_eta)
+        self.log_bottom = -math.inf if env.min_eta is None else math.log(env.min_eta)
         self.rngs: list[np.random.Generator | None] = [None] * num
         self.egocentric = env.observation == "egocentric"
         self.obs = np.zeros((num, observation_space(env.observation).shape[0]), dtype=np.float32)
@@ -278,7 +301,7 @@ class EpisodeEngine:
         if landscape_seeds:
             sw.set_landscape(idx, landscape_seeds)
             if scene.env.top_region is not None:
-                self.log_top[idx] = [self._top(sw.field.grids[i]) for i in idx]
+                self._start_away_from_top(idx, xys, [("position" in opt) for opt in options])
         sw.c0[idx] = 0.0
         self.beat[idx] = 0
         self.start_theta[idx] = thetas
@@ -337,6 +360,7 @@ class EpisodeEngine:
             terminated = np.zeros(len(idx), dtype=bool)
         else:
             terminated = ok & (s["log_eta"] >= self.log_target)
+        terminated |= ok & (s["log_eta"] <= self.log_bottom)
         top = ok & (s["log_eta"] >= self.log_top[idx])
         reward += np.where(top, self.scene.env.top_bonus, 0.0)
         terminated |= top
@@ -418,6 +442,23 @@ class EpisodeEngine:
         else:
             self.substeps[mask] = (sw.substeps - before)[mask]
         return samples
+
+    def _start_away_from_top(self, idx: np.ndarray, xys: np.ndarray, placed: list[bool]) -> None:
+        """The top level of each new landscape of the envs idx; a landscape whose top region lies
+        within START_TOP_DISTANCE of the episode's start is replaced by a new one from the env's
+        generator, until one does not (a start given by reset options is left as it is)."""
+        sw, fld = self.swimmers, self.scene.field
+        for j, i in enumerate(idx):
+            for _ in range(START_TOP_TRIES):
+                self.log_top[i] = self._top(sw.field.grids[i])
+                if placed[j] or top_distance(sw.field.grids[i], fld.spacing, fld.boundary == "periodic",
+                                             self.log_top[i], xys[j]) >= START_TOP_DISTANCE:
+                    break
+                sw.set_landscape([i], [int(self.rngs[i].integers(2**63))])
+            else:
+                raise ValueError(f"env.top_region = {self.scene.env.top_region}: {START_TOP_TRIES} landscapes in a "
+                                 f"row had their top region within {START_TOP_DISTANCE:g} L of the start; allowed: a "
+                                 "smaller env.top_region, or more field.patches")
 
     def _top(self, grid: np.ndarray) -> float:
         """ln eta above which a landscape's top region begins (env.top_region of its range below its highest node)."""

@@ -26,7 +26,7 @@ class ViscotaxisEnv(gym.Env):
 
     | id                            | scene                        | field                                              |
     |-------------------------------|------------------------------|----------------------------------------------------|
-    | `Viscotaxis-v0`               | `viscotaxis`                 | linear, eta = max(0.05, 1 + 0.4 y/L) eta0          |
+    | `Viscotaxis-v0`               | `viscotaxis`                 | exponential, ln(eta / eta0) = 0.4 y/L; bottom 0.05 |
     | `ViscotaxisRandomGradient-v0` | `viscotaxis-random-gradient` | the same along a direction drawn per episode       |
     | `ViscotaxisPaper-v0`          | `viscotaxis-paper`           | the paper's comoving gradient, alpha = 0.4, N = 50 |
     | `ViscotaxisNoisy-v0`          | `viscotaxis-noisy`           | as Viscotaxis-v0, rotational noise at Pe = 2       |
@@ -78,8 +78,11 @@ class ViscotaxisEnv(gym.Env):
 
     ## Episode End
 
-    1. Termination: `target_eta` is set and eta(r_cm) >= `target_eta`; or (landscapes) ln eta(r_cm)
-       is in the top region: within `top_region` of the landscape's ln eta range below its highest node.
+    1. Termination: `target_eta` is set and eta(r_cm) >= `target_eta`; or `min_eta` is set and
+       eta(r_cm) <= `min_eta` (the bottom of the gradient tasks, 0.05: y = -7.5 L along the
+       gradient); or (landscapes) ln eta(r_cm) is in the top region: within `top_region` of the
+       landscape's ln eta range below its highest node. A landscape episode starts at least 4 L
+       from every grid node of its top region.
     2. Truncation: `max_beats` beats (200 by default) have been stepped. The registered spec
        carries the same number as `max_episode_steps` (so tools that read the spec see it, and the
        TimeLimit of `gym.make` coincides with it). Shorter episodes: `max_beats=K`; longer ones:
@@ -114,6 +117,7 @@ class ViscotaxisEnv(gym.Env):
     | `c0_max`          | 0.3            | C0 L at action +1 (`env.c0_max`)                                  |
     | `max_beats`       | 200            | truncation (`env.max_beats`)                                      |
     | `target_eta`      | None           | eta / eta0 that terminates (`env.target_eta`)                     |
+    | `min_eta`         | None (**)      | eta / eta0 at or below which the episode terminates (`env.min_eta`) |
     | `random_theta`    | True           | random start angle (`env.random_theta`)                           |
     | `random_direction`| False (*)      | random gradient direction (`env.random_direction`)                |
     | `sensing_noise`   | 0              | sigma of the log-normal noise on the observed eta                 |
@@ -126,7 +130,8 @@ class ViscotaxisEnv(gym.Env):
     | `steps_per_beat`  | (integrator)   | time steps per beat (`integrator.steps_per_beat`)                 |
     | `model`           | "bead-chain"   | "bead-chain" or "spp", the calibrated orientation model (`model.kind`) |
 
-    (*) True for `ViscotaxisRandomGradient-v0`. The keyword shortcuts win over `overrides`.
+    (*) True for `ViscotaxisRandomGradient-v0`. (**) 0.05 in the four gradient tasks. The keyword
+    shortcuts win over `overrides`.
     `flagellum.c0` of the scene is not used: C0 comes from the action.
 
     ## Vector environment
@@ -142,7 +147,14 @@ class ViscotaxisEnv(gym.Env):
 
     ## Version History
 
-    - v0: initial release (the bead chain of the paper, implicit overdamped integrator by default).
+    - v0, package 0.2.0 (2026-12-25): study-grade defaults. The implicit integrator runs BDF3 (64
+      steps per beat at N = 30; Omega1 within 0.06 % of converged, BDF2 at 128 steps was +0.50 %).
+      The gradient tasks' field is exponential, ln(eta / eta0) = 0.4 (r . d) / L (the same relative
+      gradient everywhere, no floor and no dead zone), and an episode terminates at the bottom,
+      eta <= 0.05 eta0. The landscape repeats periodically (no flat ground beyond an edge) and an
+      episode starts at least 4 L from its top region. Results of 0.1.0 (BDF2, the linear field
+      eta = max(0.05, 1 + 0.4 y / L), a clamped landscape) are not comparable with these.
+    - v0, package 0.1.0: initial release (the bead chain of the paper, implicit overdamped BDF2).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS}

@@ -58,8 +58,17 @@ def may_advance(field, state, rec, bi):
     if rec.status[bi] != OK:
         return False
     if not viscosity_in_range(field, bi, state.t[bi], state.pos[bi]):
-        rec.status[bi] = VISCOSITY_RANGE
+        rec.status[bi] = VISCOSITY_RANGE if positions_finite(state.pos[bi]) else NON_FINITE
         return False
+    return True
+
+
+@kernel
+def positions_finite(pos):
+    """Whether every bead position of one flagellum is finite."""
+    for i in range(pos.shape[0]):
+        if not (math.isfinite(pos[i, 0]) and math.isfinite(pos[i, 1])):
+            return False
     return True
 
 

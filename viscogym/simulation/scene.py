@@ -127,9 +127,11 @@ class ViscosityField(_Section):
 
 class Integrator(_Section):
     kind: Literal["verlet", "implicit"] = "implicit"
-    order: Literal[2, 3] = Field(2, description="implicit: order of the BDF formula, 2 (L-stable; 128 steps "
-                                                "per beat by default) or 3 (stiffly stable; 96 steps per beat by "
-                                                "default, with a smaller error; docs/numerics.md)")
+    order: Literal[2, 3] | None = Field(None, description="implicit: order of the BDF formula, 3 (stiffly stable, "
+                                                          "Omega1 within 0.1 % at its default steps, for Sp^4 eta "
+                                                          "/ eta0 >= 1) or 2 (L-stable, 128 steps per beat by "
+                                                          "default, Omega1 within 0.5 %); unset: 3 where the scene "
+                                                          "stays at Sp^4 eta / eta0 >= 1, else 2 (docs/numerics.md)")
     steps_per_beat: int | None = Field(None, ge=1, le=10_000_000,
                                        description="time steps per beat (None: the integrator's default); "
                                                    "rounded up to a multiple of run.samples_per_beat")
@@ -143,14 +145,24 @@ class Integrator(_Section):
         if self.tolerance is not None and self.steps_per_beat is not None:
             raise ValueError(f"integrator.tolerance = {self.tolerance} and integrator.steps_per_beat = "
                              f"{self.steps_per_beat}: set one of them (the tolerance picks the steps)")
-        if self.order != 2 and self.kind != "implicit":
+        if self.order is not None and self.order != 2 and self.kind != "implicit":
             raise ValueError(f"integrator.order = {self.order}: only for integrator.kind = 'implicit' "
-                             "(verlet is a splitting of its own order); allowed: 2 with verlet")
+                             "(verlet is a splitting of its own order); allowed: 2 or unset with verlet")
         if self.tolerance is not None and self.kind != "implicit":
             raise ValueError(f"integrator.tolerance = {self.tolerance}: only for integrator.kind = 'implicit' "
                              "(verlet's step is set by its stability bound)")
         return self
 
+
+
+BDF3_MIN_SP4 = 0.1
+"""BDF3 is accurate where the local Sp^4 eta / eta0 >= this. Below it the beat-to-beat rotation
+becomes erratic at its default steps (N = 30, uniform field, C0 L = 0.1, Omega tau = -0.0335 at
+BDF2 1024 steps: BDF3 at 64 steps -0.038 at Sp^4 = 0.01 and +0.135 at 1e-3, at 192 steps -0.021
+at 1e-3; BDF2 at 128 steps -0.0335 at all three; docs/numerics.md). An unset integrator.order
+takes BDF3 only where the scene stays above it, an explicit 3 below it is refused."""
+SWIM_SPEED_BOUND = 0.16
+"""L / tau no swimmer exceeds (the passive speed at eta0 is 0.147 at N = 30): the reach of a run."""
 
 POSITION_LIMIT = 1e6
 """|x|, |y| of a start position at most this (L): beyond it the bead spacing nears round-off."""
@@ -254,6 +266,9 @@ class Env(_Section):
     c0_max: float = Field(0.3, gt=0.0, le=5.0, description="C0 L applied at action = +1")
     max_beats: int = Field(200, ge=1, le=1_000_000, description="beats before truncation")
     target_eta: float | None = Field(None, gt=0.0, description="eta / eta0 that terminates the episode")
+    min_eta: float | None = Field(None, gt=0.0, le=1.0,
+                                  description="eta / eta0 at or below which the episode ends (the bottom of a "
+                                              "gradient task; observed as ln eta, avoided by climbing)")
     random_direction: bool = False
     random_theta: bool = True
     sensing_noise: float = Field(0.0, ge=0.0, le=5.0, description="std of ln-normal noise on observed eta")
@@ -289,10 +304,65 @@ class Scene(_Section):
         return self
 
     @model_validator(mode="after")
+    def _bdf3_where_it_is_accurate(self):
+        low = self.lowest_sp4()
+        if self.integrator.kind == "implicit" and self.integrator.order == 3 and low is not None and low < BDF3_MIN_SP4:
+            raise ValueError(f"integrator.order = 3: this scene reaches Sp^4 eta / eta0 = {low:.3g} (flagellum.sp4 = "
+                             f"{self.flagellum.sp4:g} x the lowest eta of its field), where BDF3 is inaccurate; "
+                             f"allowed: order 2 (or unset), or Sp^4 eta / eta0 >= {BDF3_MIN_SP4:g} everywhere "
+                             "(for an exponential field: env.min_eta)")
+        return self
+
+    def lowest_log_eta(self) -> float | None:
+        """The lowest ln(eta / eta0) a bead of a run of this scene can meet (within L / 2 of the
+        centre; swimming at most SWIM_SPEED_BOUND for max(run.beats, env.max_beats) beats in an
+        exponential field, or down to env.min_eta where the environments end an episode); None for
+        a grid file (not read here)."""
+        f = self.field
+        if f.kind == "uniform":
+            return 0.0
+        if f.kind == "comoving":
+            return math.log(1.0 - abs(f.alpha) / 2.0)
+        if f.kind == "linear":
+            return math.log(f.floor) if f.alpha else 0.0
+        if f.kind == "grid":
+            if f.grid_file:
+                return None
+            return -f.contrast * (4.0 if f.generator == "random" else 1.0)
+        reach = math.hypot(self.initial.x, self.initial.y) + SWIM_SPEED_BOUND * max(self.run.beats, self.env.max_beats)
+        low = -abs(f.alpha) * reach
+        if self.env.min_eta is not None:
+            low = max(low, math.log(self.env.min_eta))
+        return low - abs(f.alpha) / 2.0
+
+    def lowest_sp4(self) -> float | None:
+        """flagellum.sp4 x the lowest eta / eta0 of :meth:`lowest_log_eta` (None: not known)."""
+        low = self.lowest_log_eta()
+        return None if low is None else self.flagellum.sp4 * math.exp(low)
+
+    @property
+    def bdf_order(self) -> int:
+        """The order the integrator runs at: integrator.order, or when unset BDF3 where the scene
+        stays at Sp^4 eta / eta0 >= BDF3_MIN_SP4 and BDF2 elsewhere; 2 for verlet (a second-order
+        splitting)."""
+        if self.integrator.kind == "verlet":
+            return 2
+        if self.integrator.order is not None:
+            return self.integrator.order
+        low = self.lowest_sp4()
+        return 3 if low is not None and low >= BDF3_MIN_SP4 else 2
+
+    @model_validator(mode="after")
     def _start_in_range(self):
         error = start_log_eta_error(self.field, self.initial.x, self.initial.y)
         if error:
             raise ValueError(f"initial.x, initial.y: {error}")
+        reach = abs(self.field.alpha) * math.hypot(self.initial.x, self.initial.y)
+        if self.env.random_direction and self.field.kind == "exponential" and reach > LOG_ETA_LIMIT:
+            raise ValueError(f"initial.x, initial.y = ({self.initial.x:g}, {self.initial.y:g}): with env.random_direction "
+                             f"the gradient may point along the start, where |ln(eta/eta0)| = |field.alpha| |r| = "
+                             f"{reach:.4g}; allowed: <= {LOG_ETA_LIMIT:g} (start nearer the origin, or a smaller "
+                             "field.alpha)")
         error = beat_work_error(self)
         if error:
             raise ValueError(error)

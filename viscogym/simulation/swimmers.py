@@ -75,6 +75,15 @@ class Swimmers(SwimmerBatch):
         ini = scene.initial
         self.reset(np.full(self.batch, ini.theta), np.tile([ini.x, ini.y], (self.batch, 1)))
 
+    def use_kernel(self, kernel: str) -> None:
+        """Step the implicit swimmers with another of :data:`KERNELS` from now on (the same bits; a
+        benchmark's choice)."""
+        if kernel not in self.KERNELS:
+            raise ValueError(f"kernel = {kernel!r}: one of {', '.join(map(repr, self.KERNELS))}")
+        self.kernel = kernel
+        if self.integrator == "implicit":
+            self._kernels = self.KERNELS[kernel]
+
     # -- set-up -------------------------------------------------------------------------------
     def _check_verlet_step(self, requested: int | None) -> None:
         """SceneError if a requested verlet step exceeds this flagellum's stability bound."""
@@ -129,7 +138,7 @@ class Swimmers(SwimmerBatch):
         state = State(self.pos, self.vel, self.vel_prev, self.vel_prev2, self.vel_prev3, self.t, self.c0, self.theta,
                       self.rng)
         kernel = self._kernels[self.batch > 1 and parallel_allowed()]
-        steps = Steps(self.dt, n_samples, steps_per_sample, self.scene.integrator.order)
+        steps = Steps(self.dt, n_samples, steps_per_sample, self.scene.bdf_order)
         kernel(self.chain, self.field, self.noise, steps, state, rec)
         return rec
 
