@@ -35,6 +35,8 @@ REL_TORCH = 1e-4
 between CPU generations, and an action's rounding enters the next beat's physics)."""
 MAX_BRANCHED = 0.2
 """Largest fraction of a row's episodes that may branch (seen: 8 of 100, the landscape climber)."""
+SHOWN = 10
+"""Branched episodes shown per row (all are counted)."""
 COUNT_FIELDS = ("episodes", "beats", "reached_30deg", "diverged", "top_reached")
 HAND_MADE = ("passive", "heuristic", "sensing", "klinotaxis", "landscape", "oracle")
 
@@ -132,7 +134,9 @@ def _check_row(key, r: dict, n: dict, ref_eps: dict, new_eps: dict, fields, out:
             return
     if branched:
         out.branched[key] = len(branched)
-        shown = ", ".join(f"{i}: {ref_eps[i]:.4g} -> {new_eps[i]:.4g}" for i in branched)
+        shown = ", ".join(f"{i}: {ref_eps[i]:.4g} -> {new_eps[i]:.4g}" for i in branched[:SHOWN])
+        if len(branched) > SHOWN:
+            shown += f", ... ({len(branched) - SHOWN} more)"
         if len(branched) > MAX_BRANCHED * episodes:
             out.fail(f"{key}: {len(branched)} of {episodes} episodes branched (at most {MAX_BRANCHED:.0%}): {shown}")
         else:

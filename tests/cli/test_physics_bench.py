@@ -2,7 +2,7 @@
 import pytest
 
 from viscogym.bench import physics as bench
-from viscogym.simulation.model import implicit_default_steps
+from viscogym.simulation.model import IMPLICIT_DEFAULT_STEPS
 
 
 def test_headline_picks_the_fastest_implicit_within_the_budget_against_converged_verlet():
@@ -46,7 +46,7 @@ def test_kernel_pair_times_every_configuration_and_counts_bdf3s_newton_work():
     assert row["bdf3_ratio"] == pytest.approx(row["bdf3"] / row["old"])
     assert 2.0 <= row["bdf3_newton_per_step"] <= 20.0
     assert row["bdf3_us_per_bead_iteration"] == pytest.approx(
-        row["bdf3_us_per_bead_beat"] / (row["bdf3_newton_per_step"] * implicit_default_steps(3, 10)))
+        row["bdf3_us_per_bead_beat"] / (row["bdf3_newton_per_step"] * IMPLICIT_DEFAULT_STEPS[3]))
 
 
 def test_thread_scaling_times_one_and_more_threads_of_each_kernel():

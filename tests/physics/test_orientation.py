@@ -47,14 +47,19 @@ def test_uniform_field_circle_is_exact(tmp_path):
     a0, a1 = th0 + phi, th0 + phi + w * t
     x = x0 + v / w * (math.sin(a1) - math.sin(a0))
     y = y0 - v / w * (math.cos(a1) - math.cos(a0))
-    assert np.hypot(sw.xy[0, 0] - x, sw.xy[0, 1] - y) < 1e-4 * v * t   # midpoint steps: O(dt^2)
+    # a midpoint step with a constant turn moves v dt cos(mid-angle) where the circle moves its chord
+    # v dt sinc(w dt / 2) cos(mid-angle): a relative error (w dt)^2 / 24 per step (4 steps per beat)
+    assert sw.steps_per_beat == 4
+    err = np.hypot(sw.xy[0, 0] - x, sw.xy[0, 1] - y)
+    assert err <= 1.05 * v * t * (w * sw.dt) ** 2 / 24
 
 
 def test_uniform_gradient_turning_follows_the_gudermannian(tmp_path):
     """Omega0 = 0 in the exponential field (grad ln eta = alpha everywhere): d theta/dt = Omega1 alpha
     cos(theta), solved by gd^-1(theta) = Omega1 alpha t + const."""
     w1, alpha = 0.5, 0.4
-    sw = swimmers(tmp_path, field={"field.kind": "exponential", "field.alpha": alpha}, omega1=w1)
+    sw = swimmers(tmp_path, field={"field.kind": "exponential", "field.alpha": alpha, "model.steps_per_beat": 32},
+                  omega1=w1)
     th0 = -1.0
     sw.reset(np.array([th0]), np.zeros((1, 2)))
     s = sw.advance(8)
@@ -64,8 +69,8 @@ def test_uniform_gradient_turning_follows_the_gudermannian(tmp_path):
 
 def test_a_swimmer_stops_at_the_first_sample_beyond_the_viscosity_range(tmp_path):
     """Straight up an exponential field (ln eta = 2 x, v = 1 L/tau): ln eta passes LOG_ETA_RUN_LIMIT at
-    x = 10, mid-call; the samples up to there are recorded, the ones after it are not, and the
-    swimmer keeps the state of the first sample beyond."""
+    x = 10, mid-call; the samples up to there are recorded, the ones of the step that crossed and
+    after it are not, and the swimmer keeps the state at the end of that step."""
     from viscogym.physics.params import LOG_ETA_RUN_LIMIT
     from viscogym.physics.sampling import VISCOSITY_RANGE
 
@@ -79,7 +84,7 @@ def test_a_swimmer_stops_at_the_first_sample_beyond_the_viscosity_range(tmp_path
     k = int(recorded.sum())
     assert 0 < k < recorded.size and recorded[:k].all()              # a prefix of the call's samples
     assert alpha * s.com[0, k - 1, 0] <= LOG_ETA_RUN_LIMIT < alpha * sw.xy[0, 0]
-    assert sw.xy[0, 0] - s.com[0, k - 1, 0] == pytest.approx(1.0 / sw.scene.run.samples_per_beat, rel=1e-9)
+    assert sw.xy[0, 0] - s.com[0, k - 1, 0] == pytest.approx(sw.dt, rel=1e-9)   # the step that crossed
 
 
 @pytest.mark.parametrize("theta", [0.0, 0.7, 1.5707963, 2.5, -1.2])
@@ -192,3 +197,21 @@ def test_the_start_turn_comes_once_after_each_reset(tmp_path):
     sw.reset(np.array([0.0]), np.zeros((1, 2)), which=[1])
     sw.advance(1)
     assert sw.theta == pytest.approx([0.57, 0.07], abs=1e-15)
+
+
+def test_fewer_steps_than_samples_are_sampled_along_each_step(tmp_path):
+    """4 midpoint steps per beat and 32 samples: each step's 8 samples lie on its straight line,
+    equally spaced, the eighth at its end, which is the state a run of whole steps reaches."""
+    sw = swimmers(tmp_path, omega0=0.3, speed=0.12)
+    assert (sw.steps_per_beat, sw.scene.run.samples_per_beat) == (4, 32)
+    sw.reset(np.array([0.4]), np.array([[1.0, -2.0]]))
+    s = sw.advance(2)
+    ends = np.concatenate([[[1.0, -2.0]], s.com[0, 7::8]])                  # the step ends
+    for k in range(8):
+        f = (k + 1) / 8
+        np.testing.assert_allclose(s.com[0, k::8], ends[:-1] + f * (ends[1:] - ends[:-1]), rtol=0, atol=1e-15)
+    whole = swimmers(tmp_path, omega0=0.3, speed=0.12)
+    whole.reset(np.array([0.4]), np.array([[1.0, -2.0]]))
+    w = whole.advance(2, samples_per_beat=4)                                 # one sample per step
+    np.testing.assert_array_equal(w.com[0], s.com[0, 7::8])
+    np.testing.assert_array_equal(whole.xy, sw.xy)

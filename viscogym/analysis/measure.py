@@ -122,9 +122,9 @@ def resolution_error(scene: Scene, result: dict) -> dict:
     if scene.noise.rotational_diffusion > 0.0:
         return dict.fromkeys(ERROR_KEYS)
     if scene.model.kind == "spp":
-        steps = scene.model.steps_per_beat
-        spb = scene.run.samples_per_beat
-        finer = scene.with_overrides({"model.steps_per_beat": 2 * spb * math.ceil(steps / spb)})
+        from viscogym.simulation.orientation import spp_steps_per_beat
+
+        finer = scene.with_overrides({"model.steps_per_beat": 2 * spp_steps_per_beat(scene)})
     elif scene.integrator.tolerance is not None:      # the steps the tolerance chose, then twice them
         from viscogym.analysis.tolerance import steps_for_tolerance
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import os
 import time
+import warnings
 
 import numpy as np
 
@@ -86,7 +87,7 @@ QUICK_CONFIGS = (("single env", "single", 1), ("native vector x16", "native", 16
 EARLIER_PATH = ({"integrator.order": 2}, "per-swimmer")
 """The integrator path every env ran up to package 0.1.0 (commit 07d4b9d): BDF2 at its default 128
 steps per beat, one swimmer at a time (the per-swimmer kernel). The default is BDF3 in the batched
-kernel (64 steps per beat at N = 30)."""
+kernel (128 steps per beat)."""
 DEFAULT_GOALS = {1: 2.5, 64: 5.0}
 """The default's beats/s over the earlier path's, one thread, by number of swimmers."""
 
@@ -99,8 +100,10 @@ def _passive_env(env_id: str, num: int, overrides: dict, kernel: str, beats: int
     from viscogym.envs import registration  # noqa: F401
 
     kw = {"overrides": overrides, "max_beats": 10 * beats + 10, **env_kwargs}
-    env = (gym.make(env_id, max_episode_steps=10 * beats + 10, **kw) if num == 1
-           else gym.make_vec(env_id, num_envs=num, vectorization_mode="vector_entry_point", **kw))
+    with warnings.catch_warnings():          # the warning about the registered limit: it is raised below
+        warnings.simplefilter("ignore")
+        env = (gym.make(env_id, max_episode_steps=10 * beats + 10, **kw) if num == 1
+               else gym.make_vec(env_id, num_envs=num, vectorization_mode="vector_entry_point", **kw))
     engine = env.unwrapped.engine
     engine.swimmers.use_kernel(kernel)
     env.reset(seed=0)

@@ -25,7 +25,7 @@ from viscogym.analysis.measure import measure_angles
 from viscogym.physics.implicit import bdf_coefficient
 from viscogym.physics import profile as pieces
 from viscogym.simulation import SubdividedStepWarning, Swimmers, load_scene
-from viscogym.simulation.model import IMPLICIT_DEFAULT_STEPS, implicit_default_steps, verlet_dt_bound
+from viscogym.simulation.model import IMPLICIT_DEFAULT_STEPS, verlet_dt_bound
 from viscogym.utils.tables import format_table
 
 SCENE = "paper-symmetric"
@@ -176,9 +176,8 @@ def batch_throughput(n: int = 30, steps: int | None = None, batches=BATCHES) -> 
 KERNEL_BATCHES = (1, 8, 16, 64, 256)
 BDF3_FEWEST_STEPS = 64
 """The fewest steps per beat (a multiple of run.samples_per_beat = 32) at which BDF3 keeps Omega1
-within 1 % of converged at N = 30 (the sweep prints its error; 32 steps are 6 % off), and its
-default up to N = 30 (model.BDF3_SHORT_CHAIN); above, its default of 96 keeps Newton's work per step
-the same at every N, while at 64 it grows with N."""
+within 1 % of converged at N = 30 at a constant C0 (the sweep prints its error; 32 steps are 6 %
+off); at 64 Newton's work per step grows with N. Its default is 128 (model.IMPLICIT_DEFAULT_STEPS)."""
 KERNEL_NS = (10, 20, 30, 50, 100, 200)
 
 
@@ -492,7 +491,7 @@ def run(quick: bool = False, as_json: bool = False) -> int:
                        f" (beats/s of all swimmers together, one thread; cost: median over {field_rounds} interleaved rounds of the time ratio)"))
     print()
     def err(order, steps=None):
-        steps = steps or implicit_default_steps(order, 30)
+        steps = steps or IMPLICIT_DEFAULT_STEPS[order]
         hit = [r for r in rows if r["N"] == 30 and r["integrator"] == method("implicit", order)
                and r["steps_per_beat"] == steps]
         return f"BDF{order} at {steps} steps {hit[0]['omega1_err']:+.3%}" if hit else f"BDF{order}: n/a"

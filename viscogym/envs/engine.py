@@ -199,6 +199,7 @@ class EpisodeEngine:
         self.log_target = None if env.target_eta is None else math.log(env.target_eta)
         self.log_bottom = -math.inf if env.min_eta is None else math.log(env.min_eta)
         self.rngs: list[np.random.Generator | None] = [None] * num
+        self._seeded = False        # every env has a generator (checked once, not at every step)
         self.egocentric = env.observation == "egocentric"
         self.obs = np.zeros((num, observation_space(env.observation).shape[0]), dtype=np.float32)
         self.action = np.zeros(num)     # the last action applied, clipped to [-1, 1]
@@ -228,7 +229,10 @@ class EpisodeEngine:
             self.rngs[i], _ = seeding.np_random(seed)
 
     def require_seeded(self, who: str) -> None:
-        if any(r is None for r in self.rngs):
+        if self._seeded:                      # a generator is never taken away again
+            return
+        self._seeded = all(r is not None for r in self.rngs)
+        if not self._seeded:
             raise gym.error.ResetNeeded(f"{who}: call reset() (of every sub-environment) before step()")
 
     # -- the two operations -------------------------------------------------------------------

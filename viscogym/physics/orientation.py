@@ -18,7 +18,7 @@ C0 is held within a call, so the table is interpolated in C0 once per call and s
 import math
 
 import numpy as np
-from numba import types
+from numba import prange, types
 from numba.extending import overload
 
 from viscogym.physics.fields import (_catmull_rom, _grid_coordinate, _stencil, gradient_point_log_gradient,
@@ -205,9 +205,12 @@ def _rotated(c, s, angle):
 
 
 @kernel
-def _midpoint_run(rates, line, field, site, noise, steps, state, rec, bi):
+def _midpoint_run(rates, line, field, site, noise, steps, state, rec, bi, per_step):
     """Swimmer bi's midpoint steps (:func:`orientation_advance`) in its ``field``, sampled through
-    ``site`` (:func:`field_body`); a uniform field's rates are looked up once."""
+    ``site`` (:func:`field_body`); a uniform field's rates are looked up once. Each group of
+    steps.steps_per_sample steps records ``per_step`` samples (one of the two is 1): the last at the
+    group's end, the others on the straight line from its start (a step turns the heading by less
+    than 0.1 rad)."""
     uniform = field.kind == UNIFORM
     dt = steps.dt
     half = 0.5 * dt
@@ -219,7 +222,8 @@ def _midpoint_run(rates, line, field, site, noise, steps, state, rec, bi):
         turn, _, speed, drift = line_rates(rates, line, rates.log10_sp4)
         cd, sd = _cos_sin_small(drift)
     step = 0
-    for si in range(steps.n_samples):
+    for group in range(steps.n_samples // per_step):
+        x0, y0, th0 = x, y, th
         for _ in range(steps.steps_per_sample):
             c, s = math.cos(th), math.sin(th)
             if uniform:       # circles: the midpoint turns at the same rate
@@ -253,13 +257,20 @@ def _midpoint_run(rates, line, field, site, noise, steps, state, rec, bi):
         if field.kind == EXPONENTIAL and not viscosity_in_range(field, bi, state.t[bi], state.xy[bi:bi + 1]):
             rec.status[bi] = VISCOSITY_RANGE
             return
+        for j in range(per_step - 1):
+            f = (j + 1.0) / per_step
+            si = group * per_step + j
+            rec.theta[bi, si] = th0 + f * (th - th0)
+            rec.com[bi, si, 0] = x0 + f * (x - x0)
+            rec.com[bi, si, 1] = y0 + f * (y - y0)
+        si = group * per_step + per_step - 1
         rec.theta[bi, si] = th
         rec.com[bi, si, 0] = x
         rec.com[bi, si, 1] = y
 
 
 @kernel
-def _advance_swimmer(rates, field, noise, steps, state, rec, bi, line):
+def _advance_swimmer(rates, field, noise, steps, state, rec, bi, line, per_step):
     """Swimmer bi's share of :func:`orientation_advance` (``line`` scratch for its collapsed table)."""
     kind = field.kind
     fp = field.params[bi]
@@ -272,21 +283,43 @@ def _advance_swimmer(rates, field, noise, steps, state, rec, bi, line):
         state.fresh[bi] = 0
     collapse_c0(rates, c0, line)
     if kind == GRID:
-        _midpoint_run(rates, line, field, (fp, grid), noise, steps, state, rec, bi)
+        _midpoint_run(rates, line, field, (fp, grid), noise, steps, state, rec, bi, per_step)
     else:
-        _midpoint_run(rates, line, field, (kind, fp), noise, steps, state, rec, bi)
+        _midpoint_run(rates, line, field, (kind, fp), noise, steps, state, rec, bi, per_step)
+
+
+ORIENTATION_CHUNK = 64
+"""Swimmers per parallel work item of :func:`orientation_advance` (a few microseconds each)."""
+
+
+@kernel(parallel=True)
+def orientation_advance(rates, field, noise, steps, state, rec, per_step=1):
+    """Advance every swimmer whose ``rec.status`` is OK by steps.n_samples * steps.steps_per_sample
+    / ``per_step`` midpoint steps of steps.dt, in place, recording its angle and centre after every
+    steps_per_sample steps, or ``per_step`` samples per step (interpolated along the step). A
+    swimmer whose state turns non-finite, or whose centre leaves the viscosity range, stops with
+    that status (the state of its last good sample kept). Parallel over the batch, in chunks of
+    ORIENTATION_CHUNK swimmers (each with its scratch line); each swimmer is stepped by one thread,
+    so the results do not depend on the threads."""
+    n = state.xy.shape[0]
+    for chunk in prange((n + ORIENTATION_CHUNK - 1) // ORIENTATION_CHUNK):
+        line = np.empty((4, rates.values.shape[1]))
+        for bi in range(chunk * ORIENTATION_CHUNK, min(n, (chunk + 1) * ORIENTATION_CHUNK)):
+            _advance_if_running(rates, field, noise, steps, state, rec, bi, line, per_step)
 
 
 @kernel
-def orientation_advance(rates, field, noise, steps, state, rec):
-    """Advance every swimmer whose ``rec.status`` is OK by steps.n_samples * steps.steps_per_sample
-    midpoint steps of steps.dt, in place, recording its angle and centre after every
-    steps_per_sample steps. A swimmer whose state turns non-finite, or whose centre leaves the
-    viscosity range, stops with that status (the state of its last good sample kept)."""
+def orientation_advance_serial(rates, field, noise, steps, state, rec, per_step=1):
+    """:func:`orientation_advance` one swimmer after another in this thread (no threading layer)."""
     line = np.empty((4, rates.values.shape[1]))
     for bi in range(state.xy.shape[0]):
-        if rec.status[bi] == OK:
-            if viscosity_in_range(field, bi, state.t[bi], state.xy[bi:bi + 1]):
-                _advance_swimmer(rates, field, noise, steps, state, rec, bi, line)
-            else:
-                rec.status[bi] = VISCOSITY_RANGE
+        _advance_if_running(rates, field, noise, steps, state, rec, bi, line, per_step)
+
+
+@kernel
+def _advance_if_running(rates, field, noise, steps, state, rec, bi, line, per_step):
+    if rec.status[bi] == OK:
+        if viscosity_in_range(field, bi, state.t[bi], state.xy[bi:bi + 1]):
+            _advance_swimmer(rates, field, noise, steps, state, rec, bi, line, per_step)
+        else:
+            rec.status[bi] = VISCOSITY_RANGE

@@ -4,7 +4,7 @@
 anywhere) and the health counters, and steps beat by beat with masks and divergence reports; a
 model (the bead chain :class:`~viscogym.simulation.swimmers.Swimmers`, the orientation model
 :class:`~viscogym.simulation.orientation.OrientationSwimmers`) supplies the compiled call
-``_call(n_samples, steps_per_sample)``, ``reset`` and ``steps_per_beat``. Positions in L, time in tau.
+``_call(n_samples, steps_per_sample, per_step)``, ``reset`` and ``steps_per_beat``. Positions in L, time in tau.
 """
 from __future__ import annotations
 
@@ -55,7 +55,7 @@ class SwimmerBatch:
     tolerance_error: float | None = None
     """With integrator.tolerance (the bead chain): the pilot's error estimate at steps_per_beat."""
 
-    def _call(self, n_samples: int, steps_per_sample: int) -> Record:
+    def _call(self, n_samples: int, steps_per_sample: int, per_step: int = 1) -> Record:
         """One compiled call: n_samples samples, each after steps_per_sample steps (the model's)."""
         raise NotImplementedError
 
@@ -112,6 +112,15 @@ class SwimmerBatch:
         return status_reason(self.status[i])
 
     # -- stepping ---------------------------------------------------------------------------
+    def sampling(self, samples_per_beat: int) -> tuple[int, int]:
+        """(steps per sample, samples per step) of a run recording ``samples_per_beat`` per beat:
+        samples_per_beat must divide steps_per_beat (the orientation model also takes the converse)."""
+        sps, rem = divmod(self.steps_per_beat, samples_per_beat)
+        if rem or sps == 0:
+            raise ValueError(f"samples_per_beat = {samples_per_beat} must divide steps_per_beat = "
+                             f"{self.steps_per_beat}")
+        return sps, 1
+
     def advance(self, beats: int, samples_per_beat: int | None = None, raise_on_divergence: bool = True,
                 mask: np.ndarray | None = None, warn_substeps: bool = True) -> Samples:
         """Step ``beats`` beats in one compiled call, recording samples_per_beat samples per beat
@@ -122,10 +131,7 @@ class SwimmerBatch:
         ``warn_substeps`` is False (``substeps`` counts them either way).
         """
         samples_per_beat = samples_per_beat or self.scene.run.samples_per_beat
-        sps, rem = divmod(self.steps_per_beat, samples_per_beat)
-        if rem or sps == 0:
-            raise ValueError(f"samples_per_beat = {samples_per_beat} must divide steps_per_beat = "
-                             f"{self.steps_per_beat}")
+        sps, per_step = self.sampling(samples_per_beat)
         ns = beats * samples_per_beat
         t_start = self.t.copy()
         subs_before = int(self.substeps.sum())
@@ -141,7 +147,7 @@ class SwimmerBatch:
         try:
             if use != threads:
                 numba.set_num_threads(use)
-            rec = self._call(ns, sps)
+            rec = self._call(ns, sps, per_step)
         finally:
             if use != threads:
                 numba.set_num_threads(threads)

@@ -55,32 +55,24 @@ def verlet_dt_bound(chain: Chain) -> float:
     return math.sqrt(chain.mass / (4.0 * chain.k + 16.0 * chain.kappa / chain.b**3))
 
 
-IMPLICIT_DEFAULT_STEPS = {2: 128, 3: 96}
-"""Steps per beat of the implicit integrator by default, per BDF order: Omega1 within 0.5 % (BDF2)
-and 0.02 % (BDF3) of converged at N = 20..100 (``viscogym bench``); BDF3 on short chains: below."""
-BDF3_SHORT_CHAIN = (30, 64)
-"""(N, steps): BDF3 takes 64 steps per beat by default on chains of at most 30 beads, where Newton
-still needs about 2 iterations per step and a beat costs 0.8x that at 96 steps, with Omega1 within
-0.1 % of converged (+0.065 % at N = 20, +0.059 % at N = 30; docs/numerics.md). From N = 50 on the
-iterations rise to 3 per step and 64 steps are no faster than 96."""
-
-
-def implicit_default_steps(order: int, beads: int) -> int:
-    """Default steps per beat of the implicit integrator of BDF ``order`` for a chain of ``beads``."""
-    if order == 3 and beads <= BDF3_SHORT_CHAIN[0]:
-        return BDF3_SHORT_CHAIN[1]
-    return IMPLICIT_DEFAULT_STEPS[order]
+IMPLICIT_DEFAULT_STEPS = {2: 128, 3: 128}
+"""Steps per beat of the implicit integrator by default, per BDF order. At a constant C0, Omega1 is
+within 0.5 % (BDF2) and 0.01 % (BDF3) of converged at N = 20..100 (``viscogym bench``). When C0
+changes from beat to beat (an agent's actions), every change is a kink in the chain's path that a
+multistep formula resolves only to first order: after 100 beats of random actions the centre
+misses a converged run by 0.43 % of the distance (BDF2 at 128), 0.41 % (BDF3 at 128) and 0.87 %
+(BDF3 at 64), so BDF3 keeps 128 steps (docs/numerics.md)."""
 
 
 def steps_per_beat(scene: Scene, chain: Chain | None = None) -> int:
     """The steps per beat a run of ``scene`` takes: ``integrator.steps_per_beat``, or the
     integrator's default (verlet: twice the stability minimum 1 / verlet_dt_bound; implicit:
-    implicit_default_steps of its order and N), rounded up to a multiple of ``run.samples_per_beat`` so that every
+    IMPLICIT_DEFAULT_STEPS of its order), rounded up to a multiple of ``run.samples_per_beat`` so that every
     recorded sample falls on a step. Not checked against the verlet bound (Swimmers does that)."""
     steps = scene.integrator.steps_per_beat
     if steps is None and scene.integrator.kind == "verlet":
         steps = 2 * math.ceil(1.0 / verlet_dt_bound(chain or chain_from_scene(scene)))
     elif steps is None:
-        steps = implicit_default_steps(scene.bdf_order, scene.flagellum.beads)
+        steps = IMPLICIT_DEFAULT_STEPS[scene.bdf_order]
     spb = scene.run.samples_per_beat
     return spb * math.ceil(steps / spb)

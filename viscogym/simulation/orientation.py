@@ -14,21 +14,22 @@ import time
 
 import numpy as np
 
-from viscogym.physics.orientation import orientation_advance
+from viscogym.physics.orientation import orientation_advance, orientation_advance_serial
 from viscogym.physics.params import Noise, Orientation, Record, Steps
 from viscogym.simulation.batch import SwimmerBatch, noise_streams
 from viscogym.simulation.model import chain_from_scene, field_from_scene
 from viscogym.simulation.rates import find_table, table_rates
 from viscogym.simulation.scene import Scene, SceneError
 from viscogym.simulation.swimmers import Swimmers
+from viscogym.simulation.threads import parallel_allowed
 
 
 class OrientationSwimmers(SwimmerBatch):
     """``batch`` swimmers of the orientation model of ``scene`` (its flagellum's calibration table).
 
     Attributes: ``xy`` (B, 2) centres, ``theta``, ``t``, ``c0`` (B,), ``rates`` (the table),
-    ``steps_per_beat`` (model.steps_per_beat rounded up to a multiple of run.samples_per_beat), and the
-    counters of every model (``status``; ``newton_iters``, ``substeps`` and ``max_strain`` stay 0).
+    ``steps_per_beat`` (:func:`spp_steps_per_beat`), and the counters of every model (``status``;
+    ``newton_iters``, ``substeps`` and ``max_strain`` stay 0).
     """
 
     STATE = ("xy", "theta", "t", "c0", "rng", "fresh")
@@ -42,8 +43,7 @@ class OrientationSwimmers(SwimmerBatch):
         self.noise = Noise(scene.noise.rotational_diffusion)
         self.table = find_table(scene)
         self.rates = table_rates(self.table, scene)
-        spb = scene.run.samples_per_beat
-        self.steps_per_beat = spb * math.ceil(scene.model.steps_per_beat / spb)
+        self.steps_per_beat = spp_steps_per_beat(scene)
         ini = scene.initial
         self.reset(np.full(self.batch, ini.theta), np.tile([ini.x, ini.y], (self.batch, 1)))
 
@@ -81,12 +81,19 @@ class OrientationSwimmers(SwimmerBatch):
         direction = np.stack([np.cos(self.theta), np.sin(self.theta)], axis=-1)
         return self.xy[:, None, :] + offs[None, :, None] * direction[:, None, :]
 
-    def _call(self, n_samples: int, steps_per_sample: int) -> Record:
+    def sampling(self, samples_per_beat: int) -> tuple[int, int]:
+        """As the chain's, or with fewer steps than samples per beat: samples_per_beat / steps_per_beat
+        samples per step, along its straight line."""
+        if self.steps_per_beat < samples_per_beat and samples_per_beat % self.steps_per_beat == 0:
+            return 1, samples_per_beat // self.steps_per_beat
+        return super().sampling(samples_per_beat)
+
+    def _call(self, n_samples: int, steps_per_sample: int, per_step: int = 1) -> Record:
         rec = Record(np.full((self.batch, n_samples), np.nan), np.full((self.batch, n_samples, 2), np.nan),
                      self.max_strain, self.status, self.newton_iters, self.substeps)
         state = Orientation(self.xy, self.theta, self.t, self.c0, self.rng, self.fresh)
-        orientation_advance(self.rates, self.field, self.noise, Steps(self.dt, n_samples, steps_per_sample),
-                            state, rec)
+        kernel = orientation_advance if self.batch > 1 and parallel_allowed() else orientation_advance_serial
+        kernel(self.rates, self.field, self.noise, Steps(self.dt, n_samples, steps_per_sample), state, rec, per_step)
         return rec
 
     def warm_up(self) -> float:
@@ -100,6 +107,16 @@ class OrientationSwimmers(SwimmerBatch):
 
     def shapes(self, samples: int = 32) -> np.ndarray:
         raise SceneError("model.kind = 'spp': the orientation model has no beat shapes (use the bead chain)")
+
+
+def spp_steps_per_beat(scene: Scene) -> int:
+    """The orientation model's midpoint steps per beat: model.steps_per_beat, rounded up to a
+    multiple of run.samples_per_beat, or below it to the nearest divisor of it (the samples then
+    fall along the steps: 4 steps of 8 samples each at the default 4 steps and 32 samples)."""
+    steps, spb = scene.model.steps_per_beat, scene.run.samples_per_beat
+    if steps >= spb:
+        return spb * math.ceil(steps / spb)
+    return min(d for d in range(steps, spb + 1) if spb % d == 0)
 
 
 def make_swimmers(scene: Scene, batch: int = 1):

@@ -132,7 +132,7 @@ class Swimmers(SwimmerBatch):
                 self.rng[which] = noise_streams(self.scene, np.arange(self.batch)[which], seeds)
 
     # -- stepping -----------------------------------------------------------------------------
-    def _call(self, n_samples: int, steps_per_sample: int) -> Record:
+    def _call(self, n_samples: int, steps_per_sample: int, per_step: int = 1) -> Record:
         rec = Record(np.full((self.batch, n_samples), np.nan), np.full((self.batch, n_samples, 2), np.nan),
                      self.max_strain, self.status, self.newton_iters, self.substeps)
         state = State(self.pos, self.vel, self.vel_prev, self.vel_prev2, self.vel_prev3, self.t, self.c0, self.theta,
