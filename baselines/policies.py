@@ -22,6 +22,7 @@ scene, uniform field, C0 L = -0.3: Omega tau = +0.0973).
 """
 from __future__ import annotations
 
+import functools
 import json
 import math
 from pathlib import Path
@@ -33,10 +34,6 @@ from viscogym.utils.angles import wrap
 GRADIENT_UP = math.pi / 2
 """Gradient direction of Viscotaxis-v0 (+y), radians from +x."""
 
-ASSUMED_SPEED = 0.147
-"""Speed the sensing heuristic assumes for dead reckoning, L per beat: the passive swimming speed
-at eta0 (``viscogym.measure`` of the viscotaxis scene in a uniform field: 0.14698). Its value only
-scales the estimated gradient, not its direction."""
 
 
 def heading(obs: np.ndarray) -> np.ndarray:
@@ -152,12 +149,40 @@ class OracleSteering(HeadingSteering):
         return steer(theta, self._target(obs, info), self.gain, self.deadband)
 
 
+@functools.lru_cache(maxsize=1)
+def _speed_table() -> tuple[np.ndarray, np.ndarray, float]:
+    """(log10 Sp^4 nodes, passive speed there, L/tau, and the scene's log10 Sp^4) of the tasks'
+    flagellum (``envs/viscotaxis.toml``), from its calibration table (C0 = 0)."""
+    from viscogym.simulation import load_scene
+    from viscogym.simulation.rates import find_table
+
+    scene = load_scene("viscotaxis")
+    table = find_table(scene)
+    axis = table["log10_sp4"]
+    sigma = axis["min"] + axis["step"] * np.arange(axis["count"])
+    c0 = table["c0"]
+    zero = int(round(-c0["min"] / c0["step"]))
+    return sigma, np.asarray(table["speed"], dtype=float)[:, zero], math.log10(scene.flagellum.sp4)
+
+
+def own_speed(log_eta) -> np.ndarray:
+    """The passive speed (L/tau) of the tasks' flagellum where ln(eta / eta0) = ``log_eta``: its
+    calibration table at log10(Sp^4 eta / eta0), linear between the nodes, held beyond them."""
+    sigma, speed, base = _speed_table()
+    return np.interp(base + np.asarray(log_eta, dtype=float) / math.log(10.0), sigma, speed)
+
+
 class SensingSteering(Policy):
     """Estimate the gradient from the viscosity sensed along the path, then steer up it (no oracle).
 
-    It uses only the observations. Dead reckoning: the path starts at p = 0 at the reset observation
-    and advances by ``speed`` * (cos theta, sin theta) per beat, theta the observed beat-averaged
-    heading. ln eta is linear in position in the gradient tasks (ln eta = alpha r . d), so a running
+    It uses only the observations and what the swimmer knows of itself, its speed at each viscosity.
+    Dead reckoning: the path starts at p = 0 at the reset observation and advances by
+    v(eta) (cos theta, sin theta) per beat, theta the observed beat-averaged heading and v(eta) the
+    passive speed of the tasks' flagellum at the sensed eta (:func:`own_speed`: the calibration
+    table, 0.150 L/tau at eta0, 0.130 at 10 eta0; ``speed`` = a number assumes that speed instead).
+    A constant speed overestimates the path as the swimmer climbs and slows (up to 0.1.0, in the
+    linear field, a constant 0.147 was used: after 40 beats in the exponential field it left the
+    estimate 11 degrees off on average, against 0.9 with v(eta)). ln eta is linear in position in the gradient tasks (ln eta = alpha r . d), so a running
     least-squares fit ln eta ~ c + g . p of the sensed ln eta = obs[2] on the dead-reckoned positions
     estimates the gradient vector g, and its direction atan2(g_y, g_x) is the target of the
     proportional law of :func:`steer`.
@@ -174,11 +199,12 @@ class SensingSteering(Policy):
 
     name = "sensing"
 
-    def __init__(self, speed: float = ASSUMED_SPEED, gain: float = 0.3, min_spread: float = 0.002,
+    def __init__(self, speed: float | None = None, gain: float = 0.3, min_spread: float = 0.002,
                  straight_beats: int = 2, explore_action: float = -1.0, gentle: float = 0.5,
                  ridge: float = 1e-9):
         super().__init__()
-        self.speed, self.gain, self.min_spread = float(speed), float(gain), float(min_spread)
+        self.speed = None if speed is None else float(speed)
+        self.gain, self.min_spread = float(gain), float(min_spread)
         self.straight_beats, self.explore_action, self.gentle = int(straight_beats), float(explore_action), float(gentle)
         self.ridge = float(ridge)
 
@@ -207,7 +233,8 @@ class SensingSteering(Policy):
         theta = heading(obs)
         eta = obs[:, 2].astype(np.float64)          # ln eta: linear in position
         first = self.beats == 0
-        step = self.speed * np.stack([np.cos(theta), np.sin(theta)], axis=1)
+        speed = own_speed(eta) if self.speed is None else self.speed
+        step = np.asarray(speed)[..., None] * np.stack([np.cos(theta), np.sin(theta)], axis=1)
         self.pos = np.where(first[:, None], 0.0, self.pos + step)
         self.eta0 = np.where(first, eta, self.eta0)
         phi = np.concatenate([np.ones((len(eta), 1)), self.pos], axis=1)

@@ -90,16 +90,16 @@ def test_sensing_heuristic_finds_the_gradient_direction():
     """It finds the gradient without reading it: after 40 beats the estimated direction is close to
     the true one, as a statement about the population of episodes, not about particular seeds.
 
-    The error of an episode is a deterministic function of its start (no sensing noise): a few
-    starts (swimmers already heading up, whose path stays nearly straight, so the fit sees little
-    across it) still carry ~20 degrees at 40 beats. Measured on 100 episodes at reset seeds
-    1000000.. and 2000000..: median 0.6 and 0.8 degrees, mean 3.9 and 4.2, maximum 22 and 22;
-    so a bound on every episode (the former "all < 15 degrees" on 8 episodes) held only for those
-    8 seeds (the 8 from 2000000 reach 17 degrees). Asserted instead, on 100 episodes:
+    The error of an episode is a deterministic function of its start (no sensing noise). Measured
+    on 100 episodes at reset seeds 1000000.. and 2000000.. (package 0.2.0: exponential field, dead
+    reckoning at the swimmer's own speed at the sensed eta): median 0.66 and 0.65 degrees, mean 0.89
+    and 0.88, maximum 2.5 and 2.5 (0.1.0, linear field and a constant assumed speed: median 0.6
+    and 0.8, mean 3.9 and 4.2, maximum 22; a constant speed in the exponential field: mean 11). A
+    bound on every episode holds only for the seeds it was measured on. Asserted, on 100 episodes:
 
     - the mean error is below 10 degrees (a direction 10 degrees off still climbs at cos 10 = 98.5 %
       of the rate) by at least 4 standard errors of the mean (one-sided, > 99.99 % for the
-      near-normal mean of 100 bounded errors; measured: 3.9 +- 0.75, i.e. 8 standard errors away);
+      near-normal mean of 100 bounded errors; measured: 0.89 +- 0.043);
     - the median error is below 3 degrees by a sign test: if the median were 3 degrees or more,
       at least 66 of 100 episodes below 3 degrees would happen with probability < 0.001.
     """

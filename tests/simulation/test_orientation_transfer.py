@@ -70,3 +70,15 @@ def test_passive_benchmark_on_spp_gives_the_chains_omega1():
     chain = run_passive(steps_per_beat=CALIBRATION_STEPS)
     spp = run_passive(model="spp")
     assert spp["omega1"] == pytest.approx(chain["omega1"], rel=0.01)
+
+
+def test_the_accuracy_bench_compares_the_two_models_in_every_shipped_field():
+    """``viscogym bench spp --accuracy`` at a small size: every shipped id's field, the same seeded
+    swimmers on both models; over 30 beats the SPP's centre stays within 2 % of the distance."""
+    from viscogym.bench.orientation import ACCURACY_FIELDS, accuracy
+
+    rows = accuracy(num=4, beats=30)
+    assert [r["field"] for r in rows] == list(ACCURACY_FIELDS)
+    for r in rows:
+        assert r["swimmers"] == 4 and 0.0 <= r["median"] <= r["p95"] <= r["max"]
+        assert r["max"] <= TOLERANCE, r

@@ -22,7 +22,7 @@ from viscogym.simulation import load_scene
 from viscogym.simulation.orientation import make_swimmers
 from viscogym.utils.tables import format_table
 
-FIELDS = {"uniform": ("viscotaxis", {"field.kind": "uniform"}), "linear": ("viscotaxis", {}),
+FIELDS = {"uniform": ("viscotaxis", {"field.kind": "uniform"}), "exponential": ("viscotaxis", {}),
           "grid": ("viscotaxis-landscape", {})}
 SPP_BATCHES = (1, 64, 1024, 16384)
 CHAIN_BATCH = 64
@@ -79,3 +79,84 @@ def run(quick: bool = False, as_json: bool = False) -> int:
           f"the goal of {GOAL_BEATS_PER_S:.0e} beats/s where it ran {REFERENCE_BEATS_PER_S:.0f} is {goal:.0f}x it: "
           + ("met in " + ", ".join(met) if met else "not met"))
     return 0
+
+
+ACCURACY_FIELDS = {
+    "uniform": ("viscotaxis", {"field.kind": "uniform"}),
+    "exponential along +y (Viscotaxis-v0; ViscotaxisNoisy-v0 without its noise)": ("viscotaxis", {}),
+    "exponential, random direction (ViscotaxisRandomGradient-v0, ViscotaxisEgocentric-v0)":
+        ("viscotaxis-random-gradient", {}),
+    "comoving, N = 50 (ViscotaxisPaper-v0)": ("viscotaxis-paper", {}),
+    "grid, a landscape per swimmer (ViscotaxisLandscape-v0)": ("viscotaxis-landscape", {}),
+}
+"""The fields of the shipped ids, as :func:`accuracy` runs them."""
+ACCURACY_TOLERANCE = 0.02
+
+
+def _seeded_paths(scene_name: str, over: dict, model: str, num: int, beats: int, seed: int):
+    """Centres (beats, num, 2) and ln eta there of ``num`` seeded swimmers of ``model``: start angles
+    uniform, gradient directions and landscapes drawn where the scene draws them, and each steering
+    C0 L = 0.3 a sin(2 pi k / P + phi) with a, P (20 .. 100 beats) and phi drawn per swimmer."""
+    import math
+
+    rng = np.random.default_rng(seed)
+    scene = load_scene(scene_name, {**over, "model.kind": model})
+    sw = make_swimmers(scene, num)
+    sw.reset(rng.uniform(-math.pi, math.pi, num), np.zeros((num, 2)))
+    if scene.env.random_direction:
+        sw.set_direction(np.arange(num), rng.uniform(-math.pi, math.pi, num))
+    if scene.field.kind == "grid":
+        sw.set_landscape(np.arange(num), rng.integers(0, 2**62, num))
+    amp, period, phase = rng.uniform(0.0, 1.0, num), rng.uniform(20.0, 100.0, num), rng.uniform(0.0, 2 * math.pi, num)
+    com, log_eta = np.empty((beats, num, 2)), np.empty((beats, num))
+    for k in range(beats):
+        sw.c0[:] = 0.3 * amp * np.sin(2 * math.pi * k / period + phase)
+        com[k] = sw.advance(1, raise_on_divergence=False).com[:, -1]
+        log_eta[k] = sw.log_viscosity(com[k])
+    return com, log_eta, scene
+
+
+def accuracy(num: int = 256, beats: int = 200, seed: int = 0) -> list[dict]:
+    """The orientation model against the bead chain (the env's default integrator) in every field of
+    :data:`ACCURACY_FIELDS`: ``num`` seeded swimmers each (:func:`_seeded_paths`, the same draws for
+    both models), the miss of the SPP's centre from the chain's after ``beats`` beats, or at the
+    beat the chain reaches the scene's bottom (env.min_eta, where an episode ends), as a fraction
+    of the distance the chain travelled until then."""
+    import math
+
+    rows = []
+    for label, (name, over) in ACCURACY_FIELDS.items():
+        chain, log_eta, scene = _seeded_paths(name, over, "bead-chain", num, beats, seed)
+        spp, _, _ = _seeded_paths(name, over, "spp", num, beats, seed)
+        end = np.full(num, beats - 1)
+        if scene.env.min_eta is not None:
+            hit = log_eta <= math.log(scene.env.min_eta)
+            end = np.where(hit.any(axis=0), hit.argmax(axis=0), beats - 1)
+        step = np.linalg.norm(np.diff(np.concatenate([np.zeros((1, num, 2)), chain]), axis=0), axis=-1)
+        travelled = np.array([step[:end[i] + 1, i].sum() for i in range(num)])
+        miss = np.linalg.norm(spp[end, np.arange(num)] - chain[end, np.arange(num)], axis=-1) / travelled
+        rows.append({"field": label, "swimmers": num, "median": float(np.median(miss)),
+                     "p95": float(np.percentile(miss, 95)), "max": float(miss.max()),
+                     "within": int((miss <= ACCURACY_TOLERANCE).sum()), "bottom": int((end < beats - 1).sum())})
+    return rows
+
+
+def run_accuracy(num: int = 256, as_json: bool = False) -> int:
+    """Print :func:`accuracy` (or JSON); exit status 1 if any swimmer misses by more than 2 %."""
+    import os
+
+    rows = accuracy(num)
+    if as_json:
+        print(json.dumps(rows))
+    else:
+        load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+        for r in rows:
+            r.update(median_pct=100 * r["median"], p95_pct=100 * r["p95"], max_pct=100 * r["max"])
+        print(format_table(rows, [("field", "field", None), ("median_pct", "median miss %", ".2f"),
+                                  ("p95_pct", "95th percentile %", ".2f"), ("max_pct", "largest %", ".2f"),
+                                  ("within", f"within {ACCURACY_TOLERANCE:.0%}", None),
+                                  ("bottom", "reached the bottom", None)],
+                           f"Orientation model against the bead chain: {num} seeded swimmers per field, 200 beats, "
+                           f"miss of the centre / distance travelled (load average {load:.2f} at the end)"))
+    return 0 if all(r["within"] == r["swimmers"] for r in rows) else 1
+

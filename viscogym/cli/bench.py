@@ -16,6 +16,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", metavar="PNG", help="bench tolerance: draw the achieved error against beats/s")
     p.add_argument("--json", action="store_true", help="print the same rows as one JSON object")
     p.add_argument("--quick", action="store_true", help="a reduced run (smoke test)")
+    p.add_argument("--accuracy", action="store_true",
+                   help="bench spp: the orientation model's centre against the bead chain's, 256 seeded "
+                        "swimmers in every shipped id's field (exit status 1 if any misses by > 2 %%)")
     env = p.add_argument_group("bench env only")
     env.add_argument("--env", default=None, help="environment id (default Viscotaxis-v0)")
     env.add_argument("--episodes", type=int, default=None,
@@ -32,6 +35,10 @@ def run(args: argparse.Namespace) -> int:
 
         return run_tolerance(quick=args.quick, as_json=args.json, plot_path=args.plot)
     if args.target == "spp":
+        if args.accuracy:
+            from viscogym.bench.orientation import run_accuracy
+
+            return run_accuracy(num=16 if args.quick else 256, as_json=args.json)
         from viscogym.bench.orientation import run as run_spp
 
         return run_spp(quick=args.quick, as_json=args.json)
