@@ -156,3 +156,22 @@ def test_implicit_steps_per_beat_default_and_rounding():
     assert Swimmers(scene.with_overrides({"integrator.steps_per_beat": 100})).steps_per_beat == 128
     assert Swimmers(scene.with_overrides({"integrator.steps_per_beat": 129})).steps_per_beat == 160
     assert load_scene("paper-symmetric").bdf_order == 2                # verlet: its own order
+
+
+def test_the_default_order_follows_the_lowest_sp4_of_the_scene():
+    """Unset, the order is BDF3 where Sp^4 eta / eta0 >= 1 wherever a run can go, else BDF2; an
+    explicit 3 is refused below 0.1 (BDF3 turns erratic there: docs/numerics.md)."""
+    from viscogym.simulation.scene import BDF3_DEFAULT_SP4, BDF3_MIN_SP4
+
+    uniform = {"field.kind": "uniform", "integrator.kind": "implicit"}
+    assert load_scene("paper-symmetric", {**uniform, "flagellum.sp4": BDF3_DEFAULT_SP4}).bdf_order == 3
+    low = load_scene("paper-symmetric", {**uniform, "flagellum.sp4": 0.5})
+    assert low.lowest_sp4() == 0.5 and low.bdf_order == 2
+    assert load_scene("paper-symmetric", {**uniform, "flagellum.sp4": 0.5, "integrator.order": 3}).bdf_order == 3
+    with pytest.raises(SceneError) as err:
+        load_scene("paper-symmetric", {**uniform, "flagellum.sp4": 0.5 * BDF3_MIN_SP4, "integrator.order": 3})
+    assert "integrator.order = 3" in str(err.value) and "0.1" in str(err.value)
+    # comoving alpha: eta = 1 - |alpha| / 2 at the body's end; linear: its floor; exponential: its reach or env.min_eta
+    assert load_scene("viscotaxis-paper").lowest_sp4() == pytest.approx(100 * (1 - 0.2))
+    assert load_scene("viscotaxis").lowest_sp4() == pytest.approx(100 * 0.05 * math.exp(-0.2))
+    assert load_scene("viscotaxis", {"env.min_eta": None}).bdf_order == 2      # 200 beats down: Sp^4 ~ 1e-4

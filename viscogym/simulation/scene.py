@@ -128,10 +128,11 @@ class ViscosityField(_Section):
 class Integrator(_Section):
     kind: Literal["verlet", "implicit"] = "implicit"
     order: Literal[2, 3] | None = Field(None, description="implicit: order of the BDF formula, 3 (stiffly stable, "
-                                                          "Omega1 within 0.1 % at its default steps, for Sp^4 eta "
-                                                          "/ eta0 >= 1) or 2 (L-stable, 128 steps per beat by "
-                                                          "default, Omega1 within 0.5 %); unset: 3 where the scene "
-                                                          "stays at Sp^4 eta / eta0 >= 1, else 2 (docs/numerics.md)")
+                                                          "Omega1 within 0.01 % at its default 128 steps per beat, "
+                                                          "refused below Sp^4 eta / eta0 = 0.1) or 2 (L-stable, "
+                                                          "128 steps per beat by default, Omega1 within 0.5 %); "
+                                                          "unset: 3 where the scene stays at Sp^4 eta / eta0 >= 1, "
+                                                          "else 2 (docs/numerics.md)")
     steps_per_beat: int | None = Field(None, ge=1, le=10_000_000,
                                        description="time steps per beat (None: the integrator's default); "
                                                    "rounded up to a multiple of run.samples_per_beat")
@@ -154,13 +155,14 @@ class Integrator(_Section):
         return self
 
 
-
 BDF3_MIN_SP4 = 0.1
-"""BDF3 is accurate where the local Sp^4 eta / eta0 >= this. Below it the beat-to-beat rotation
-becomes erratic at its default steps (N = 30, uniform field, C0 L = 0.1, Omega tau = -0.0335 at
-BDF2 1024 steps: BDF3 at 64 steps -0.038 at Sp^4 = 0.01 and +0.135 at 1e-3, at 192 steps -0.021
-at 1e-3; BDF2 at 128 steps -0.0335 at all three; docs/numerics.md). An unset integrator.order
-takes BDF3 only where the scene stays above it, an explicit 3 below it is refused."""
+"""An explicit integrator.order = 3 is refused where the local Sp^4 eta / eta0 can fall below this:
+there BDF3's beat-to-beat rotation turns erratic (N = 30, uniform field, C0 L = 0.1, Omega tau =
+-0.0335 at BDF2 1024 steps: BDF3 at 64 steps -0.038 at Sp^4 = 0.01 and +0.135 at 1e-3, at 192
+steps -0.021 at 1e-3; BDF2 at 128 steps -0.0335 at all three; docs/numerics.md)."""
+BDF3_DEFAULT_SP4 = 1.0
+"""An unset integrator.order takes BDF3 only where the scene stays at Sp^4 eta / eta0 >= this, 10x
+above BDF3_MIN_SP4 (at 0.1 only BDF3's first beat from the straight rod was off)."""
 SWIM_SPEED_BOUND = 0.16
 """L / tau no swimmer exceeds (the passive speed at eta0 is 0.147 at N = 30): the reach of a run."""
 
@@ -343,14 +345,14 @@ class Scene(_Section):
     @property
     def bdf_order(self) -> int:
         """The order the integrator runs at: integrator.order, or when unset BDF3 where the scene
-        stays at Sp^4 eta / eta0 >= BDF3_MIN_SP4 and BDF2 elsewhere; 2 for verlet (a second-order
-        splitting)."""
+        stays at Sp^4 eta / eta0 >= BDF3_DEFAULT_SP4 and BDF2 elsewhere; 2 for verlet (a
+        second-order splitting)."""
         if self.integrator.kind == "verlet":
             return 2
         if self.integrator.order is not None:
             return self.integrator.order
         low = self.lowest_sp4()
-        return 3 if low is not None and low >= BDF3_MIN_SP4 else 2
+        return 3 if low is not None and low >= BDF3_DEFAULT_SP4 else 2
 
     @model_validator(mode="after")
     def _start_in_range(self):
