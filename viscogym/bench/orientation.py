@@ -22,8 +22,11 @@ from viscogym.simulation import load_scene
 from viscogym.simulation.orientation import make_swimmers
 from viscogym.utils.tables import format_table
 
-FIELDS = {"uniform": ("viscotaxis", {"field.kind": "uniform"}), "exponential": ("viscotaxis", {}),
+FIELDS = {"uniform": ("viscotaxis", {"field.kind": "uniform"}),
+          "linear": ("viscotaxis", {"field.kind": "linear", "field.floor": 0.05}),
           "grid": ("viscotaxis-landscape", {})}
+"""The fields timed: uniform, a gradient field (the linear one: its floor keeps the long timing runs
+in range, where the exponential field would take a swimmer beyond |ln eta| = 20), a landscape."""
 SPP_BATCHES = (1, 64, 1024, 16384)
 CHAIN_BATCH = 64
 GOAL_BEATS_PER_S = 1e6
