@@ -179,7 +179,7 @@ class SensingSteering(Policy):
     Dead reckoning: the path starts at p = 0 at the reset observation and advances by
     v(eta) (cos theta, sin theta) per beat, theta the observed beat-averaged heading and v(eta) the
     passive speed of the tasks' flagellum at the sensed eta (:func:`own_speed`: the calibration
-    table, 0.150 L/tau at eta0, 0.130 at 10 eta0; ``speed`` = a number assumes that speed instead).
+    table, 0.147 L/tau at eta0, 0.092 at 10 eta0; ``speed`` = a number assumes that speed instead).
     A constant speed overestimates the path as the swimmer climbs and slows (up to 0.1.0, in the
     linear field, a constant 0.147 was used: after 40 beats in the exponential field it left the
     estimate 11 degrees off on average, against 0.9 with v(eta)). ln eta is linear in position in the gradient tasks (ln eta = alpha r . d), so a running
