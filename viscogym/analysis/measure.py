@@ -126,9 +126,7 @@ def resolution_error(scene: Scene, result: dict) -> dict:
 
         finer = scene.with_overrides({"model.steps_per_beat": 2 * spp_steps_per_beat(scene)})
     elif scene.integrator.tolerance is not None:      # the steps the tolerance chose, then twice them
-        from viscogym.analysis.tolerance import steps_for_tolerance
-
-        steps, _ = steps_for_tolerance(scene)
+        steps = make_swimmers(scene, 1).steps_per_beat
         finer = scene.with_overrides({"integrator.tolerance": None, "integrator.steps_per_beat": 2 * steps})
     else:
         from viscogym.simulation.model import steps_per_beat
