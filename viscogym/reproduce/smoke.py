@@ -1,7 +1,8 @@
 """``smoke``: a tiny sweep that exercises ``viscogym reproduce`` itself; not a result of the paper.
 
-24 start angles, one point each, N = 12 beads, 512 beats at alpha = 0.01 (about 0.6 s of one core
-per point, so the sweep streams its results for several seconds once the workers are up and a
+24 start angles, one point each, N = 12 beads, 512 beats at alpha = 0.01, BDF2 (about 0.6 s of one
+core per point; BDF3, the default since 0.2.0, would halve it and let the sweep end before the
+fault tests' first kill), so the sweep streams its results for several seconds once the workers are up and a
 killed run is caught in the middle of it; measured: 11 s for the whole command with 2 workers; the
 weak gradient keeps the turn within the fit window below 0.15 rad, where Omega is meaningful). Its
 one check is only that the cosine fit gives Omega1 > 0. It is not in the default set (run it by name): the
@@ -21,7 +22,7 @@ ANGLES, BEADS, BEATS, ALPHA = 24, 12, 512, 0.01
 
 def smoke_points(cfg: Config) -> list[dict]:
     return [{"task": "angles", "n": BEADS, "thetas": [-math.pi + 2.0 * math.pi * i / ANGLES], "beats": BEATS,
-             "transient": 1, "over": comoving(ALPHA)} for i in range(ANGLES)]
+             "transient": 1, "over": comoving(ALPHA, **{"integrator.order": 2})} for i in range(ANGLES)]
 
 
 def smoke_make(cfg, points, results, out: Path) -> list[Check]:
