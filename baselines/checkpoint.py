@@ -17,10 +17,13 @@ baselines and SB3 vec_env objects it reaches (:func:`env_state`).
 """
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import os
 import random
+import signal
+import threading
 import zipfile
 from pathlib import Path
 
@@ -168,9 +171,34 @@ def _flat_tensors(x) -> list:
     return [t for part in x for t in _flat_tensors(part)] if isinstance(x, tuple) else [x]
 
 
+@contextlib.contextmanager
+def interrupt_deferred():
+    """Hold off Ctrl-C (SIGINT) until the block is done, then raise it as KeyboardInterrupt: a
+    KeyboardInterrupt inside torch's zip writer left it raising RuntimeError ("unexpected pos")
+    instead, so an interrupted training exited 1 with a traceback, not 130 with one line. Outside
+    the main thread (no signal handlers there) the block runs as it is."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: received.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if received:
+        raise KeyboardInterrupt
+
+
 def save_checkpoint(model, path: Path, info: dict) -> None:
     """Write checkpoint ``path`` of ``model`` (SB3 zip + the resume state), atomically: to a
-    temporary file renamed when complete. ``info``: the trainer's own counters (JSON)."""
+    temporary file renamed when complete, with Ctrl-C held off until then (:func:`interrupt_deferred`).
+    ``info``: the trainer's own counters (JSON)."""
+    with interrupt_deferred():
+        _save_checkpoint(model, path, info)
+
+
+def _save_checkpoint(model, path: Path, info: dict) -> None:
     import torch
 
     tmp = path.with_name("saving.zip")

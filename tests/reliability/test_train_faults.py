@@ -99,3 +99,19 @@ def test_random_kills_and_resumes_end_exactly_where_an_uninterrupted_run_ends(tm
     with open(run / "progress.csv", newline="") as fh:
         wall = [float(r["wall_s"]) for r in csv.DictReader(fh)]
     assert len(wall) > 10 and wall == sorted(wall)    # the training time adds up over the segments
+
+
+def test_ctrl_c_during_a_checkpoint_write_is_raised_after_it():
+    """SIGINT while a checkpoint is written waits for the write (torch's zip writer, interrupted,
+    raised RuntimeError instead of KeyboardInterrupt): the block finishes, then KeyboardInterrupt."""
+    from baselines.checkpoint import interrupt_deferred
+
+    finished = []
+    with pytest.raises(KeyboardInterrupt):
+        with interrupt_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+            finished.append(True)
+    assert finished == [True]
+    with interrupt_deferred():                      # no signal: nothing raised
+        pass
