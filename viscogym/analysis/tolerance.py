@@ -25,7 +25,7 @@ import numpy as np
 from viscogym.analysis.calibration import calibration_scene
 from viscogym.analysis.measure import measure, richardson
 from viscogym.simulation.landscapes import scene_grid
-from viscogym.simulation.scene import SWIM_SPEED_BOUND, Scene, validate_scene
+from viscogym.simulation.scene import SWIM_SPEED_BOUND, Scene, validate_scene  # noqa: F401 (the bound, for readers of sigma_range)
 from viscogym.simulation.tolerance import MARGIN, ToleranceWarning, tolerance_met
 
 LADDER = (32, 48, 64, 96, 128, 192, 256, 384, 512, 768, 1024, 1536, 2048, 3072, 4096)
@@ -41,7 +41,7 @@ def sigma_range(scene: Scene) -> tuple[float, float]:
     at SWIM_SPEED_BOUND can reach in max(run.beats, env.max_beats) beats, the exponential likewise."""
     f = scene.field
     base = math.log10(scene.flagellum.sp4)
-    reach = math.hypot(scene.initial.x, scene.initial.y) + SWIM_SPEED_BOUND * max(scene.run.beats, scene.env.max_beats)
+    reach = scene.reach()
     lo = hi = 0.0                                  # ln eta / eta0
     if f.kind == "grid":
         grid = scene_grid(f)

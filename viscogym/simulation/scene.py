@@ -331,11 +331,15 @@ class Scene(_Section):
             if f.grid_file:
                 return None
             return -f.contrast * (4.0 if f.generator == "random" else 1.0)
-        reach = math.hypot(self.initial.x, self.initial.y) + SWIM_SPEED_BOUND * max(self.run.beats, self.env.max_beats)
-        low = -abs(f.alpha) * reach
+        low = -abs(f.alpha) * self.reach()
         if self.env.min_eta is not None:
             low = max(low, math.log(self.env.min_eta))
         return low - abs(f.alpha) / 2.0
+
+    def reach(self) -> float:
+        """The farthest a swimmer's centre can get from the origin in a run, L: its start's distance
+        plus SWIM_SPEED_BOUND for max(run.beats, env.max_beats) beats."""
+        return math.hypot(self.initial.x, self.initial.y) + SWIM_SPEED_BOUND * max(self.run.beats, self.env.max_beats)
 
     def lowest_sp4(self) -> float | None:
         """flagellum.sp4 x the lowest eta / eta0 of :meth:`lowest_log_eta` (None: not known)."""

@@ -59,15 +59,14 @@ class Swimmers(SwimmerBatch):
     """The implicit integrator's kernels by name: (serial, parallel)."""
 
     def __init__(self, scene: Scene, batch: int = 1, kernel: str = "batched"):
-        if kernel not in self.KERNELS:
-            raise ValueError(f"kernel = {kernel!r}: one of {', '.join(map(repr, self.KERNELS))}")
-        self.scene, self.batch, self.kernel = scene, int(batch), kernel
+        self.scene, self.batch = scene, int(batch)
         self.chain = chain_from_scene(scene)
         self.field = field_from_scene(scene, self.batch)
         self.integrator = scene.integrator.kind
         self.noise = Noise(scene.noise.rotational_diffusion)
-        self._kernels = ((verlet_advance_serial, verlet_advance) if self.integrator == "verlet"
-                         else self.KERNELS[kernel])   # (serial, parallel)
+        self._kernels = (verlet_advance_serial, verlet_advance)   # (serial, parallel); implicit: use_kernel
+        self.use_kernel(kernel)
+        self.bdf_order = scene.bdf_order
         self._check_verlet_step(scene.integrator.steps_per_beat)
         self.steps_per_beat = steps_per_beat(scene, self.chain)
         if scene.integrator.tolerance is not None:
@@ -138,7 +137,7 @@ class Swimmers(SwimmerBatch):
         state = State(self.pos, self.vel, self.vel_prev, self.vel_prev2, self.vel_prev3, self.t, self.c0, self.theta,
                       self.rng)
         kernel = self._kernels[self.batch > 1 and parallel_allowed()]
-        steps = Steps(self.dt, n_samples, steps_per_sample, self.scene.bdf_order)
+        steps = Steps(self.dt, n_samples, steps_per_sample, self.bdf_order)
         kernel(self.chain, self.field, self.noise, steps, state, rec)
         return rec
 
