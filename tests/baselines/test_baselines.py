@@ -437,3 +437,20 @@ def test_compare_shipped_exits_nonzero_when_the_reference_differs(tmp_path):
     assert "MISMATCH" in res.stdout and "('Viscotaxis-v0', 'ppo seed0') return_mean:" in res.stdout
     # the second run reproduced the first one: the unchanged table passes
     assert compare.main(small + ["--out", str(tmp_path / "third"), "--reference", str(table)]) == 0
+
+
+def test_compare_runs_reads_training_run_folders(tmp_path):
+    """``compare --runs DIR`` evaluates the models of DIR/<env-id>/seed<k>/model.zip (the layout
+    baselines.train writes), through their metadata (no unpickling): a shipped agent laid out as a
+    run is found, evaluated and given its row."""
+    run = tmp_path / "runs" / "Viscotaxis-v0" / "seed0"
+    run.mkdir(parents=True)
+    shutil.copy(SHIPPED / "Viscotaxis-v0" / "seed0.zip", run / "model.zip")
+    shutil.copy(SHIPPED / "Viscotaxis-v0" / "seed0.json", run / "model.json")
+    shutil.copy(SHIPPED / "Viscotaxis-v0" / "seed0.csv", run / "progress.csv")
+    out = tmp_path / "out"
+    assert compare.main(["--runs", str(tmp_path / "runs"), "--env", "Viscotaxis-v0", "--episodes", "2",
+                         "--beats", "3", "--no-progress", "--out", str(out)]) == 0
+    with open(out / "comparison.csv", newline="") as fh:
+        names = [row["policy"] for row in csv.DictReader(fh)]
+    assert "PPO seed0" in names or "ppo seed0" in names, names

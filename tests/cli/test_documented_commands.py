@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+DOCUMENTS = [ROOT / "README.md", ROOT / "baselines" / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 PLACEHOLDER = re.compile(r"\b(SCENE|ID|ZIP|DIR|FILE|NAME|ADDR|CSV|PNG|K|N|A|HEAD)\b|\[|\||\.\.\.|<")
 
 RUNS: dict[str, tuple[list[str], tuple[int, ...]]] = {
@@ -32,6 +32,7 @@ RUNS: dict[str, tuple[list[str], tuple[int, ...]]] = {
     "viscogym bench --quick": ([], (0,)),
     "viscogym bench env": (["--quick", "--episodes", "16", "--beats", "2", "--beads", "10"], (0,)),
     "viscogym bench spp": (["--quick"], (0,)),
+    "viscogym bench actions": (["--quick"], (0,)),
     "viscogym bench spp --accuracy": (["--quick"], (0, 1)),      # 1: a swimmer beyond 2 % (reported)
     "viscogym bench tolerance --plot docs/images/tolerance.png": (["--quick"], (0,)),
     "viscogym passive": (["--angles", "2", "--alphas", "0.4", "--beats", "4", "--beads", "10"], (0, 1)),
@@ -42,6 +43,10 @@ RUNS: dict[str, tuple[list[str], tuple[int, ...]]] = {
     "python -m tests.mutation --list": ([], (0,)),
     "python -m baselines.compare --shipped": (["--env", "Viscotaxis-v0", "--episodes", "2", "--beats", "3",
                                               "--no-progress"], (0,)),
+    "python -m baselines.compare --shipped --out baselines/results": (
+        ["--env", "Viscotaxis-v0", "--episodes", "2", "--beats", "3", "--no-progress"], (0,)),
+    "python -m baselines.compare --shipped --env ViscotaxisLandscape-v0": (
+        ["--episodes", "2", "--beats", "3", "--no-progress"], (0,)),
 }
 """Commands run here, in a scratch folder (their outputs land there)."""
 
@@ -50,6 +55,13 @@ ELSEWHERE: dict[str, str] = {
     "python -m baselines.compare --budget": "trains PPO for minutes: the README's main job, run by hand",
     "python -m baselines.cards --videos": "writes every card and video: tests/baselines/test_cards.py",
     "python -m baselines.train --env Viscotaxis-v0 --timesteps 40960 --fresh": "minutes of training: tests/baselines/test_baselines.py",
+    "python -m baselines.train --env Viscotaxis-v0 --seed 0 1 2 --ship baselines/trained --fresh":
+        "three seeds of training, minutes, and rewrites the shipped agents: tests/baselines/test_baselines.py",
+    "python -m baselines.train --env ViscotaxisRandomGradient-v0 --seed 0 1 2 --ship baselines/trained --fresh":
+        "three seeds of training, minutes, and rewrites the shipped agents: tests/baselines/test_baselines.py",
+    "python -m baselines.train --algo ppo_lstm --env ViscotaxisEgocentric-v0":
+        "RecurrentPPO training, minutes: tests/baselines/test_recurrent.py (a short run, resumed)",
+    "python -m baselines.compare --runs runs": "needs a folder of training runs: tests/baselines/test_baselines.py::test_compare_runs_reads_training_run_folders",
     "python -m baselines.rllib --env Viscotaxis-v0 --iterations 25": "minutes on Ray: tests/baselines/test_rllib.py (two iterations)",
     "python -m rl_zoo3.train --algo ppo --env Viscotaxis-v0 --gym-packages viscogym --conf-file baselines/zoo/ppo.yml":
         "RL Zoo training: tests/baselines/test_zoo.py (a short run and its replay)",

@@ -122,6 +122,7 @@ def test_the_substep_fallback_lane_by_lane():
 
 def test_a_failed_first_guess_is_retaken_in_its_lane_only():
     def nan_guess(sw):
+        sw.advance(1, warn_substeps=False)   # past the start steps, which do not read vel_prev
         sw.vel_prev[1] = np.nan       # Newton's first guess of swimmer 1 is NaN: one fallback
     (sw, _), _ = _both({**FIELDS["comoving"], "integrator.order": 2}, beats=2, setup=nan_guess)   # BDF2's guess
     assert sw.substeps[1] == 2 and sw.substeps[0] == sw.substeps[2] == 0

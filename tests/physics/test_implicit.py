@@ -229,3 +229,29 @@ def test_bdf_step_solves_its_formula(order, running_swimmer):
     assert np.abs(p_new - ref).max() < 2 * NEWTON_TOL * chain.b
     other = _solve_reference(chain, BDF_FORMULAS[5 - order][0] / dt, xi_dense, hist, t + dt, 0.0, p)
     assert np.abs(other - ref).max() > 10 * NEWTON_TOL * chain.b   # the formulas are told apart
+
+
+def _start_turns(order, steps, batch=8):
+    """Polarity (deg) of ``batch`` swimmers of the Viscotaxis-v0 flagellum (N = 30, C0 L from -0.2
+    to 0.2) after their first 3 beats from the straight rod."""
+    scene = load_scene("viscotaxis", {"integrator.order": order, "integrator.steps_per_beat": steps})
+    sw = Swimmers(scene, batch=batch)
+    sw.reset(np.linspace(0.0, 2.0, batch), np.zeros((batch, 2)))
+    sw.c0[:] = np.linspace(-0.2, 0.2, batch)
+    sw.advance(3, warn_substeps=False)
+    return np.degrees(sw.theta)
+
+
+def test_the_start_from_rest_is_resolved_to_the_formula_s_order():
+    """The beat switches on at t = 0 on a rod at rest: a kink in r(t). Taken by the multistep
+    formula itself (its history reaching across t = 0), it left the start turn first-order
+    accurate: 0.88 deg off at BDF3 / 64 steps, 0.41 deg at BDF2 / 128. The first steps are now
+    resolved by finer steps (implicit.start_step), so both orders stay within 0.15 deg of a run at
+    1024 steps, and doubling BDF3's steps shrinks its error (a first-order start would halve it
+    at best, and then only towards the same 0.4-deg scale)."""
+    for order, steps in ((3, 64), (2, 128)):
+        ref = _start_turns(order, 1024)
+        err = np.abs(_start_turns(order, steps) - ref)
+        assert np.median(err) < 0.15, (order, steps, err)
+    ref = _start_turns(3, 1024)
+    assert np.median(np.abs(_start_turns(3, 128) - ref)) < 0.5 * np.median(np.abs(_start_turns(3, 64) - ref))

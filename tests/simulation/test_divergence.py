@@ -80,20 +80,22 @@ def test_torn_chain_is_reported_with_its_strain():
 
 def test_failed_first_guess_is_subdivided_and_said_so():
     """Newton's first guess 3 r_n - 3 r_{n-1} + r_{n-2} is built from vel_prev alone; NaN there makes
-    the first step's Newton iteration fail by construction, so exactly that step is retaken as 2
+    the next step's Newton iteration fail by construction, so exactly that step is retaken as 2
     backward-Euler substeps (vel_prev is then rebuilt from the finite history). The same run without
-    the NaN takes no substeps. (BDF2's guess; BDF3's adds vel_prev2 and vel_prev3.)"""
+    the NaN takes no substeps. (BDF2's guess; BDF3's adds vel_prev2 and vel_prev3. Planted after the
+    first beat: the start steps after a reset do not read vel_prev.)"""
     scene = _scene(**{"flagellum.beads": 20, "integrator.order": 2})
     control = Swimmers(scene)
-    control.advance(1)
+    control.advance(2)
     assert control.substeps[0] == 0
     sw = Swimmers(scene)
+    sw.advance(1)
     sw.vel_prev[:] = np.nan
     with pytest.warns(SubdividedStepWarning, match=r"2 backward-Euler substeps .*steps_per_beat"):
         s = sw.advance(1)
     assert sw.substeps[0] == 2 and sw.status[0] == OK
     assert np.isfinite(s.theta).all() and np.isfinite(sw.pos).all() and np.isfinite(sw.vel_prev).all()
-    # the same physics: a backward-Euler first step instead of BDF2 shifts the beat by O(dt) ~ 2e-3 L
+    # the same physics: a backward-Euler step instead of BDF2 shifts the beat by O(dt) ~ 2e-3 L
     np.testing.assert_allclose(sw.pos, control.pos, rtol=0, atol=1e-2)
     with warnings.catch_warnings():
         warnings.simplefilter("error", SubdividedStepWarning)
@@ -212,7 +214,9 @@ def test_swimming_out_of_the_range_stops_at_the_crossing():
     sc = _scene(**{"field.kind": "exponential", "field.alpha": alpha, "run.beats": 40})
     d = sc.field.direction
     e = np.array([math.cos(d), math.sin(d)])
-    start = -(LOG_ETA_RUN_LIMIT - 1.2) / alpha          # ln eta = -18.8 at the centre
+    start = -(LOG_ETA_RUN_LIMIT - 1.05) / alpha         # ln eta = -18.95 at the centre, -19.95 at the end
+    # (nearer the limit than needed: at |ln eta| ~ 19 the chain's path is not converged at any
+    # affordable step, so a start farther in may turn around before it crosses)
     sw = Swimmers(sc)
     sw.reset(np.array([d + math.pi]), (start * e)[None, :])   # polarity down the gradient
     with pytest.raises(SimulationDiverged) as err:

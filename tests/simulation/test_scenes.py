@@ -151,7 +151,7 @@ def test_verlet_step_above_stability_bound_is_refused(n):
 def test_implicit_steps_per_beat_default_and_rounding():
     scene = load_scene("paper-symmetric", {"integrator.kind": "implicit"})       # N = 50
     assert scene.integrator.order is None and scene.bdf_order == 3     # BDF3 by default
-    assert Swimmers(scene).steps_per_beat == 128
+    assert Swimmers(scene).steps_per_beat == 96
     assert Swimmers(scene.with_overrides({"integrator.order": 2})).steps_per_beat == 128
     assert Swimmers(scene.with_overrides({"integrator.steps_per_beat": 100})).steps_per_beat == 128
     assert Swimmers(scene.with_overrides({"integrator.steps_per_beat": 129})).steps_per_beat == 160

@@ -87,7 +87,7 @@ QUICK_CONFIGS = (("single env", "single", 1), ("native vector x16", "native", 16
 EARLIER_PATH = ({"integrator.order": 2}, "per-swimmer")
 """The integrator path every env ran up to package 0.1.0 (commit 07d4b9d): BDF2 at its default 128
 steps per beat, one swimmer at a time (the per-swimmer kernel). The default is BDF3 in the batched
-kernel (128 steps per beat)."""
+kernel (96 steps per beat)."""
 DEFAULT_GOALS = {1: 2.5, 64: 5.0}
 """The default's beats/s over the earlier path's, one thread, by number of swimmers."""
 

@@ -1,4 +1,4 @@
-"""``viscogym bench [physics|env]``: the integrators' speed-accuracy trade (:mod:`viscogym.bench.physics`)
+"""``viscogym bench [physics|env|spp|tolerance|actions]``: the integrators' speed-accuracy trade (:mod:`viscogym.bench.physics`)
 or the environments' throughput (:mod:`viscogym.bench.envs`)."""
 from __future__ import annotations
 
@@ -9,10 +9,11 @@ ENV_ONLY = ("env", "episodes", "beats", "beads")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("target", nargs="?", default="physics", choices=["physics", "env", "spp", "tolerance"],
+    p.add_argument("target", nargs="?", default="physics", choices=["physics", "env", "spp", "tolerance", "actions"],
                    help="physics: the integrators' speed-accuracy trade (default); env: environment steps/s; "
                         "spp: the orientation model against the bead chain; tolerance: integrator.tolerance "
-                        "-> steps -> achieved error -> beats/s")
+                        "-> steps -> achieved error -> beats/s; actions: the implicit configurations' miss "
+                        "against a converged run, passive and under random actions")
     p.add_argument("--plot", metavar="PNG", help="bench tolerance: draw the achieved error against beats/s")
     p.add_argument("--json", action="store_true", help="print the same rows as one JSON object")
     p.add_argument("--quick", action="store_true", help="a reduced run (smoke test)")
@@ -34,6 +35,10 @@ def run(args: argparse.Namespace) -> int:
         from viscogym.bench.tolerance import run as run_tolerance
 
         return run_tolerance(quick=args.quick, as_json=args.json, plot_path=args.plot)
+    if args.target == "actions":
+        from viscogym.bench.actions import run as run_actions
+
+        return run_actions(quick=args.quick, as_json=args.json)
     if args.target == "spp":
         if args.accuracy:
             from viscogym.bench.orientation import run_accuracy

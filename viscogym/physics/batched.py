@@ -48,7 +48,7 @@ from viscogym.physics.fields import _catmull_rom, _stencil, direction_at, fast_e
 from viscogym.physics.forces import cos_sin_series
 from viscogym.physics.implicit import (ACCEPT_STRAIN, CHORD_BELOW, CHORD_CONTRACTION, NEWTON_MAX_ITER,
                                        NEWTON_TOL, _advance_swimmer, bdf_coefficient, first_step, new_work,
-                                       newton_converged, substep_fallback)
+                                       newton_converged, start_step, starting, substep_fallback)
 from viscogym.physics.jit import kernel, row_barrier
 from viscogym.physics.noise import next_normal
 from viscogym.physics.params import COMOVING, EXPONENTIAL, GRID, UNIFORM
@@ -730,10 +730,14 @@ def strained_lanes(chain, buf, t_new, dt, bad):
 
 # ----------------------------------------------------------------------------- one step
 @kernel
-def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, subs, w, pl):
-    """implicit.bdf_step of ``order`` in every lane with live[l], to its time t_new[l]; its[l],
-    subs[l] as bdf_step returns them; a lane's state (FP, FV, FQ, FQ2, FQ3) changes only if its[l] >= 0."""
+def step_lanes(chain, kind, field, bis, buf, live, fresh, t_new, dt, order, tol, its, subs, w, pl):
+    """implicit.bdf_step of ``order`` in every lane with live[l], to its time t_new[l], and
+    implicit.start_step, lane by lane with the scalar code, in the lanes with fresh[l] instead; its[l],
+    subs[l] as they return them; a lane's state (FP, FV, FQ, FQ2, FQ3) changes only if its[l] >= 0."""
     n = chain.n
+    newton = np.zeros(W, dtype=np.bool_)
+    for l in range(W):
+        newton[l] = live[l] and not fresh[l]
     for kk in range(2 * n):   # friction at the extrapolated configuration; history term
         o = B0 + kk * RR
         for l in range(W):
@@ -768,14 +772,14 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
             row_barrier()
     c = bdf_coefficient(order, dt)
     rotations_lanes(chain, buf, t_new)
-    newton_lanes(chain, buf, c, tol, order == 3, live, its)
+    newton_lanes(chain, buf, c, tol, order == 3, newton, its)
     bad = np.zeros(W, dtype=np.bool_)
     for l in range(W):
         bad[l] = its[l] < 0
     strained_lanes(chain, buf, t_new, dt, bad)
     for l in range(W):
         subs[l] = 0
-        if live[l] and bad[l]:   # the substep fallback, lane by lane with the scalar code
+        if newton[l] and bad[l]:   # the substep fallback, lane by lane with the scalar code
             for i in range(n):
                 pl[i, 0] = buf[U(B0 + i * BEAD + FP * W + l)]
                 pl[i, 1] = buf[U(B0 + i * BEAD + RR + FP * W + l)]
@@ -785,7 +789,9 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
             for i in range(n):
                 buf[U(B0 + i * BEAD + FR * W + l)] = w.pos[i, 0]
                 buf[U(B0 + i * BEAD + RR + FR * W + l)] = w.pos[i, 1]
-        buf[U(H_OK * W + l)] = 1.0 if live[l] and its[l] >= 0 else 0.0
+        buf[U(H_OK * W + l)] = 1.0 if newton[l] and its[l] >= 0 else 0.0
+        if live[l] and fresh[l]:
+            start_lane(chain, kind, field, bis[l], buf, l, t_new[l], dt, tol, its, subs, w)
     for kk in range(2 * n):   # commit the lanes that stepped
         o = B0 + kk * RR
         for l in range(W):
@@ -802,6 +808,31 @@ def step_lanes(chain, kind, field, bis, buf, live, t_new, dt, order, tol, its, s
             buf[U(o + FV * W + l)] = (x - p) / dt if ok else v
             buf[U(o + FP * W + l)] = x if ok else p
         row_barrier()
+
+
+LANE_STATE = (FP, FV, FQ, FQ2, FQ3)
+"""The record fields of a lane's state: r_n and its four velocity histories (implicit.State's)."""
+
+
+@kernel
+def start_lane(chain, kind, field, bi, buf, l, t_new, dt, tol, its, subs, w):
+    """implicit.start_step of lane l (swimmer bi), with the scalar code on copies of its state,
+    written back (its commit is the scalar one: H_OK stays 0)."""
+    n = chain.n
+    st = np.empty((5, n, 2))
+    for m in range(5):
+        for i in range(n):
+            st[m, i, 0] = buf[U(B0 + i * BEAD + LANE_STATE[m] * W + l)]
+            st[m, i, 1] = buf[U(B0 + i * BEAD + RR + LANE_STATE[m] * W + l)]
+    fp = field.params[bi]
+    c0 = buf[U(H_C0 * W + l)]
+    its[l], subs[l] = start_step(chain, kind, fp, field.grids[fp.grid], st[0], st[1], st[2], st[3], st[4], t_new, c0,
+                                 dt, tol, w, False)
+    if its[l] >= 0:
+        for m in range(5):
+            for i in range(n):
+                buf[U(B0 + i * BEAD + LANE_STATE[m] * W + l)] = st[m, i, 0]
+                buf[U(B0 + i * BEAD + RR + LANE_STATE[m] * W + l)] = st[m, i, 1]
 
 
 @kernel(inline="always")
@@ -862,6 +893,7 @@ def _advance_chunk(chain, field, noise, steps, state, rec, idx, start):
     pl = np.empty((n, 2))
     bis = np.empty(W, dtype=np.int64)
     live = np.zeros(W, dtype=np.bool_)
+    fresh = np.zeros(W, dtype=np.bool_)   # lanes in their first START_STEPS steps after a reset
     k0 = np.zeros(W, dtype=np.int64)
     done = np.zeros(W, dtype=np.int64)
     t_new = np.zeros(W)
@@ -893,7 +925,9 @@ def _advance_chunk(chain, field, noise, steps, state, rec, idx, start):
                 break
             for l in range(W):
                 t_new[l] = (k0[l] + done[l] + 1) * dt
-            step_lanes(chain, field.kind, field, bis, buf, live, t_new, dt, steps.order, tol, its, subs, w, pl)
+            for l in range(W):
+                fresh[l] = starting(k0[l] + done[l])
+            step_lanes(chain, field.kind, field, bis, buf, live, fresh, t_new, dt, steps.order, tol, its, subs, w, pl)
             for l in range(W):
                 if live[l]:
                     bi = bis[l]

@@ -292,6 +292,58 @@ def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, 
     return its, subs
 
 
+START_STEPS = 2
+"""Steps after a reset taken as START_SUBSTEPS finer BDF2 steps each (:func:`start_step`)."""
+START_SUBSTEPS = 8
+
+
+@kernel(inline="always")
+def starting(k):
+    """Whether step k + 1 since a reset (k from 0) is one of the START_STEPS fine-resolved ones."""
+    return k < START_STEPS
+
+
+@kernel
+def start_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, tol, w, reference):
+    """Step k + 1 = 1 or 2 after a reset (:func:`starting`), to t_new, as START_SUBSTEPS BDF2 steps
+    of dt / START_SUBSTEPS (each as :func:`bdf_step` takes it, fallback included); same contract
+    as bdf_step.
+
+    Why: the beat switches on at t = 0 on a rod at rest, so r(t) has a kink there. A multistep
+    formula whose history reaches across it is first-order accurate (the start turn at 64 steps
+    per beat was 0.9 degree off), while one whose history lies at t >= 0 keeps its order, r(t)
+    being smooth on that side. The fine steps resolve the kink to their own step; after two
+    steps BDF3's history r_0, r_1, r_2 lies on the smooth side. Between the two steps the fine
+    history (zero at a reset: the rod at rest before t = 0) lives in vprev2 and vprev3, which
+    the coarse formula reads only from its third step on (its predictor; they hold zeros,
+    the rest before t = 0, after the second)."""
+    n = p.shape[0]
+    h = dt / START_SUBSTEPS
+    x = p.copy()
+    vf = vprev2.copy()
+    vpf = vprev3.copy()
+    spare = np.zeros((n, 2))
+    spare2 = np.zeros((n, 2))
+    its = 0
+    subs = 0
+    for j in range(START_SUBSTEPS):
+        fi, fs = bdf_step(chain, kind, fp, grid, x, vf, vpf, spare, spare2, t_new - dt + (j + 1) * h, c0, h, 2, tol,
+                          w, reference)
+        subs += fs
+        if fi < 0:
+            return -1, subs
+        its += fi
+    last = t_new > 1.5 * dt   # the second step: the fine history is not needed again
+    for i in range(n):
+        for d in range(2):
+            vprev3[i, d] = 0.0 if last else vpf[i, d]
+            vprev2[i, d] = 0.0 if last else vf[i, d]
+            vprev[i, d] = v[i, d]
+            v[i, d] = (x[i, d] - p[i, d]) / dt
+            p[i, d] = x[i, d]
+    return its, subs
+
+
 @kernel
 def _advance_swimmer(chain, field, noise, steps, state, rec, bi, reference):
     """Swimmer bi's share of :func:`implicit_advance` (serial: keeps parallel lowering out of the
@@ -313,8 +365,13 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi, reference):
     step = 0
     for si in range(steps.n_samples):
         for _ in range(steps.steps_per_sample):
-            its, subs = bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, (k0 + step + 1) * dt, c0, dt,
-                                 steps.order, tol, w, reference)
+            t_new = (k0 + step + 1) * dt
+            if starting(k0 + step):
+                its, subs = start_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, tol, w,
+                                       reference)
+            else:
+                its, subs = bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, steps.order,
+                                     tol, w, reference)
             rec.substeps[bi] += subs
             if its < 0:
                 rec.status[bi] = NEWTON_FAILED

@@ -55,13 +55,12 @@ def verlet_dt_bound(chain: Chain) -> float:
     return math.sqrt(chain.mass / (4.0 * chain.k + 16.0 * chain.kappa / chain.b**3))
 
 
-IMPLICIT_DEFAULT_STEPS = {2: 128, 3: 128}
+IMPLICIT_DEFAULT_STEPS = {2: 128, 3: 96}
 """Steps per beat of the implicit integrator by default, per BDF order. At a constant C0, Omega1 is
-within 0.5 % (BDF2) and 0.01 % (BDF3) of converged at N = 20..100 (``viscogym bench``). When C0
-changes from beat to beat (an agent's actions), every change is a kink in the chain's path that a
-multistep formula resolves only to first order: after 100 beats of random actions the centre
-misses a converged run by 0.43 % of the distance (BDF2 at 128), 0.41 % (BDF3 at 128) and 0.87 %
-(BDF3 at 64), so BDF3 keeps 128 steps (docs/numerics.md)."""
+within 0.5 % (BDF2 at 128) and 0.01 % (BDF3 at 96) of converged at N = 20..100. Under an agent's
+random actions (C0 changed every beat), after 100 beats the centre misses a converged run by a
+median 0.13 % of the distance at both defaults (BDF3 at 64: 0.30 %, at 128: 0.03 %); see
+docs/numerics.md."""
 
 
 def steps_per_beat(scene: Scene, chain: Chain | None = None) -> int:
