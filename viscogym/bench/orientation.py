@@ -64,8 +64,45 @@ def measure(quick: bool = False) -> dict:
             "goal_per_reference": GOAL_BEATS_PER_S / REFERENCE_BEATS_PER_S}
 
 
+ENV_IDS = ("Viscotaxis-v0", "ViscotaxisRandomGradient-v0", "ViscotaxisNoisy-v0", "ViscotaxisEgocentric-v0",
+           "ViscotaxisPaper-v0", "ViscotaxisLandscape-v0")
+ENV_BATCH, ENV_STEPS = 4096, 300
+
+
+def env_throughput(env_ids=ENV_IDS, num: int = ENV_BATCH, steps: int = ENV_STEPS, seed: int = 0) -> list[dict]:
+    """Beats per second of ``gym.make_vec(id, num_envs=num, model="spp")`` on every thread numba has,
+    over ``steps`` steps of uniform random actions (20 arrays, cycled), with the episodes' ends and
+    resets (and their warm-up beats) inside the timing, after 5 untimed steps (compilation)."""
+    import time
+
+    import gymnasium as gym
+
+    from viscogym.envs import registration  # noqa: F401
+
+    rows = []
+    actions = np.random.default_rng(seed).uniform(-1.0, 1.0, (20, num, 1)).astype(np.float32)
+    for env_id in env_ids:
+        env = gym.make_vec(env_id, num_envs=num, vectorization_mode="vector_entry_point", model="spp")
+        env.reset(seed=seed)
+        for k in range(5):
+            env.step(actions[k])
+        physics0 = env.unwrapped.engine.physics_seconds
+        t0 = time.perf_counter()
+        for k in range(steps):
+            env.step(actions[k % 20])
+        wall = time.perf_counter() - t0
+        physics = env.unwrapped.engine.physics_seconds - physics0
+        env.close()
+        rows.append({"env_id": env_id, "num_envs": num, "beats_per_s": num * steps / wall,
+                     "physics_pct": 100.0 * physics / wall})
+    return rows
+
+
 def run(quick: bool = False, as_json: bool = False) -> int:
+    threads = numba.get_num_threads()
     result = measure(quick)
+    numba.set_num_threads(threads)
+    result["env"] = env_throughput(ENV_IDS[:1], 256, 20) if quick else env_throughput()
     if as_json:
         print(json.dumps(result))
         return 0
@@ -81,6 +118,11 @@ def run(quick: bool = False, as_json: bool = False) -> int:
     print(f"today's kernel (one swimmer, N = 30, 128 steps per beat) here: {result['reference_beats_per_s']:.4g} beats/s; "
           f"the goal of {GOAL_BEATS_PER_S:.0e} beats/s where it ran {REFERENCE_BEATS_PER_S:.0f} is {goal:.0f}x it: "
           + ("met in " + ", ".join(met) if met else "not met"))
+    print()
+    print(format_table(result["env"], [("env_id", "id", None), ("num_envs", "num_envs", "d"),
+                                       ("beats_per_s", "beats/s", ".3g"), ("physics_pct", "kernel % of the step", ".0f")],
+                       title=f"Through gym.make_vec(id, num_envs, model=\"spp\"), {numba.get_num_threads()} threads, "
+                             f"random actions, resets included (goal {GOAL_BEATS_PER_S:.0e} beats/s at 4096)"))
     return 0
 
 

@@ -148,8 +148,9 @@ class ViscotaxisEnv(gym.Env):
     ## Version History
 
     - v0, package 0.2.0 (2026-12-25): study-grade defaults. The implicit integrator runs BDF3 at
-      128 steps per beat (Omega1 within 0.01 % of converged at a constant C0, BDF2 at 128 steps was
-      +0.50 %; under an agent's changing C0 as close as BDF2 at 128, at about 1.7x its speed).
+      96 steps per beat (Omega1 within 0.01 % of converged at a constant C0, BDF2 at 128 steps was
+      +0.50 %; under an agent's changing C0 as close as BDF2 at 128), and the first 2 steps after a
+      reset are resolved by finer steps (the start from rest was first-order accurate).
       The gradient tasks' field is exponential, ln(eta / eta0) = 0.4 (r . d) / L (the same relative
       gradient everywhere, no floor and no dead zone), and an episode terminates at the bottom,
       eta <= 0.05 eta0. The landscape repeats periodically (no flat ground beyond an edge) and an
