@@ -1,19 +1,20 @@
-"""``viscogym bench [physics|env|spp|tolerance|actions]``: the integrators' speed-accuracy trade (:mod:`viscogym.bench.physics`)
+"""``viscogym bench [physics|env|spp|tolerance|actions|peer]``: the integrators' speed-accuracy trade (:mod:`viscogym.bench.physics`)
 or the environments' throughput (:mod:`viscogym.bench.envs`)."""
 from __future__ import annotations
 
 import argparse
 
 HELP = "benchmark: integrators side by side (default), or the environments (bench env)"
-ENV_ONLY = ("env", "episodes", "beats", "beads")
+ENV_ONLY = ("env", "episodes", "beats", "beads")   # --beads: bench peer too
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("target", nargs="?", default="physics", choices=["physics", "env", "spp", "tolerance", "actions"],
+    p.add_argument("target", nargs="?", default="physics", choices=["physics", "env", "spp", "tolerance", "actions", "peer"],
                    help="physics: the integrators' speed-accuracy trade (default); env: environment steps/s; "
                         "spp: the orientation model against the bead chain; tolerance: integrator.tolerance "
                         "-> steps -> achieved error -> beats/s; actions: the implicit configurations' miss "
-                        "against a converged run, passive and under random actions")
+                        "against a converged run, passive and under random actions; peer: the same flagellum "
+                        "in PyElastica (pip install viscogym[peer]), side by side")
     p.add_argument("--plot", metavar="PNG", help="bench tolerance: draw the achieved error against beats/s")
     p.add_argument("--json", action="store_true", help="print the same rows as one JSON object")
     p.add_argument("--quick", action="store_true", help="a reduced run (smoke test)")
@@ -35,6 +36,10 @@ def run(args: argparse.Namespace) -> int:
         from viscogym.bench.tolerance import run as run_tolerance
 
         return run_tolerance(quick=args.quick, as_json=args.json, plot_path=args.plot)
+    if args.target == "peer":
+        from viscogym.bench.peer import run as run_peer
+
+        return run_peer(quick=args.quick, as_json=args.json, beads=args.beads)
     if args.target == "actions":
         from viscogym.bench.actions import run as run_actions
 
