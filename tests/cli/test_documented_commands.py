@@ -34,6 +34,7 @@ RUNS: dict[str, tuple[list[str], tuple[int, ...]]] = {
     "viscogym bench spp": (["--quick"], (0,)),
     "viscogym bench actions": (["--quick"], (0,)),
     "viscogym bench peer": (["--quick"], (0,)),
+    "viscogym bench ppo": (["--quick"], (0,)),
     "viscogym bench spp --accuracy": (["--quick"], (0, 1)),      # 1: a swimmer beyond 2 % (reported)
     "viscogym bench tolerance --plot docs/images/tolerance.png": (["--quick"], (0,)),
     "viscogym passive": (["--angles", "2", "--alphas", "0.4", "--beats", "4", "--beads", "10"], (0, 1)),

@@ -1,4 +1,4 @@
-"""``viscogym bench [physics|env|spp|tolerance|actions|peer]``: the integrators' speed-accuracy trade (:mod:`viscogym.bench.physics`)
+"""``viscogym bench [physics|env|spp|tolerance|actions|peer|ppo]``: the integrators' speed-accuracy trade (:mod:`viscogym.bench.physics`)
 or the environments' throughput (:mod:`viscogym.bench.envs`)."""
 from __future__ import annotations
 
@@ -9,12 +9,13 @@ ENV_ONLY = ("env", "episodes", "beats", "beads")   # --beads: bench peer too
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("target", nargs="?", default="physics", choices=["physics", "env", "spp", "tolerance", "actions", "peer"],
+    p.add_argument("target", nargs="?", default="physics", choices=["physics", "env", "spp", "tolerance", "actions", "peer", "ppo"],
                    help="physics: the integrators' speed-accuracy trade (default); env: environment steps/s; "
                         "spp: the orientation model against the bead chain; tolerance: integrator.tolerance "
                         "-> steps -> achieved error -> beats/s; actions: the implicit configurations' miss "
                         "against a converged run, passive and under random actions; peer: the same flagellum "
-                        "in PyElastica (pip install viscogym[peer]), side by side")
+                        "in PyElastica (pip install viscogym[peer]), side by side; ppo: stable-baselines3 PPO's "
+                        "training rate on both models against its own ceiling")
     p.add_argument("--plot", metavar="PNG", help="bench tolerance: draw the achieved error against beats/s")
     p.add_argument("--json", action="store_true", help="print the same rows as one JSON object")
     p.add_argument("--quick", action="store_true", help="a reduced run (smoke test)")
@@ -36,6 +37,10 @@ def run(args: argparse.Namespace) -> int:
         from viscogym.bench.tolerance import run as run_tolerance
 
         return run_tolerance(quick=args.quick, as_json=args.json, plot_path=args.plot)
+    if args.target == "ppo":
+        from viscogym.bench.ppo import run as run_ppo
+
+        return run_ppo(quick=args.quick, as_json=args.json)
     if args.target == "peer":
         from viscogym.bench.peer import run as run_peer
 
