@@ -134,10 +134,10 @@ def exponential_ceiling(scene, beats: int, substeps: int = 8) -> float:
     climb rate never exceeds its speed, and that never exceeds v_max at its eta: after the last time
     t* it is at s = 0 it stays above, so s(T) <= Y(T - t*) <= Y(T), whatever it does. Integrated by
     the midpoint rule, ``substeps`` per beat (Y changes by < 0.15 L per beat)."""
-    from viscogym.simulation.rates import find_table
+    from viscogym.simulation.rates import find_table, table_axis
 
     table = find_table(scene)
-    sigma = table["log10_sp4"]["min"] + table["log10_sp4"]["step"] * np.arange(table["log10_sp4"]["count"])
+    sigma = table_axis(table, "log10_sp4")
     vmax = np.max(np.asarray(table["speed"], dtype=float), axis=1)
     alpha, sp4 = abs(scene.field.alpha), scene.flagellum.sp4
 

@@ -154,15 +154,12 @@ def _speed_table() -> tuple[np.ndarray, np.ndarray, float]:
     """(log10 Sp^4 nodes, passive speed there, L/tau, and the scene's log10 Sp^4) of the tasks'
     flagellum (``envs/viscotaxis.toml``), from its calibration table (C0 = 0)."""
     from viscogym.simulation import load_scene
-    from viscogym.simulation.rates import find_table
+    from viscogym.simulation.rates import find_table, table_axis
 
     scene = load_scene("viscotaxis")
     table = find_table(scene)
-    axis = table["log10_sp4"]
-    sigma = axis["min"] + axis["step"] * np.arange(axis["count"])
-    c0 = table["c0"]
-    zero = int(round(-c0["min"] / c0["step"]))
-    return sigma, np.asarray(table["speed"], dtype=float)[:, zero], math.log10(scene.flagellum.sp4)
+    zero = int(np.argmin(np.abs(table_axis(table, "c0"))))
+    return table_axis(table, "log10_sp4"), np.asarray(table["speed"], dtype=float)[:, zero], math.log10(scene.flagellum.sp4)
 
 
 def own_speed(log_eta) -> np.ndarray:

@@ -83,6 +83,13 @@ def table_rates(data: dict, scene: Scene) -> Rates:
                  float(data["log10_sp4"]["step"]), math.log10(scene.flagellum.sp4))
 
 
+def table_axis(data: dict, name: str) -> np.ndarray:
+    """The nodes of a table's axis ``name`` ("c0": C0 L; "log10_sp4": log10 Sp^4_eff), from its
+    min, step and count."""
+    axis = data[name]
+    return axis["min"] + axis["step"] * np.arange(axis["count"])
+
+
 def find_table(scene: Scene) -> dict:
     """The table of ``scene``'s flagellum: ``model.rates``, else the shipped one that matches."""
     key = flagellum_key(scene)
