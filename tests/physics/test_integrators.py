@@ -35,7 +35,7 @@ def test_second_order_in_dt():
 
 
 def test_default_steps_within_one_percent_of_converged():
-    """The default 128 steps per beat keep Omega1 within 1 % of 1024 steps (docs/numerics.md)."""
+    """The default steps per beat (model.IMPLICIT_DEFAULT_STEPS) keep Omega1 within 1 % of 1024 steps (docs/numerics.md)."""
     for n in (20, 50):
         ref = _omega1(_scene(**{"flagellum.beads": n, "integrator.steps_per_beat": 1024}))
         default = _omega1(_scene(**{"flagellum.beads": n}))

@@ -3,7 +3,8 @@
 Both models step the same scene (Viscotaxis-v0's flagellum and field, a uniform field, a landscape)
 on one core: the SPP with model.steps_per_beat midpoint steps and run.samples_per_beat samples per
 beat (4 each, the fewest the scene allows), for batches of 1 to 16384 swimmers; the chain at its
-default 128 steps for a batch of 64. Compile time is excluded from every figure and printed apart.
+default (BDF3 at 96 steps) for a batch of 64. Then the SPP through gym.make_vec at 4096 swimmers per
+shipped id (:func:`env_throughput`). Compile time is excluded from every figure and printed apart.
 
 The goal of 1e6 SPP beats/s on one core was set where today's bead-chain kernel (the per-swimmer
 code, one swimmer, N = 30, 128 steps per beat: ``viscogym bench``'s reference) ran

@@ -177,7 +177,7 @@ KERNEL_BATCHES = (1, 8, 16, 64, 256)
 BDF3_FEWEST_STEPS = 64
 """The fewest steps per beat (a multiple of run.samples_per_beat = 32) at which BDF3 keeps Omega1
 within 1 % of converged at N = 30 at a constant C0 (the sweep prints its error; 32 steps are 6 %
-off); at 64 Newton's work per step grows with N. Its default is 128 (model.IMPLICIT_DEFAULT_STEPS)."""
+off); at 64 Newton's work per step grows with N. Its default is 96 (model.IMPLICIT_DEFAULT_STEPS)."""
 KERNEL_NS = (10, 20, 30, 50, 100, 200)
 
 

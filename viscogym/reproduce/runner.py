@@ -101,7 +101,7 @@ def write_summary(out: Path, checks: list[Check], cfg: Config, backend: str, com
     write_csv(out / "summary.csv", rows)
     agree = sum(c.agree for c in checks)
     head = (f"Reproduction of Anand, Elgeti, Gompper, 'Viscotaxis of beating flagella at surfaces': "
-            f"{cfg.label}, implicit integrator (128 steps per beat), backend {backend}; "
+            f"{cfg.label}, implicit integrator at its default, backend {backend}; "
             f"code {code}; {computed} sweep points computed, {reused} reused; {total_s:.0f} s. "
             f"{agree} of {len(checks)} rows agree.")
     md = ["# Reproduction summary", "", head, "",

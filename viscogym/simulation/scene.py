@@ -128,7 +128,7 @@ class ViscosityField(_Section):
 class Integrator(_Section):
     kind: Literal["verlet", "implicit"] = "implicit"
     order: Literal[2, 3] | None = Field(None, description="implicit: order of the BDF formula, 3 (stiffly stable, "
-                                                          "Omega1 within 0.01 % at its default 128 steps per beat, "
+                                                          "Omega1 within 0.01 % at its default 96 steps per beat, "
                                                           "refused below Sp^4 eta / eta0 = 0.1) or 2 (L-stable, "
                                                           "128 steps per beat by default, Omega1 within 0.5 %); "
                                                           "unset: 3 where the scene stays at Sp^4 eta / eta0 >= 1, "
