@@ -153,7 +153,7 @@ def _step(chain, field, p, v, vprev, t_new, dt, kind=None, fp=None, order=2):
     p, v, vprev = p.copy(), v.copy(), vprev.copy()
     its, subs = bdf_step(chain, field.kind if kind is None else kind, field.params[0] if fp is None else fp,
                          field.grids[0], p, v, vprev, np.zeros_like(vprev), np.zeros_like(vprev), t_new, 0.0, dt, order, NEWTON_TOL * chain.b,
-                         new_work(chain.n), False)
+                         new_work(chain.n), False, False)
     return its, subs, p, v, vprev
 
 

@@ -19,7 +19,7 @@ def _run_frictionless(chain, pos0, vel0, c0, dt, calls, steps_per_call):
     state = State(pos0[None].copy(), vel0[None].copy(), np.zeros((1,) + pos0.shape), np.zeros((1,) + pos0.shape),
                   np.zeros((1,) + pos0.shape),
                   np.zeros(1),
-                  np.array([c0]), np.zeros(1), np.zeros(1, np.uint64))
+                  np.array([c0]), np.zeros(1), np.zeros(1, np.uint64), np.zeros(1, np.int64))
     field = Field(UNIFORM, field_params(1, 0.0, math.pi / 2, 0.05))
     energies = []
     for _ in range(calls):

@@ -47,8 +47,8 @@ from numba import prange
 from viscogym.physics.fields import _catmull_rom, _stencil, direction_at, fast_exp
 from viscogym.physics.forces import cos_sin_series
 from viscogym.physics.implicit import (ACCEPT_STRAIN, CHORD_BELOW, CHORD_CONTRACTION, NEWTON_MAX_ITER,
-                                       NEWTON_TOL, _advance_swimmer, bdf_coefficient, first_step, new_work,
-                                       newton_converged, start_step, starting, substep_fallback)
+                                       NEWTON_TOL, _advance_swimmer, bdf_coefficient, new_work, newton_converged,
+                                       start_step, substep_fallback)
 from viscogym.physics.jit import kernel, row_barrier
 from viscogym.physics.noise import next_normal
 from viscogym.physics.params import COMOVING, EXPONENTIAL, GRID, UNIFORM
@@ -101,8 +101,7 @@ H_WU = 23              # H_WU .. H_WU + 3
 H_WV = H_WU + 4
 H_GCELL = H_WV + 4
 H_GROW = H_GCELL + 1   # H_GROW .. H_GROW + 3: the weighted sum along x of each stencil row
-H_FIRST = H_GROW + 4   # 1.0 in a lane's first step after a reset (its bonds may turn freely)
-NH = H_FIRST + 1
+NH = H_GROW + 4
 B0 = NH * W            # first record
 PAD = P + 1            # records past the 2N rows: the band's identity padding (P) and one spare
 U = np.uint64          # the index cast (an unsigned index has no negative wraparound)
@@ -706,13 +705,13 @@ def newton_lanes(chain, buf, c, tol, on_estimate, live, its):
 
 
 @kernel
-def strained_lanes(chain, buf, t_new, dt, bad):
-    """bad[l] |= a bond of lane l is strained beyond ACCEPT_STRAIN or, after the first step since a
-    reset, turned from r_n by more than a right angle (implicit._accept)."""
+def strained_lanes(chain, buf, bad):
+    """bad[l] |= a bond of lane l is strained beyond ACCEPT_STRAIN or turned from r_n by more than a
+    right angle (implicit._accept; a lane's first step after a reset, where bonds may turn, is a
+    start step, taken by the scalar code)."""
     b = chain.b
     for l in range(W):
         buf[U(H_BAD * W + l)] = 0.0
-        buf[U(H_FIRST * W + l)] = 1.0 if first_step(t_new[l], dt) else 0.0
     for i in range(chain.n - 1):
         o = B0 + i * BEAD
         for l in range(W):
@@ -721,7 +720,7 @@ def strained_lanes(chain, buf, t_new, dt, bad):
             ox = buf[U(o + BEAD + FP * W + l)] - buf[U(o + FP * W + l)]
             oy = buf[U(o + BEAD + RR + FP * W + l)] - buf[U(o + RR + FP * W + l)]
             strained = abs(math.sqrt(dx * dx + dy * dy) - b) > ACCEPT_STRAIN * b
-            turned = dx * ox + dy * oy < 0.0 and buf[U(H_FIRST * W + l)] == 0.0
+            turned = dx * ox + dy * oy < 0.0
             was = buf[U(H_BAD * W + l)]
             buf[U(H_BAD * W + l)] = 1.0 if strained or turned else was
     for l in range(W):
@@ -730,14 +729,15 @@ def strained_lanes(chain, buf, t_new, dt, bad):
 
 # ----------------------------------------------------------------------------- one step
 @kernel
-def step_lanes(chain, kind, field, bis, buf, live, fresh, t_new, dt, order, tol, its, subs, w, pl):
+def step_lanes(chain, kind, field, bis, buf, live, left, t_new, dt, order, tol, its, subs, w, pl):
     """implicit.bdf_step of ``order`` in every lane with live[l], to its time t_new[l], and
-    implicit.start_step, lane by lane with the scalar code, in the lanes with fresh[l] instead; its[l],
-    subs[l] as they return them; a lane's state (FP, FV, FQ, FQ2, FQ3) changes only if its[l] >= 0."""
+    implicit.start_step, lane by lane with the scalar code, instead in the lanes with start steps
+    left[l] > 0; its[l], subs[l] as they return them; a lane's state (FP, FV, FQ, FQ2, FQ3) changes
+    only if its[l] >= 0."""
     n = chain.n
     newton = np.zeros(W, dtype=np.bool_)
     for l in range(W):
-        newton[l] = live[l] and not fresh[l]
+        newton[l] = live[l] and left[l] == 0
     for kk in range(2 * n):   # friction at the extrapolated configuration; history term
         o = B0 + kk * RR
         for l in range(W):
@@ -776,7 +776,7 @@ def step_lanes(chain, kind, field, bis, buf, live, fresh, t_new, dt, order, tol,
     bad = np.zeros(W, dtype=np.bool_)
     for l in range(W):
         bad[l] = its[l] < 0
-    strained_lanes(chain, buf, t_new, dt, bad)
+    strained_lanes(chain, buf, bad)
     for l in range(W):
         subs[l] = 0
         if newton[l] and bad[l]:   # the substep fallback, lane by lane with the scalar code
@@ -785,13 +785,13 @@ def step_lanes(chain, kind, field, bis, buf, live, fresh, t_new, dt, order, tol,
                 pl[i, 1] = buf[U(B0 + i * BEAD + RR + FP * W + l)]
             fp = field.params[bis[l]]
             its[l], subs[l] = substep_fallback(chain, kind, fp, field.grids[fp.grid], pl, t_new[l],
-                                               buf[U(H_C0 * W + l)], dt, tol, w)
+                                               buf[U(H_C0 * W + l)], dt, tol, w, False)
             for i in range(n):
                 buf[U(B0 + i * BEAD + FR * W + l)] = w.pos[i, 0]
                 buf[U(B0 + i * BEAD + RR + FR * W + l)] = w.pos[i, 1]
         buf[U(H_OK * W + l)] = 1.0 if newton[l] and its[l] >= 0 else 0.0
-        if live[l] and fresh[l]:
-            start_lane(chain, kind, field, bis[l], buf, l, t_new[l], dt, tol, its, subs, w)
+        if live[l] and left[l] > 0:
+            start_lane(chain, kind, field, bis[l], buf, l, t_new[l], dt, tol, its, subs, w, left[l])
     for kk in range(2 * n):   # commit the lanes that stepped
         o = B0 + kk * RR
         for l in range(W):
@@ -815,7 +815,7 @@ LANE_STATE = (FP, FV, FQ, FQ2, FQ3)
 
 
 @kernel
-def start_lane(chain, kind, field, bi, buf, l, t_new, dt, tol, its, subs, w):
+def start_lane(chain, kind, field, bi, buf, l, t_new, dt, tol, its, subs, w, left):
     """implicit.start_step of lane l (swimmer bi), with the scalar code on copies of its state,
     written back (its commit is the scalar one: H_OK stays 0)."""
     n = chain.n
@@ -827,7 +827,7 @@ def start_lane(chain, kind, field, bi, buf, l, t_new, dt, tol, its, subs, w):
     fp = field.params[bi]
     c0 = buf[U(H_C0 * W + l)]
     its[l], subs[l] = start_step(chain, kind, fp, field.grids[fp.grid], st[0], st[1], st[2], st[3], st[4], t_new, c0,
-                                 dt, tol, w, False)
+                                 dt, tol, w, False, left)
     if its[l] >= 0:
         for m in range(5):
             for i in range(n):
@@ -893,7 +893,7 @@ def _advance_chunk(chain, field, noise, steps, state, rec, idx, start):
     pl = np.empty((n, 2))
     bis = np.empty(W, dtype=np.int64)
     live = np.zeros(W, dtype=np.bool_)
-    fresh = np.zeros(W, dtype=np.bool_)   # lanes in their first START_STEPS steps after a reset
+    left = np.zeros(W, dtype=np.int64)   # start steps each lane has left (implicit.start_step)
     k0 = np.zeros(W, dtype=np.int64)
     done = np.zeros(W, dtype=np.int64)
     t_new = np.zeros(W)
@@ -904,6 +904,7 @@ def _advance_chunk(chain, field, noise, steps, state, rec, idx, start):
         bis[l] = bi
         live[l] = l < count
         k0[l] = round(state.t[bi] / dt)
+        left[l] = state.start[bi]
         buf[U(H_C0 * W + l)] = state.c0[bi]
         for i in range(n):
             o = B0 + i * BEAD
@@ -925,9 +926,7 @@ def _advance_chunk(chain, field, noise, steps, state, rec, idx, start):
                 break
             for l in range(W):
                 t_new[l] = (k0[l] + done[l] + 1) * dt
-            for l in range(W):
-                fresh[l] = starting(k0[l] + done[l])
-            step_lanes(chain, field.kind, field, bis, buf, live, fresh, t_new, dt, steps.order, tol, its, subs, w, pl)
+            step_lanes(chain, field.kind, field, bis, buf, live, left, t_new, dt, steps.order, tol, its, subs, w, pl)
             for l in range(W):
                 if live[l]:
                     bi = bis[l]
@@ -938,6 +937,7 @@ def _advance_chunk(chain, field, noise, steps, state, rec, idx, start):
                         n_live -= 1
                     else:
                         done[l] += 1
+                        left[l] = max(left[l] - 1, 0)
                         rec.newton_iters[bi] += its[l]
             kick_lanes(chain, noise, state.rng, bis, live, dt, buf)
         for l in range(W):
@@ -966,6 +966,7 @@ def _advance_chunk(chain, field, noise, steps, state, rec, idx, start):
             state.vel_prev3[bi, i, 0] = buf[U(o + FQ3 * W + l)]
             state.vel_prev3[bi, i, 1] = buf[U(o + RR + FQ3 * W + l)]
         state.t[bi] = (k0[l] + done[l]) * dt
+        state.start[bi] = left[l]
 
 
 @kernel

@@ -175,13 +175,6 @@ def bdf_coefficient(order, dt):
 
 
 @kernel(inline="always")
-def first_step(t_new, dt):
-    """Whether the step to t_new is the first since a reset (t = 0): the straight rod takes the
-    beat's shape there, so its bonds may turn by more than a right angle (:func:`_accept`)."""
-    return t_new < 1.5 * dt
-
-
-@kernel(inline="always")
 def _accept(its, r, r_old, b, first):
     """Newton's answer r (from the step's start r_old) is accepted only if it converged, no bond is
     strained beyond ACCEPT_STRAIN and, unless this is the ``first`` step after a reset (where the
@@ -201,15 +194,15 @@ def _accept(its, r, r_old, b, first):
 
 
 @kernel
-def substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w):
+def substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w, first):
     """The fallback of :func:`bdf_step` for a step to t_new whose Newton answer was not accepted:
     retaken from r_n = p as 2, 4, ... MAX_SUBSTEPS backward-Euler substeps, until one count
     succeeds. Returns (iterations, substeps), iterations = -1 if every count failed; the answer is
-    left in w.pos. (Shared by the per-swimmer and the batched kernel, which calls it per lane.)"""
+    left in w.pos; ``first``: as bdf_step's. (Shared by the per-swimmer and the batched kernel, which
+    calls it per lane.)"""
     n = p.shape[0]
     b = chain.b
     work_pos, hist, eta, xi = w.pos, w.hist, w.eta, w.xi
-    first = first_step(t_new, dt)
     its = -1
     subs = 0
     m = 2
@@ -238,11 +231,12 @@ def substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w):
 
 
 @kernel
-def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, order, tol, w, reference):
+def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, order, tol, w, reference, first):
     """One BDF step of ``order`` 2 or 3 of one swimmer (p = r_n, v = (r_n - r_{n-1})/dt,
     vprev = (r_{n-1} - r_{n-2})/dt, vprev2 = (r_{n-2} - r_{n-3})/dt, vprev3 = (r_{n-3} - r_{n-4})/dt,
     field ``kind`` with parameters ``fp`` and grid ``grid``) to t_new, in place; ``w`` is its
-    :class:`Work` scratch; ``reference``: today's kernel's work (:func:`newton_solve`'s).
+    :class:`Work` scratch; ``reference``: today's kernel's work (:func:`newton_solve`'s); ``first``:
+    the step from the straight rod at rest (its bonds may turn by more than a right angle: :func:`_accept`).
 
     Newton starts from an extrapolation of higher order than the formula's: BDF2 from the
     quadratic 3 r_n - 3 r_{n-1} + r_{n-2}, BDF3 from the quartic
@@ -278,8 +272,8 @@ def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, 
         bend_rotations(chain, t_new, c0, w.rot)
     its = newton_solve(chain, w, bdf_coefficient(order, dt), t_new, c0, tol, order == 3, reference)
     subs = 0
-    if not _accept(its, work_pos, p, b, first_step(t_new, dt)):
-        its, subs = substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w)
+    if not _accept(its, work_pos, p, b, first):
+        its, subs = substep_fallback(chain, kind, fp, grid, p, t_new, c0, dt, tol, w, first)
     if its < 0:
         return -1, subs
     for i in range(n):
@@ -293,21 +287,16 @@ def bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, 
 
 
 START_STEPS = 2
-"""Steps after a reset taken as START_SUBSTEPS finer BDF2 steps each (:func:`start_step`)."""
+"""Steps after a reset taken as START_SUBSTEPS finer BDF2 steps each (:func:`start_step`); a reset
+sets a swimmer's ``State.start`` to it, each start step counts it down."""
 START_SUBSTEPS = 8
 
 
-@kernel(inline="always")
-def starting(k):
-    """Whether step k + 1 since a reset (k from 0) is one of the START_STEPS fine-resolved ones."""
-    return k < START_STEPS
-
-
 @kernel
-def start_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, tol, w, reference):
-    """Step k + 1 = 1 or 2 after a reset (:func:`starting`), to t_new, as START_SUBSTEPS BDF2 steps
-    of dt / START_SUBSTEPS (each as :func:`bdf_step` takes it, fallback included); same contract
-    as bdf_step.
+def start_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, tol, w, reference, left):
+    """One of the START_STEPS steps after a reset (``left`` of them still to take, this one
+    included), to t_new, as START_SUBSTEPS BDF2 steps of dt / START_SUBSTEPS (each as
+    :func:`bdf_step` takes it, fallback included); same contract as bdf_step.
 
     Why: the beat switches on at t = 0 on a rod at rest, so r(t) has a kink there. A multistep
     formula whose history reaches across it is first-order accurate (the start turn at 64 steps
@@ -319,6 +308,7 @@ def start_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt
     the rest before t = 0, after the second)."""
     n = p.shape[0]
     h = dt / START_SUBSTEPS
+    first = left == START_STEPS
     x = p.copy()
     vf = vprev2.copy()
     vpf = vprev3.copy()
@@ -328,12 +318,12 @@ def start_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt
     subs = 0
     for j in range(START_SUBSTEPS):
         fi, fs = bdf_step(chain, kind, fp, grid, x, vf, vpf, spare, spare2, t_new - dt + (j + 1) * h, c0, h, 2, tol,
-                          w, reference)
+                          w, reference, first and j == 0)
         subs += fs
         if fi < 0:
             return -1, subs
         its += fi
-    last = t_new > 1.5 * dt   # the second step: the fine history is not needed again
+    last = left == 1          # the fine history is not needed again
     for i in range(n):
         for d in range(2):
             vprev3[i, d] = 0.0 if last else vpf[i, d]
@@ -366,17 +356,20 @@ def _advance_swimmer(chain, field, noise, steps, state, rec, bi, reference):
     for si in range(steps.n_samples):
         for _ in range(steps.steps_per_sample):
             t_new = (k0 + step + 1) * dt
-            if starting(k0 + step):
+            left = state.start[bi]
+            if left > 0:
                 its, subs = start_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, tol, w,
-                                       reference)
+                                       reference, left)
             else:
                 its, subs = bdf_step(chain, kind, fp, grid, p, v, vprev, vprev2, vprev3, t_new, c0, dt, steps.order,
-                                     tol, w, reference)
+                                     tol, w, reference, False)
             rec.substeps[bi] += subs
             if its < 0:
                 rec.status[bi] = NEWTON_FAILED
                 break
             step += 1
+            if left > 0:
+                state.start[bi] = left - 1
             rec.newton_iters[bi] += its
             rotational_kick(noise, state.rng, bi, dt, p, (v, vprev, vprev2, vprev3))
         if rec.status[bi] != OK:

@@ -109,6 +109,7 @@ class State(NamedTuple):
     c0: np.ndarray         # (B,) mean spontaneous curvature C0, 1 / L
     theta: np.ndarray      # (B,) last polarity angle, unwrapped, rad
     rng: np.ndarray        # (B,) uint64 state of each swimmer's random stream (noise)
+    start: np.ndarray      # (B,) int64 implicit: start steps still to take (implicit.START_STEPS after a reset)
 
 
 class Record(NamedTuple):

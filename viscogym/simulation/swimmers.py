@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from viscogym.physics.batched import batched_advance, batched_advance_serial
-from viscogym.physics.implicit import implicit_advance, implicit_advance_serial
+from viscogym.physics.implicit import START_STEPS, implicit_advance, implicit_advance_serial
 from viscogym.physics.params import Noise, Record, State, Steps
 from viscogym.physics.sampling import OK
 from viscogym.physics.verlet import verlet_advance, verlet_advance_serial
@@ -115,6 +115,7 @@ class Swimmers(SwimmerBatch):
             self.substeps = np.zeros(self.batch, dtype=np.int64)  # backward-Euler fallbacks (implicit)
             self.max_strain = np.zeros(self.batch)  # largest |l - b| / b seen at any sample since reset
             self.rng = np.zeros(self.batch, dtype=np.uint64)     # unused without noise
+            self.start = np.full(self.batch, START_STEPS, dtype=np.int64)   # the start from rest (implicit)
             if self.noise.rotational_diffusion > 0.0:
                 self.rng[:] = noise_streams(self.scene, np.arange(self.batch), seeds)
         else:
@@ -124,6 +125,7 @@ class Swimmers(SwimmerBatch):
             self.vel_prev2[which] = 0.0
             self.vel_prev3[which] = 0.0
             self.t[which] = 0.0
+            self.start[which] = START_STEPS
             self.theta[which] = np.asarray(theta, dtype=float)
             self.status[which] = OK
             self.max_strain[which] = 0.0
@@ -134,8 +136,7 @@ class Swimmers(SwimmerBatch):
     def _call(self, n_samples: int, steps_per_sample: int, per_step: int = 1) -> Record:
         rec = Record(np.full((self.batch, n_samples), np.nan), np.full((self.batch, n_samples, 2), np.nan),
                      self.max_strain, self.status, self.newton_iters, self.substeps)
-        state = State(self.pos, self.vel, self.vel_prev, self.vel_prev2, self.vel_prev3, self.t, self.c0, self.theta,
-                      self.rng)
+        state = State(*(getattr(self, name) for name in self.STATE))
         kernel = self._kernels[self.batch > 1 and parallel_allowed()]
         steps = Steps(self.dt, n_samples, steps_per_sample, self.bdf_order)
         kernel(self.chain, self.field, self.noise, steps, state, rec)
