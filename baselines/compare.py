@@ -295,11 +295,11 @@ def ppo_models(env_id: str, mode: str, root: Path) -> list[tuple[str, Path, Path
     return out
 
 
-def load_ppo(name: str, path: Path, trust_pickle: bool = False) -> P.SB3Agent:
+def load_ppo(name: str, path: Path, trust_pickle: bool = False, env_id: str | None = None) -> P.SB3Agent:
     """A PPO model (shipped seed<k>.zip + .json, or a run directory's model.zip + model.json) with
     the config it was trained with (its wrapper stack), rebuilt without unpickling
     (:meth:`SB3Agent.load`; ``trust_pickle``: SB3's own loader, for zips without that metadata)."""
-    return P.SB3Agent.load(path, name=name, trust_pickle=trust_pickle)
+    return P.SB3Agent.load(path, name=name, trust_pickle=trust_pickle, env_id=env_id)
 
 
 # ------------------------------------------------------------------------------------------- plots
@@ -443,7 +443,7 @@ def compare_env(env_id: str, models: list[tuple[str, Path, Path]], episodes: int
         log(f"  {env_id} {name}: {eps[-1].wall_s:.1f} s")
     ppo_eps = []
     for name, path, _ in models:
-        ppo_eps.append(rollout(load_ppo(name, path, trust_pickle), env_id, episodes, seed, beats))
+        ppo_eps.append(rollout(load_ppo(name, path, trust_pickle, env_id), env_id, episodes, seed, beats))
         log(f"  {env_id} {name}: {ppo_eps[-1].wall_s:.1f} s")
     rows = [summarise(ep, v0, bound=bound, bound_ci=bound_ci) for ep in eps]
     for algo in ALGO_LABELS:

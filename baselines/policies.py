@@ -319,7 +319,7 @@ class SB3Agent:
 
     @classmethod
     def load(cls, path: str | Path, name: str | None = None, meta_path: str | Path | None = None,
-             device: str = "cpu", trust_pickle: bool = False) -> "SB3Agent":
+             device: str = "cpu", trust_pickle: bool = False, env_id: str | None = None) -> "SB3Agent":
         """Load the model ``path`` (.zip) with the training metadata ``meta_path`` (default: the .json
         next to it, as in ``baselines/trained/<env-id>/seed<k>.{zip,json}``; a run directory's
         ``model.json`` otherwise), written by :mod:`baselines.train`: its ``env_id`` and ``config``
@@ -329,6 +329,9 @@ class SB3Agent:
         (:func:`baselines.checkpoint.load_model`): nothing in the zip is unpickled. A zip without
         that metadata is refused unless ``trust_pickle``, which loads it with stable-baselines3's own
         loader: that unpickles the zip's ``data``, which runs any code a crafted file carries.
+
+        The metadata's ``env_id`` must be one of viscogym's registered ids (gymnasium would import
+        the module of a ``"module:Id"``, code named by the file) and, if ``env_id`` is given, that one.
         """
         from .checkpoint import load_model
         from .train import algo_class
@@ -344,7 +347,7 @@ class SB3Agent:
         if trust_pickle:
             model = algo_class(cfg.get("algo", "ppo")).load(str(path), device=device)
         elif meta.get("env_id") and cfg:
-            model = load_model(path, meta["env_id"], cfg, device)
+            model = load_model(path, checked_env_id(meta["env_id"], meta_path, env_id), cfg, device)
         else:
             raise ValueError(f"{path}: no training metadata of baselines.train ({meta_path.name} with env_id and "
                              f"config) to rebuild it from; loading it as stable-baselines3 does unpickles it, "
@@ -372,6 +375,19 @@ class SB3Agent:
         else:
             action, _ = self.model.predict(obs, deterministic=True)
         return action
+
+
+def checked_env_id(value, source, expected: str | None = None) -> str:
+    """``value`` (an env id read from the file ``source``) if it is a registered viscogym id (and
+    ``expected``, when given); else a one-line ValueError."""
+    from viscogym.envs.registration import ENVIRONMENTS
+
+    if not isinstance(value, str) or value not in ENVIRONMENTS:
+        raise ValueError(f"{source}: env_id = {str(value)[:80]!r} is not a viscogym environment id; allowed: "
+                         f"{', '.join(ENVIRONMENTS)}")
+    if expected is not None and value != expected:
+        raise ValueError(f"{source}: the agent was trained on {value}, not on {expected}")
+    return value
 
 
 def make(name: str) -> Policy:

@@ -53,7 +53,7 @@ def agent_frames(env_id: str, path: Path, episodes: int, seed: int, beats: int |
     """Frames of the trained agent ``path`` on its wrapper stack, ``episodes`` episodes."""
     from baselines.policies import SB3Agent
 
-    agent = SB3Agent.load(path)
+    agent = SB3Agent.load(path, env_id=env_id)
     venv = agent.make_env(env_id, episodes, seed=seed, render_mode="rgb_array", render_size=size)
     obs = venv.reset()
     agent.reset()

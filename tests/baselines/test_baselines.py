@@ -454,3 +454,22 @@ def test_compare_runs_reads_training_run_folders(tmp_path):
     with open(out / "comparison.csv", newline="") as fh:
         names = [row["policy"] for row in csv.DictReader(fh)]
     assert "PPO seed0" in names or "ppo seed0" in names, names
+
+
+def test_an_agents_metadata_cannot_name_code_to_import(tmp_path, monkeypatch):
+    """gymnasium imports the module of an env id "module:Id": an agent's metadata that names one is
+    refused before any env is made, and so is an agent of another env than the one asked for."""
+    zip_path = tmp_path / "seed0.zip"
+    shutil.copy(SHIPPED / "Viscotaxis-v0" / "seed0.zip", zip_path)
+    meta = json.loads((SHIPPED / "Viscotaxis-v0" / "seed0.json").read_text())
+    marker = tmp_path / "ran"
+    (tmp_path / "evilmod.py").write_text(f"open({str(marker)!r}, 'w').write('x')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    (tmp_path / "seed0.json").write_text(json.dumps({**meta, "env_id": "evilmod:Viscotaxis-v0"}))
+    with pytest.raises(ValueError, match="not a viscogym environment id"):
+        P.SB3Agent.load(zip_path)
+    assert not marker.exists()
+    (tmp_path / "seed0.json").write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match="trained on Viscotaxis-v0, not on ViscotaxisNoisy-v0"):
+        P.SB3Agent.load(zip_path, env_id="ViscotaxisNoisy-v0")
+    assert P.SB3Agent.load(zip_path, env_id="Viscotaxis-v0").name == "seed0"
