@@ -90,7 +90,11 @@ def load_sb3_ppo(path: str | Path, obs_dim: int, activation: str = "tanh") -> Ca
             raw = zf.read("policy.pth")
     except (OSError, KeyError, zipfile.BadZipFile) as err:
         raise ValueError(f"--agent {path}: not a stable-baselines3 zip with a policy.pth ({err})") from None
-    weights = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
+    try:
+        weights = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
+    except Exception as err:    # weights-only refuses anything else (a pickle of objects, a torn file)
+        raise ValueError(f"--agent {path}: policy.pth is not a file of weights ({type(err).__name__}: "
+                         f"{str(err).splitlines()[0][:120] if str(err) else ''})") from None
     hidden = _layers(weights, "mlp_extractor.policy_net.")
     if "action_net.weight" not in weights:
         raise ValueError(f"--agent {path}: no action_net in policy.pth (not an SB3 actor-critic MlpPolicy)")

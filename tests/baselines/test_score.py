@@ -11,6 +11,11 @@ pytest.importorskip("stable_baselines3")
 from baselines import score as S  # noqa: E402
 
 
+class Exploit:
+    def __reduce__(self):
+        return (print, ("UNPICKLED: this must never print",))
+
+
 @pytest.fixture(scope="module")
 def outside_agent(tmp_path_factory):
     from stable_baselines3 import PPO
@@ -48,6 +53,14 @@ def test_nothing_but_the_weights_is_read(outside_agent, tmp_path):
     S.load_sb3_ppo(bare, obs_dim=3)
     with pytest.raises(ValueError, match="not a multiple"):
         S.load_sb3_ppo(bare, obs_dim=4)
+    hostile = tmp_path / "hostile.zip"
+    import pickle
+
+    with zipfile.ZipFile(hostile, "w") as dst:     # a pickle that would call os.system if unpickled
+        dst.writestr("policy.pth", pickle.dumps(Exploit()))
+    with pytest.raises(ValueError, match="not a file of weights"):
+        S.load_sb3_ppo(hostile, obs_dim=3)
+    assert S.main(["--env", "Viscotaxis-v0", "--agent", str(hostile), "--episodes", "1"]) == 2
 
 
 def test_the_entry_point_scores_it_beside_the_table(outside_agent, capsys):
