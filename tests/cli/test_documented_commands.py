@@ -79,6 +79,7 @@ ELSEWHERE: dict[str, str] = {
     "viscogym bench": "the full benchmark, minutes: `viscogym bench --quick` runs here",
     "python -m baselines.replay": NAME_ONLY,
     "python -m baselines.train": NAME_ONLY,
+    "python -m baselines.score": NAME_ONLY,
     "viscogym calibrate": NAME_ONLY,
     "viscogym measure": NAME_ONLY,
 }
