@@ -123,9 +123,10 @@ def table_rows(env_id: str, table: Path = TABLE) -> list[dict]:
         return [r for r in csv.DictReader(fh) if r["env_id"] == env_id]
 
 
-def normalised(value: float, env_id: str, table: Path = TABLE) -> float:
-    """(value - passive) / (ceiling - passive), both from the table's rows of ``env_id``."""
-    rows = table_rows(env_id, table)
+def normalised(value: float, env_id: str, table: Path = TABLE, rows: list[dict] | None = None) -> float:
+    """(value - passive) / (ceiling - passive), both from the table's rows of ``env_id`` (``rows``:
+    those rows, already read)."""
+    rows = table_rows(env_id, table) if rows is None else rows
     passive = next(float(r["return_mean"]) for r in rows if r["policy"] == "passive")
     ceiling = float(rows[0]["ceiling"])
     return (value - passive) / (ceiling - passive)
@@ -166,13 +167,14 @@ def main(argv=None) -> int:
     out = score(policy, args.env, args.episodes, **kwargs)
     print(f"{args.env}: {out['episodes']} episodes (reset seeds {EVAL_SEED}..{EVAL_SEED + out['episodes'] - 1})"
           + ("" if args.beats is None else f", {args.beats} beats (the table's rows: the full episodes)"))
-    rows = [(r["policy"], float(r["return_mean"]), float(r["return_ci95"])) for r in table_rows(args.env)
+    table = table_rows(args.env)
+    rows = [(r["policy"], float(r["return_mean"]), float(r["return_ci95"])) for r in table
             if "seed" not in r["policy"] or "pooled" in r["policy"]]
     rows.append((f"{out['policy']} (scored here)", out["return_mean"], out["return_ci95"]))
     width = max(len(name) for name, _, _ in rows)
     print(f"{'policy':>{width}}  return            normalised")
     for name, mean, ci in rows:
-        print(f"{name:>{width}}  {mean:6.3f} +- {ci:5.3f}    {normalised(mean, args.env):6.3f}")
+        print(f"{name:>{width}}  {mean:6.3f} +- {ci:5.3f}    {normalised(mean, args.env, rows=table):6.3f}")
     return 0
 
 

@@ -10,6 +10,7 @@ from viscogym.analysis.measure import measure
 from viscogym.simulation import SceneError, load_scene
 from viscogym.analysis import tolerance as tol_mod
 from viscogym.simulation.swimmers import Swimmers
+from viscogym.simulation.scene import SWIM_SPEED_BOUND
 
 CONVERGED = 2048
 
@@ -44,7 +45,7 @@ def test_tolerance_and_steps_are_exclusive_and_implicit_only():
 def test_sigma_range_covers_the_fields_reach():
     sc = load_scene("viscotaxis", {"flagellum.sp4": 100.0, "field.kind": "linear", "field.floor": 0.05})
     lo, hi = tol_mod.sigma_range(sc)
-    reach = tol_mod.SWIM_SPEED_BOUND * 200
+    reach = SWIM_SPEED_BOUND * 200
     assert lo == pytest.approx(2.0 + math.log10(0.05))
     assert hi == pytest.approx(2.0 + math.log10(1.0 + 0.4 * reach))
     lo, hi = tol_mod.sigma_range(load_scene("viscotaxis"))             # exponential, alpha 0.4, min_eta 0.05

@@ -25,7 +25,7 @@ import numpy as np
 from viscogym.analysis.calibration import calibration_scene
 from viscogym.analysis.measure import measure, richardson
 from viscogym.simulation.landscapes import scene_grid
-from viscogym.simulation.scene import SWIM_SPEED_BOUND, Scene, validate_scene  # noqa: F401 (the bound, for readers of sigma_range)
+from viscogym.simulation.scene import Scene, validate_scene
 from viscogym.simulation.tolerance import MARGIN, ToleranceWarning, tolerance_met
 
 LADDER = (32, 48, 64, 96, 128, 192, 256, 384, 512, 768, 1024, 1536, 2048, 3072, 4096)
@@ -38,7 +38,8 @@ SIGMA_LIMITS = (0.0, 4.0)
 def sigma_range(scene: Scene) -> tuple[float, float]:
     """(lowest, highest) log10 Sp^4 eta / eta0 a run of ``scene`` can see at its swimmers' centres,
     clamped to SIGMA_LIMITS: the grid's range, the linear field from its floor to where a swimmer
-    at SWIM_SPEED_BOUND can reach in max(run.beats, env.max_beats) beats, the exponential likewise."""
+    at scene.SWIM_SPEED_BOUND can reach in max(run.beats, env.max_beats) beats (Scene.reach), the
+    exponential likewise."""
     f = scene.field
     base = math.log10(scene.flagellum.sp4)
     reach = scene.reach()

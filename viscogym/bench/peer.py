@@ -13,9 +13,10 @@ element; bending and stretch waves are slower here). viscogym runs its default (
 integrator, BDF3) on the same scene.
 
 Both start as a straight rod at rest along +x (head at +x) and are post-processed alike: the
-polarity P = r_head - r_tail sampled 32 times per beat and averaged per beat; Omega = the change of
-that angle per beat after ``transient`` beats, Omega1 = Omega / (alpha cos theta) (the symmetric beat
-has Omega0 = 0); the speed = the centre's displacement per beat over the same beats. Beats/s is
+polarity P = r_head - r_tail sampled 32 times per beat and averaged per beat; Omega = the slope of
+that angle against time after ``transient`` beats (least squares), Omega1 = Omega / (alpha cos theta)
+at the window's middle (the symmetric beat has Omega0 = 0); the speed = the mean distance between
+the centres at successive beat ends over the same beats (``viscogym measure``'s fits). Beats/s is
 the wall time of the stepping (each simulator compiled first, on a short run).
 """
 from __future__ import annotations
@@ -27,6 +28,7 @@ import time
 
 import numpy as np
 
+from viscogym.analysis import fits
 from viscogym.simulation import Swimmers, load_scene
 from viscogym.utils.tables import format_table
 
@@ -45,14 +47,11 @@ def peer_scene(beads: int):
 
 
 def rates(theta: np.ndarray, com: np.ndarray, alpha: float, transient: int) -> dict:
-    """Omega1 and speed (per tau) from polarity samples theta (K,) and centres com (K, 2), 32 per beat."""
-    beats = len(theta) // SAMPLES_PER_BEAT
-    mean = theta[: beats * SAMPLES_PER_BEAT].reshape(beats, SAMPLES_PER_BEAT).mean(axis=1)
-    ends = com[SAMPLES_PER_BEAT - 1:: SAMPLES_PER_BEAT][:beats]
-    span = beats - 1 - transient
-    omega = (mean[-1] - mean[transient]) / span
-    speed = float(np.linalg.norm(ends[-1] - ends[transient])) / span
-    return {"omega1": float(omega / (alpha * math.cos(mean[transient:].mean()))), "speed": speed}
+    """Omega1 and speed (per tau) from polarity samples theta (K,) and centres com (K, 2), 32 per
+    beat, as ``viscogym measure`` fits them (:mod:`viscogym.analysis.fits`)."""
+    omega, theta_mid = fits.rotation_rate(fits.beat_average(theta, SAMPLES_PER_BEAT), transient)
+    speed = fits.swimming_speed(com, SAMPLES_PER_BEAT, transient)
+    return {"omega1": float(omega / (alpha * math.cos(theta_mid))), "speed": float(speed)}
 
 
 def run_viscogym(beads: int, beats: int, transient: int) -> dict:
