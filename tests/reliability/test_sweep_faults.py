@@ -276,8 +276,10 @@ def test_random_kills_and_resumes_lose_duplicate_and_change_nothing(reference, t
             _, err = run.communicate(timeout=120)
             assert run.returncode == 0, err
             break
-        if attempt == 0:                             # killed while starting (importing, spawning workers)
-            time.sleep(rng.uniform(0.5, 4.0))
+        if attempt == 0:                             # killed while starting (importing, spawning workers):
+            deadline = time.monotonic() + rng.uniform(0.5, 4.0)   # a random moment, but before its first
+            while time.monotonic() < deadline and count_lines(path) == 0 and run.poll() is None:   # result:
+                time.sleep(0.01)                     # on a quiet machine the whole sweep ends within 4 s
         else:
             target = before + rng.randint(1, max(1, (POINTS - before) // 3))
             wait_for(lambda: count_lines(path) >= target or run.poll() is not None, 90, f"{target} results")

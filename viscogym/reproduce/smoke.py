@@ -1,10 +1,11 @@
 """``smoke``: a tiny sweep that exercises ``viscogym reproduce`` itself; not a result of the paper.
 
-24 start angles, one point each, N = 12 beads, 512 beats at alpha = 0.01, BDF2 (about 0.6 s of one
-core per point; BDF3, the default since 0.2.0, would halve it and let the sweep end before the
-fault tests' first kill), so the sweep streams its results for several seconds once the workers are up and a
-killed run is caught in the middle of it; measured: 11 s for the whole command with 2 workers; the
-weak gradient keeps the turn within the fit window below 0.15 rad, where Omega is meaningful). Its
+24 start angles, one point each, N = 12 beads, 512 beats at alpha = 0.01, BDF2 (BDF3, the default
+since 0.2.0, would halve the time), so the sweep streams its results for a few seconds once the
+workers are up and a killed run is caught in the middle of it (measured: 11 s for the whole command
+with 2 workers on a loaded machine, 5.1 s on a quiet one, 2026-12-25 06:09, load 0.1; the fault
+test's start-up kill therefore waits at most until the first result); the weak gradient keeps the
+turn within the fit window below 0.15 rad, where Omega is meaningful). Its
 one check is only that the cosine fit gives Omega1 > 0. It is not in the default set (run it by name): the
 fault-injection tests kill and resume it.
 """
