@@ -92,6 +92,9 @@ def test_interrupted_sweep_recomputes_only_missing_points(tmp_path, backend, req
     assert len(stored) == 2
     assert {r["key"] for r in stored} == {point_key(p) for p in done}
 
+    if backend == "ray":      # resume in a new Ray session, as a new process would (see the sweep docstring)
+        ray.shutdown()
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     resumed = run_sweep(run_point, POINTS, backend=backend, workers=2, results_path=path, progress=False)
     assert (resumed.computed, resumed.reused) == (2, 2)
     stored = _lines(path)

@@ -23,7 +23,11 @@ the order of the points.
 - **Workers.** Pool workers ignore Ctrl-C: on an interrupt (or any error) the parent ends them at
   once and re-raises. They end themselves when the parent dies, even by SIGKILL (Linux
   ``PR_SET_PDEATHSIG``, and a thread that watches the parent pid). The pool starts them with
-  ``spawn``: numba's OpenMP threading layer does not survive a fork.
+  ``spawn``: numba's OpenMP threading layer does not survive a fork. On Ray, an interrupt force-cancels
+  the pending tasks; resume in a new Ray session (a new process, as after Ctrl-C), not in the same
+  one: Ray 2.61 can lease the next task to a worker that its force cancel is still killing, and that
+  task then fails with WorkerCrashedError (3 to 7 of 20 interrupt-and-resume cycles in one session,
+  none of 20 with a new session between; neither retries nor a graceful cancel avoid it).
 - **Determinism.** Results are reduced to plain JSON types (:func:`plain`: floats, ints, bools,
   strings, lists, dicts; numpy scalars and arrays converted; NaN and infinities become ``None``), and
   a fresh result is passed through the same JSON round trip as a stored one, so a deterministic
