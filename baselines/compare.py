@@ -27,6 +27,10 @@ same episodes (:mod:`baselines.evaluation`). Columns:
 - beats to 30 deg: beats until the heading is first within 30 degrees of the gradient (0: already at
   the reset observation), mean over the episodes that get there, and how many do.
 
+- score: the normalised return (return - passive) / (ceiling - passive): 0 for the passive swimmer,
+  1 at the ceiling (the unit of ``aggregate.csv``, :mod:`baselines.statistics`);
+- agent (``source`` in the CSV): "rule" for a hand-made policy, "shipped" for an agent of
+  ``baselines/trained``, "trained in this run" (``--budget``) or "run directory" (``--runs``);
 - ceiling: the physics bound on the return (:func:`ceiling`: alpha Y(T), the climb Y of a swimmer
   heading straight up at the fastest speed there is at each viscosity), the same for every
   row of an env; the printed table shows it as its last row. ViscotaxisLandscape-v0 (:data:`LANDSCAPES`):
@@ -44,7 +48,10 @@ this module); ``--reference FILE`` checks against FILE instead, in any setting. 
 1 on any difference.
 
 Outputs in ``--out``: ``comparison.csv`` (one row per env and policy, floats as repr, exact),
-``episodes.csv`` (per-episode return and climb), ``learning_curves.png``, ``trajectories_<env>.png``
+``episodes.csv`` (per-episode return and climb), ``aggregate.csv`` and ``aggregate.png`` (IQM, mean,
+median and optimality gap over tasks and seeds with stratified-bootstrap intervals, performance
+profiles, probabilities of improvement: :mod:`baselines.statistics`; ``--shipped`` checks them against
+``results/aggregate.csv`` within :data:`baselines.statistics.ABS_TOLERANCE`), ``learning_curves.png``, ``trajectories_<env>.png``
 (sample paths in the frame where the gradient points up, over ln eta), ``actions_<env>.png`` (action
 against the angle to the gradient, every beat of every episode).
 """
@@ -62,6 +69,7 @@ import numpy as np
 from viscogym.utils import tables
 
 from . import policies as P
+from . import statistics
 from .evaluation import EVAL_SEED, Episodes, mean_ci, rollout
 
 ENVS = ("Viscotaxis-v0", "ViscotaxisRandomGradient-v0", "ViscotaxisNoisy-v0", "ViscotaxisEgocentric-v0",
@@ -89,7 +97,7 @@ BUDGET_TRAINED = ("Viscotaxis-v0", "ViscotaxisRandomGradient-v0")
 others are evaluated with their shipped agents."""
 TABLE_FIELDS = ("env_id", "policy", "episodes", "beats", "return_mean", "return_ci95", "return_lo", "return_hi",
                 "climb_mean", "climb_ci95", "efficiency", "beats_to_30deg_mean", "reached_30deg", "diverged",
-                "passive_speed", "ceiling", "ceiling_ci95", "top_reached")
+                "passive_speed", "ceiling", "ceiling_ci95", "top_reached", "score", "source")
 SAMPLE_PATHS = 8
 
 
@@ -201,7 +209,8 @@ def format_table(rows: list[dict]) -> str:
               "climb": r["climb_mean"], "efficiency": r["efficiency"],
               "t30": None if math.isnan(r["beats_to_30deg_mean"]) else r["beats_to_30deg_mean"],
               "reached": f"{r['reached_30deg']}/{r['episodes']}",
-              "bottom": f"{r['top_reached']}/{r['episodes']}"} for r in rows]
+              "bottom": f"{r['top_reached']}/{r['episodes']}", "score": r.get("score"),
+              "source": r.get("source")} for r in rows]
     bound = rows[0].get("ceiling", float("nan")) if rows else float("nan")
     if rows and rows[0]["env_id"] in LANDSCAPES:
         for c, r in zip(cells, rows):
@@ -209,13 +218,15 @@ def format_table(rows: list[dict]) -> str:
         h = rows[0].get("ceiling_ci95", float("nan"))
         cells.append({"policy": "ceiling (per-episode bound)", "return": f"{bound:.3f} [{bound - h:.3f}, {bound + h:.3f}]"})
         return tables.format_table(cells, [("policy", "policy", None), ("return", "return (95% CI)", None),
-                                           ("top", "top reached", None)])
+                                           ("score", "score", ".3f"), ("top", "top reached", None),
+                                           ("source", "agent", None)])
     if math.isfinite(bound):
         cells.append({"policy": "ceiling (physics bound)", "return": f"{bound:.3f}"})
     return tables.format_table(cells, [("policy", "policy", None), ("return", "return (95% CI)", None),
                                        ("climb", "climb L/tau", ".4f"), ("efficiency", "efficiency", ".3f"),
                                        ("t30", "beats to 30deg", ".1f"), ("reached", "reached", None),
-                                       ("bottom", "bottom reached", None)])
+                                       ("bottom", "bottom reached", None), ("score", "score", ".3f"),
+                                       ("source", "agent", None)])
 
 
 def verdicts(rows: list[dict]) -> list[str]:
@@ -430,7 +441,10 @@ def plot_actions(env_id: str, eps: list[Episodes], path: Path):
 
 # ---------------------------------------------------------------------------------------- compare
 def compare_env(env_id: str, models: list[tuple[str, Path, Path]], episodes: int, seed: int, beats: int | None,
-                log=print, trust_pickle: bool = False) -> tuple[list[dict], list[Episodes], list[dict]]:
+                log=print, trust_pickle: bool = False, source: str = "shipped") -> tuple[list[dict], list[Episodes],
+                                                                                          list[dict]]:
+    """The rows of ``env_id``: the hand-made policies (source "rule") and the trained ``models``
+    (``source``: "shipped", "trained in this run" or "run directory"), with their normalised score."""
     v0 = passive_speed(env_id)
     bound, bound_ci = ceiling(env_id, v0, beats), float("nan")
     if env_id in LANDSCAPES:
@@ -463,6 +477,10 @@ def compare_env(env_id: str, models: list[tuple[str, Path, Path]], episodes: int
             rows.append(row)
         elif len(runs) == 1:
             rows.append({**rows[-1], "policy": f"{algo} (seeds pooled)"})
+    passive = rows[0]["return_mean"]
+    for r in rows:
+        r["score"] = (r["return_mean"] - passive) / (bound - passive)
+        r["source"] = "rule" if r["policy"] in HAND_MADE[env_id] else source
     if env_id in LANDSCAPES:      # no gradient direction: climb, efficiency and heading would be meaningless
         for r in rows:
             r.update(climb_mean=float("nan"), climb_ci95=float("nan"), efficiency=float("nan"),
@@ -528,10 +546,13 @@ def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path,
     for env_id in envs:
         trained_here = mode != "budget" or env_id in BUDGET_TRAINED
         models = ppo_models(env_id, mode, root) if trained_here else ppo_models(env_id, "shipped", SHIPPED_DIR)
+        source = ("shipped" if not trained_here or mode == "shipped" else
+                  "trained in this run" if mode == "budget" else "run directory")
         if not models:
             print(f"{env_id}: no PPO models under {root}", file=sys.stderr)
         t1 = time.perf_counter()
-        rows, eps, per_episode = compare_env(env_id, models, episodes, seed, beats, trust_pickle=trust_pickle)
+        rows, eps, per_episode = compare_env(env_id, models, episodes, seed, beats, trust_pickle=trust_pickle,
+                                             source=source)
         timings[f"evaluate {env_id}"] = time.perf_counter() - t1
         all_rows += rows
         all_episodes += per_episode
@@ -548,9 +569,15 @@ def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path,
     write_csv(out / "episodes.csv", all_episodes, ("env_id", "policy", "episode", "reset_seed", "return", "climb", "length"))
     if any(curves.values()):
         plot_learning_curves(curves, refs, out / "learning_curves.png")
+    t1 = time.perf_counter()
+    aggregate = statistics.estimates(all_rows)
+    statistics.write(aggregate, out / "aggregate.csv")
+    statistics.plot(aggregate, out / "aggregate.png")
+    timings["statistics"] = time.perf_counter() - t1
+    print("\n" + statistics.table(aggregate))
     total = time.perf_counter() - t0
     print("\nwall time: " + ", ".join(f"{k} {v:.0f} s" for k, v in timings.items()) + f"; total {total:.0f} s")
-    print(f"wrote {out}/comparison.csv, episodes.csv and the PNG plots")
+    print(f"wrote {out}/comparison.csv, episodes.csv, aggregate.csv and the PNG plots")
     status = 0
     if reference is not None:
         ok, msg = check_against(Path(reference), out / "comparison.csv")
@@ -560,7 +587,11 @@ def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path,
         if episodes == 100 and seed == EVAL_SEED and beats is None and set(envs) == set(ENVS):
             ok, msg = check_against(RESULTS_DIR / "comparison.csv", out / "comparison.csv")
             print(("OK: " if ok else "MISMATCH:\n") + msg)
-            status = 0 if ok else 1
+            agg_ok, diffs = statistics.check(RESULTS_DIR / "aggregate.csv", aggregate)
+            print((f"OK: aggregate.csv agrees with {RESULTS_DIR / 'aggregate.csv'} within "
+                   f"{statistics.ABS_TOLERANCE:g}") if agg_ok else
+                  "MISMATCH of aggregate.csv:\n" + "\n".join("  " + d for d in diffs))
+            status = 0 if ok and agg_ok else 1
         else:
             print("(not the reference setting: 100 episodes, default seed and beats, every env; no check)")
     return status

@@ -56,6 +56,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .stopping import plateaued, stop_config
+
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 """``<algo>.yml`` per algorithm, one section per env id (RL Zoo's layout); shipped with the package."""
 RUNS_DIR = Path("runs")
@@ -68,7 +70,7 @@ UNSUPPORTED = ("normalize", "env_wrapper", "vec_env_wrapper", "callback", "monit
 """RL Zoo keys train.py does not implement: a section that sets one (to anything but false / null) is
 refused rather than trained without it. The features of baselines/wrappers.py are set by ``eta_rate``."""
 META_KEYS = ("algo", "n_envs", "n_timesteps", "frame_stack", "policy", "eta_rate", "egocentric", "action_bias",
-             "torch_threads", "checkpoint_every", "env_kwargs", "budget") + UNSUPPORTED
+             "torch_threads", "checkpoint_every", "env_kwargs", "budget", "stop") + UNSUPPORTED
 """Config keys that are not arguments of the algorithm's constructor (RL Zoo's and this project's own)."""
 KEEP_CHECKPOINTS = 2
 LOCK_NAME = "train.lock"
@@ -119,6 +121,8 @@ def load_config(env_id: str, path: str | Path | None = None, budget: bool = Fals
     for key in POSITIVE_INTS:
         if key in cfg:
             cfg[key] = _positive_int(cfg[key], f"{path} [{env_id}] {key}")
+    if "stop" in cfg:
+        cfg["stop"] = stop_config(cfg["stop"], f"{path} [{env_id}]")
     return cfg
 
 
@@ -296,6 +300,8 @@ def make_callback(run_dir: Path, total: int, cfg: dict, wall0: float, episodes0:
         """Progress bar, learning curve rows and checkpoints at rollout boundaries."""
 
         def _on_training_start(self) -> None:
+            self.stopped_at = None        # timesteps at which the stop rule held (after that update)
+            self.abort = False
             self.t_start = time.perf_counter()
             self.start_steps = self.num_timesteps
             self.episodes = episodes0
@@ -309,6 +315,8 @@ def make_callback(run_dir: Path, total: int, cfg: dict, wall0: float, episodes0:
             return wall0 + time.perf_counter() - self.t_start
 
         def _on_step(self) -> bool:
+            if self.abort:                # the first step after the stop: the algorithm ends here
+                return False
             for info in self.locals["infos"]:
                 ep = info.get("episode")
                 if ep is not None:
@@ -318,7 +326,10 @@ def make_callback(run_dir: Path, total: int, cfg: dict, wall0: float, episodes0:
 
         def _on_rollout_start(self) -> None:
             # after the update of the previous rollout: a consistent point to checkpoint
-            if self.num_timesteps - self.last_ckpt >= int(cfg["checkpoint_every"]):
+            if self.stopped_at is not None:
+                self.checkpoint()         # the model as it stops, then end at the next step
+                self.abort = True
+            elif self.num_timesteps - self.last_ckpt >= int(cfg["checkpoint_every"]):
                 self.checkpoint()
 
         def _on_rollout_end(self) -> None:
@@ -334,6 +345,8 @@ def make_callback(run_dir: Path, total: int, cfg: dict, wall0: float, episodes0:
             _write_curve(run_dir / "progress.csv", curve)
             self.bar.set_postfix(ret=f"{np.mean(self.returns):.3f}", refresh=False)
             self.returns = []
+            if plateaued(curve, cfg.get("stop")):
+                self.stopped_at = self.num_timesteps
 
         def checkpoint(self) -> None:
             steps = self.num_timesteps
@@ -470,10 +483,17 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
     per_rollout = int(cfg["n_envs"]) * int(cfg.get("n_steps", 2048))
     bar_total = model.num_timesteps + per_rollout * math.ceil(max(remaining, 0) / per_rollout)
     callback = make_callback(run_dir, bar_total, cfg, wall0, episodes0, curve, progress)
-    if remaining > 0:
+    stopped_at = None
+    if remaining > 0 and not plateaued(curve, cfg.get("stop")):
         model.learn(remaining, callback=callback, reset_num_timesteps=False)
-        callback.checkpoint()
-    wall = callback.wall() if remaining > 0 else wall0
+        stopped_at = callback.stopped_at
+        if stopped_at is None:
+            callback.checkpoint()
+        else:                            # the step taken after the stop changed no weights
+            model.num_timesteps = stopped_at
+    elif remaining > 0:                  # resumed from the checkpoint the stop rule wrote
+        stopped_at = model.num_timesteps
+    wall = callback.wall() if hasattr(callback, "t_start") else wall0     # t_start: learn() ran
     tmp = run_dir / "model.saving.zip"
     model.save(str(tmp))
     os.replace(tmp, run_dir / "model.zip")
@@ -481,7 +501,8 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
             "wall_s": wall, "beats_per_s": model.num_timesteps / wall if wall > 0 else None,
             "command": command, "versions": versions(), "torch_threads_after": torch.get_num_threads(),
             "numba_threads": _numba_threads(), "algo_class": f"{Algo.__module__}.{Algo.__name__}",
-            "load_average": [round(load_start, 2), round(os.getloadavg()[0], 2)]}
+            "load_average": [round(load_start, 2), round(os.getloadavg()[0], 2)],
+            "stopped_by": "plateau" if stopped_at is not None else "n_timesteps"}
     _atomic_json(final_meta, meta)
     venv.close()
     log(f"{run_dir}: {meta['timesteps']} timesteps in {wall:.0f} s ({meta['beats_per_s'] or 0:.0f} beats/s)")
