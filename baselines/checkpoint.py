@@ -5,13 +5,14 @@ plain JSON is a cloudpickle: ``PPO.load`` unpickles it, so loading a crafted zip
 names. This project never reads that entry. A model is rebuilt from the project's own JSON config
 (``seed<k>.json``, ``model.json``, ``run.json``) and the spaces of its env, and only the zip's
 tensors are read, with ``torch.load(..., weights_only=True)``: ``policy.pth``, and to resume
-training ``policy.optimizer.pth`` (:func:`load_model`, :func:`read_checkpoint`).
+training every other ``.pth`` (the optimizers, and SAC's entropy coefficient in
+``pytorch_variables.pth``; :func:`load_model`, :func:`read_checkpoint`).
 
 A checkpoint is an SB3 zip (``model.save``) with two more entries written by :func:`save_checkpoint`:
 ``viscogym/state.json`` and ``viscogym/arrays.npz`` (read with ``allow_pickle=False``). They hold
 what a resume needs to continue exactly where the run stopped: the counters, the random generators
-of python, numpy and torch, the last observations, and the whole state of the training VecEnv, so
-the episodes in flight go on. The env's state is every numpy array, numpy generator and plain value
+of python, numpy and torch, the last observations, the replay buffer of an off-policy algorithm
+(SAC), and the whole state of the training VecEnv, so the episodes in flight go on. The env's state is every numpy array, numpy generator and plain value
 (number, string, None, list of them) in the attributes of the wrapper stack and of the viscogym,
 baselines and SB3 vec_env objects it reaches (:func:`env_state`).
 """
@@ -20,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import operator
 import os
 import random
 import signal
@@ -34,6 +36,8 @@ STATE_ARRAYS = "viscogym/arrays.npz"
 FORMAT = 1
 _WALKED = ("viscogym.", "baselines.", "stable_baselines3.common.vec_env.")
 _PLAIN = (bool, int, float, str, type(None))
+REPLAY_ARRAYS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
+"""The arrays of an off-policy algorithm's replay buffer that a checkpoint holds (with pos and full)."""
 
 
 # ------------------------------------------------------------------------------------ tensors
@@ -215,6 +219,13 @@ def _save_checkpoint(model, path: Path, info: dict) -> None:
     if lstm is not None:
         arrays.update({f"lstm.{i}": t.cpu().numpy() for i, t in enumerate(_flat_tensors(lstm))})
     arrays.update({f"env.{k}": v for k, v in env_arrays.items()})
+    space = getattr(model.action_space, "_np_random", None)  # SAC's random actions before learning_starts
+    if space is not None:
+        state["action_space_random"] = space.bit_generator.state
+    replay = getattr(model, "replay_buffer", None)            # an off-policy algorithm (SAC)
+    if replay is not None:
+        state["replay"] = {"pos": int(replay.pos), "full": bool(replay.full)}
+        arrays.update({f"replay.{k}": getattr(replay, k) for k in REPLAY_ARRAYS if getattr(replay, k, None) is not None})
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     with zipfile.ZipFile(tmp, "a") as zf:
@@ -232,7 +243,9 @@ def read_checkpoint(path: Path, device: str = "cpu") -> dict:
             arrays = {k: npz[k] for k in npz.files}
     if state.get("format") != FORMAT:
         raise ValueError(f"checkpoint format {state.get('format')!r}, expected {FORMAT}")
-    tensors = read_tensors(path, ("policy", "policy.optimizer"), device)
+    with zipfile.ZipFile(path) as zf:
+        names = tuple(n[:-4] for n in zf.namelist() if n.endswith(".pth"))
+    tensors = read_tensors(path, names, device)
     return {"state": state, "arrays": arrays, "tensors": tensors}
 
 
@@ -241,9 +254,25 @@ def restore(model, ckpt: dict) -> None:
     config on a new env of it (:func:`build_model`): weights, optimizer, counters, env, generators."""
     import torch
 
-    state, arrays = ckpt["state"], ckpt["arrays"]
-    model.policy.load_state_dict(ckpt["tensors"]["policy"])
-    model.policy.optimizer.load_state_dict(ckpt["tensors"]["policy.optimizer"])
+    state, arrays, tensors = ckpt["state"], ckpt["arrays"], ckpt["tensors"]
+    dicts, variables = model._get_torch_save_params()   # PPO: policy, policy.optimizer; SAC: + actor/critic optimizers
+    missing = [n for n in dicts if n not in tensors] + (["pytorch_variables"] if variables and
+                                                         "pytorch_variables" not in tensors else [])
+    if missing:
+        raise ValueError(f"the checkpoint lacks {', '.join(missing)}")
+    for name in dicts:
+        operator.attrgetter(name)(model).load_state_dict(tensors[name])
+    with torch.no_grad():
+        for name in variables:               # e.g. SAC's log_ent_coef, a parameter of its own optimizer
+            operator.attrgetter(name)(model).data.copy_(tensors["pytorch_variables"][name])
+    if "action_space_random" in state:
+        model.action_space.np_random.bit_generator.state = state["action_space_random"]
+    replay = getattr(model, "replay_buffer", None)
+    if replay is not None:
+        for k in REPLAY_ARRAYS:
+            if getattr(replay, k, None) is not None:
+                getattr(replay, k)[...] = arrays[f"replay.{k}"]
+        replay.pos, replay.full = int(state["replay"]["pos"]), bool(state["replay"]["full"])
     for key, value in state["model"].items():
         setattr(model, key, value)
     model._last_obs = arrays["last_obs"].copy()

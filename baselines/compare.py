@@ -83,7 +83,7 @@ HAND_MADE = {"Viscotaxis-v0": ("passive", "heuristic", "sensing"),
              "ViscotaxisLandscape-v0": ("passive", "landscape")}
 REFERENCES = ("passive", "heuristic", "sensing", "klinotaxis", "landscape", "oracle")
 """The hand-made policies the learned ones are compared with (``oracle`` privileged)."""
-ALGO_LABELS = {"ppo": "PPO", "ppo_lstm": "PPO-LSTM"}
+ALGO_LABELS = {"ppo": "PPO", "ppo_lstm": "PPO-LSTM", "sac": "SAC"}
 """Trained agents per algorithm (:data:`baselines.train.ALGOS`): rows ``<algo> seed<k>`` and
 ``<algo> (seeds pooled)``; shipped as ``trained/<env-id>/seed<k>.zip`` (ppo) and
 ``trained/<env-id>/<algo>_seed<k>.zip``."""
@@ -92,6 +92,9 @@ SHIPPED_DIR = Path(__file__).parent / "trained"
 RESULTS_DIR = Path(__file__).parent / "results"
 """The reference table ``comparison.csv``, ``episodes.csv`` and the plots (package data)."""
 BUDGET_SEEDS = (0, 1)
+BUDGET_ALGOS = ("ppo", "ppo_lstm")
+"""The algorithms ``--budget`` may train (where their file has a section): SAC's update per few
+transitions would take the main job past its time."""
 BUDGET_TRAINED = ("Viscotaxis-v0", "ViscotaxisRandomGradient-v0")
 """The envs ``--budget`` trains PPO on from scratch (the README's main job keeps to its time); the
 others are evaluated with their shipped agents."""
@@ -333,7 +336,7 @@ def plot_learning_curves(curves: dict[str, list[tuple[str, Path]]], refs: dict[s
     for ax in axes.flat[len(envs):]:
         ax.set_visible(False)
     for ax, env_id in zip(axes.flat, envs):
-        for (algo, label), color, fill in zip(ALGO_LABELS.items(), ("k", "C0"), ("0.6", "C0")):
+        for (algo, label), color, fill in zip(ALGO_LABELS.items(), ("k", "C0", "C1"), ("0.6", "C0", "C1")):
             data = []
             for name, csv_path in curves[env_id]:
                 if name.split(" ")[0] != algo or not csv_path.exists():
@@ -505,7 +508,7 @@ def budget_algos(env_id: str) -> list[str]:
     from . import train as T
 
     out = []
-    for algo in ALGO_LABELS:
+    for algo in BUDGET_ALGOS:
         path = T.config_path(algo)
         if algo == "ppo_lstm" and importlib.util.find_spec("sb3_contrib") is None:
             continue

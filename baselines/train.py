@@ -62,9 +62,10 @@ HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 """``<algo>.yml`` per algorithm, one section per env id (RL Zoo's layout); shipped with the package."""
 RUNS_DIR = Path("runs")
 """Default parent of the run directories, relative to the current directory (outputs only)."""
-ALGOS = ("ppo", "ppo_lstm")
-"""Algorithms, by RL Zoo's names: stable-baselines3's PPO and sb3-contrib's RecurrentPPO (``ppo_lstm``,
-policy ``MlpLstmPolicy``; hyperparameters in ``hyperparams/ppo_lstm.yml``)."""
+ALGOS = ("ppo", "ppo_lstm", "sac")
+"""Algorithms, by RL Zoo's names: stable-baselines3's PPO, sb3-contrib's RecurrentPPO (``ppo_lstm``,
+policy ``MlpLstmPolicy``) and stable-baselines3's SAC (off-policy, with its replay buffer in every
+checkpoint); hyperparameters in ``hyperparams/<algo>.yml``."""
 CSV_FIELDS = ("timesteps", "episodes", "mean_return", "std_return", "wall_s", "beats_per_s")
 UNSUPPORTED = ("normalize", "env_wrapper", "vec_env_wrapper", "callback", "monitor_kwargs")
 """RL Zoo keys train.py does not implement: a section that sets one (to anything but false / null) is
@@ -174,6 +175,8 @@ def algo_kwargs(cfg: dict) -> dict:
     for key in ("n_steps", "batch_size", "n_epochs"):
         if key in kw:
             kw[key] = int(kw[key])
+    if isinstance(kw.get("train_freq"), list):          # SAC: [n, "step" or "episode"], as in the zoo
+        kw["train_freq"] = tuple(kw["train_freq"])
     kw["policy_kwargs"] = _policy_kwargs(kw.get("policy_kwargs"))
     return kw
 
@@ -187,6 +190,9 @@ def algo_class(algo: str | dict):
     if name == "ppo_lstm":
         from sb3_contrib import RecurrentPPO
         return RecurrentPPO
+    if name == "sac":
+        from stable_baselines3 import SAC
+        return SAC
     raise SystemExit(f"algo {name!r}: expected one of {', '.join(ALGOS)}")
 
 
@@ -480,7 +486,9 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
     model.set_logger(training_logger(run_dir))
     load_start = os.getloadavg()[0]
     remaining = total - model.num_timesteps
-    per_rollout = int(cfg["n_envs"]) * int(cfg.get("n_steps", 2048))
+    freq = cfg.get("train_freq", 1)
+    per_rollout = int(cfg["n_envs"]) * int(cfg.get("n_steps", freq[0] if isinstance(freq, list) else freq
+                                                   if cfg["algo"] == "sac" else 2048))
     bar_total = model.num_timesteps + per_rollout * math.ceil(max(remaining, 0) / per_rollout)
     callback = make_callback(run_dir, bar_total, cfg, wall0, episodes0, curve, progress)
     stopped_at = None
