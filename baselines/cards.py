@@ -22,7 +22,8 @@ import yaml
 HERE = Path(__file__).parent
 TRAINED = HERE / "trained"
 RESULTS = HERE / "results" / "comparison.csv"
-ALGO_NAMES = {"ppo": "PPO (stable-baselines3)", "ppo_lstm": "RecurrentPPO (sb3-contrib, LSTM policy)"}
+ALGO_NAMES = {"ppo": "PPO (stable-baselines3)", "ppo_lstm": "RecurrentPPO (sb3-contrib, LSTM policy)",
+              "sac": "SAC (stable-baselines3)"}
 
 
 def _agents(folder: Path) -> list[tuple[str, str, dict]]:
@@ -41,6 +42,27 @@ def _results(path: Path) -> dict[tuple[str, str], dict]:
         return {(row["env_id"], row["policy"]): row for row in csv.DictReader(fh)}
 
 
+def _curve(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _rows(path: Path) -> int:
+    return len(_curve(path))
+
+
+def _stopped_by(path: Path, meta: dict) -> str:
+    """"plateau" (the stop rule ended the run), else "budget" and whether the curve meets the
+    default rule at its end (:mod:`baselines.stopping`)."""
+    from baselines.stopping import DEFAULTS, plateaued
+
+    if meta.get("stopped_by") == "plateau":
+        return "plateau"
+    return "budget (curve " + ("meets" if plateaued(_curve(path), DEFAULTS) else "does not meet") + " the rule)"
+
+
 def card(env_id: str, folder: Path, results: dict) -> str:
     """The README.md text of the agents in ``folder``."""
     agents = _agents(folder)
@@ -50,8 +72,9 @@ def card(env_id: str, folder: Path, results: dict) -> str:
              "(its learning curve). Evaluation: deterministic actions on the 100 seeded episodes of "
              "`python -m baselines.compare --shipped` (reset seeds 1000000..1000099), mean episode return "
              "with its 95 % interval (Student's t).", "",
-             "| agent | algorithm | training beats | wall time | beats/s | machine | return (95 % CI) | video |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| agent | algorithm | training beats | stopped by | curve rows | wall time | beats/s | machine | load "
+             "(start, end) | return (95 % CI) | score | video |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for stem, name, meta in agents:
         cfg = meta.get("config", {})
         algo = cfg.get("algo", "ppo")
@@ -60,11 +83,19 @@ def card(env_id: str, folder: Path, results: dict) -> str:
         video = f"[{stem}.mp4]({stem}.mp4)" if (folder / f"{stem}.mp4").exists() else "-"
         v = meta.get("versions", {})
         machine = f"{v.get('cpu_count', '?')} cores, numba threads {meta.get('numba_threads', '?')}"
+        load = meta.get("load_average")
+        load = f"{load[0]:.2f}, {load[1]:.2f}" if load else "not recorded"
+        score = f"{float(row['score']):.3f}" if row and row.get("score") else "-"
         lines.append(f"| `{stem}` | {ALGO_NAMES.get(algo, algo)} | {int(meta.get('timesteps', 0)):,} | "
+                     f"{_stopped_by(folder / f'{stem}.csv', meta)} | {_rows(folder / f'{stem}.csv')} | "
                      f"{float(meta.get('wall_s', 0)):.0f} s | {float(meta.get('beats_per_s', 0)):.0f} | {machine} | "
-                     f"{ret} | {video} |")
-    lines += ["", "The machine load while training was not recorded: the wall times come from shared 2-core "
-              "machines and are upper bounds for a quiet one.", ""]
+                     f"{load} | {ret} | {score} | {video} |")
+    lines += ["", "Stopped by: *plateau* when the trainer's stop rule (`stop` in the section: the mean training "
+              "return of the last 10 % of the timesteps within 1 % of the 10 % before, at least 10 curve rows in "
+              "each) ended the run; *budget* when `n_timesteps` did, with whether the curve meets the rule at its "
+              "end. Load: `uptime`'s 1-minute load average at the start and the end of the training (2 cores; "
+              "above about 1 another process shared the machine and the wall time is an upper bound). Score: "
+              "(return - passive) / (ceiling - passive) of `baselines/results/comparison.csv`.", ""]
     for stem, _, meta in agents:
         cfg = dict(meta.get("config", {}))
         algo = cfg.get("algo", "ppo")

@@ -130,22 +130,22 @@ ViscotaxisNoisy-v0:
 # random per episode. The heading relative to the gradient follows from how the climb changes while
 # turning, so the policy needs memory: the last frame_stack observations (SB3's VecFrameStack),
 # here of the env's own observation (no eta_rate features: they need the compass observation).
-# References, 50 seeded episodes (reset seeds 1000000..): passive 0.940 +- 0.594, klinotaxis
-# 1.631 +- 0.053, the privileged oracle 2.273 +- 0.004 (rollout(P.make(name), env, 50) of
-# baselines.evaluation). Budget: planned 200,704 beats, stopped at a checkpoint because the shared
-# machine ran at 145-170 beats/s (load 7-8.5 on 2 cores): the mean training return (stochastic
-# policy, seed 0) was 0.20, 0.52, 1.10, 1.42, 1.79, 2.06 at 16k, 29k, 41k, 53k, 66k, 78k beats,
-# already above klinotaxis; 20 rollouts of 4096 beats, 81,920 beats.
+# Trained to the stop rule: rollouts of 256 beats per swimmer (16,384 beats an update) in minibatches
+# of 512, 320 gradient steps an update where the 64-beat rollouts gave 40 (an outside run with SB3's
+# defaults, 16 envs x 2048 steps in minibatches of 64, had beaten the 80k-beat agent of the 64-beat
+# settings). All three seeds met the rule at its first chance (96 rows, 1,572,864 beats; 317-385 s
+# at 4100-5000 beats/s, load 1.7-2.9 with other work on the machine): 4.452, 4.452 and 4.465 on the
+# 100 evaluation episodes, 0.980 of the oracle's 4.547.
 ViscotaxisEgocentric-v0:
   n_envs: 64
-  n_timesteps: 81920        # 20 rollouts of 4096 beats
+  n_timesteps: 4915200      # the budget's upper limit: the stop rule ends the run (at 1,572,864 beats here)
   policy: MlpPolicy
   frame_stack: 8            # 8 x 6 = 48 inputs: ViscotaxisRandomGradient-v0's 8 stacked egocentric features learned fastest
   policy_kwargs:
     net_arch: [64, 64]
     log_std_init: -1.0
-  n_steps: 64
-  batch_size: 1024
+  n_steps: 256              # 16,384 beats per update
+  batch_size: 512
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
@@ -157,7 +157,8 @@ ViscotaxisEgocentric-v0:
   # viscogym's own keys
   action_bias: -0.5         # as ViscotaxisRandomGradient-v0: left and right are symmetric, the bias breaks it
   torch_threads: 1
-  checkpoint_every: 20000
+  checkpoint_every: 163840
+  stop: {window: 0.1, tolerance: 0.01, min_rows: 10}
   budget:
     n_timesteps: 40960
 

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from viscogym.utils import files
 from viscogym.simulation.scene import LOG_ETA_LIMIT, GRID_NODES_LIMIT, SceneError, ViscosityField
 
 GRID_FILE_LIMIT = 8 * GRID_NODES_LIMIT ** 2 + 4096
@@ -83,14 +84,9 @@ def read_grid_file(path: str | Path) -> np.ndarray:
     """ln(eta / eta0) from a .npy file of eta / eta0 (2-D, finite, positive; no pickles)."""
     where = f"field.grid_file = {str(path)!r}"
     try:
-        size = Path(path).stat().st_size
-        if size > GRID_FILE_LIMIT:
-            raise SceneError(f"{where}: {size} bytes, more than a grid of {GRID_NODES_LIMIT}^2 nodes")
-        eta = np.load(path, allow_pickle=False)
-    except OSError as err:
-        raise SceneError(f"{where}: cannot be read ({err.strerror or err})") from None
-    except ValueError as err:
-        raise SceneError(f"{where}: not a .npy array of numbers ({err})") from None
+        eta = files.read_npy(path, "field.grid_file =", GRID_FILE_LIMIT)
+    except files.UserFileError as err:
+        raise SceneError(str(err)) from None
     if not isinstance(eta, np.ndarray) or eta.ndim != 2 or eta.dtype.kind not in "iuf":
         raise SceneError(f"{where}: expected a 2-D array of real numbers, got "
                          f"{getattr(eta, 'shape', '?')} of {getattr(eta, 'dtype', type(eta))}")

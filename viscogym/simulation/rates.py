@@ -21,6 +21,7 @@ import numpy as np
 
 from viscogym.physics.params import RATE_NAMES, Rates, pad_table
 from viscogym.simulation.scene import Scene, SceneError, one_line
+from viscogym.utils import files
 
 FORMAT = "viscogym-rates"
 VERSION = 1
@@ -50,13 +51,9 @@ def read_table(path: str | Path) -> dict:
     path = Path(path)
     where = f"model.rates = {one_line(str(path), 200)}"
     try:
-        if path.stat().st_size > MAX_TABLE_BYTES:
-            raise SceneError(f"{where}: larger than {MAX_TABLE_BYTES} bytes, not a calibration table")
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as err:
-        raise SceneError(f"{where}: cannot be read ({err.strerror or err})") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise SceneError(f"{where}: not a JSON calibration table ({err})") from None
+        data = files.read_json(path, "model.rates =", MAX_TABLE_BYTES)
+    except files.UserFileError as err:
+        raise SceneError(f"{err}; expected a JSON calibration table (viscogym calibrate)") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT or data.get("version") != VERSION:
         raise SceneError(f"{where}: not a {FORMAT} table of version {VERSION} (regenerate it with viscogym calibrate)")
     try:

@@ -16,6 +16,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from viscogym.physics.params import LOG_ETA_RUN_LIMIT
+from viscogym.utils import files
 
 
 class SceneError(ValueError):
@@ -489,16 +490,15 @@ def load_scene(name: str | Path, overrides=None) -> Scene:
     path = scene_path(name)
     where = f"scene {one_line(str(path), 300)}"
     try:
-        size = path.stat().st_size
-        if size > SCENE_FILE_LIMIT:
-            raise SceneError(f"{where}: {size} bytes, more than a scene file can be ({SCENE_FILE_LIMIT})")
-        data = tomllib.loads(path.read_bytes().decode("utf-8"))
-    except OSError as err:
-        raise SceneError(f"{where}: cannot be read ({err.strerror or err})") from None
-    except UnicodeDecodeError as err:
-        raise SceneError(f"{where}: not UTF-8 text (byte {err.start}); expected a scene TOML file") from None
+        data = tomllib.loads(files.read_text(path, "scene", SCENE_FILE_LIMIT))
+    except files.UserFileError as err:
+        raise SceneError(f"{err}; expected a scene TOML file") from None
     except tomllib.TOMLDecodeError as err:
         raise SceneError(f"{where}: not valid TOML: {' '.join(str(err).split())}") from None
+    except RecursionError:
+        raise SceneError(f"{where}: nested too deeply; expected a scene TOML file") from None
+    except ValueError as err:            # e.g. an integer of more than 4300 digits
+        raise SceneError(f"{where}: {str(err).splitlines()[0]}") from None
     if not data:
         raise SceneError(f"{where}: empty (no keys); a scene file sets at least one section, e.g. [flagellum]")
     for section, key in (("field", "grid_file"), ("model", "rates")):     # relative to the scene file

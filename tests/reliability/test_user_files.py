@@ -1,0 +1,101 @@
+"""The one reader of user files (viscogym/utils/files.py) and the readers built on it: a FIFO, a device,
+an oversized, non-UTF-8, too deeply nested or truncated file is one line naming the file, never a hang,
+an unbounded read or a traceback."""
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from viscogym.simulation import load_scene
+from viscogym.simulation.scene import SceneError
+from viscogym.utils import files
+
+
+def _one_line(err) -> str:
+    text = str(err.value)
+    assert "\n" not in text
+    return text
+
+
+def test_a_fifo_is_refused_at_once_without_waiting_for_a_writer(tmp_path):
+    fifo = tmp_path / "table.json"
+    os.mkfifo(fifo)
+    code = ("import sys; from viscogym.utils import files\n"
+            "try:\n    files.read_json(sys.argv[1], 'model.rates =')\nexcept files.UserFileError as e:\n    print(e)")
+    out = subprocess.run([sys.executable, "-c", code, str(fifo)], capture_output=True, text=True, timeout=60)
+    assert "is a FIFO; allowed: a regular file" in out.stdout
+
+
+@pytest.mark.parametrize("path, kind", [("/dev/zero", "a character device"), ("/", "a directory")])
+def test_devices_and_directories_are_refused_before_reading(path, kind):
+    with pytest.raises(files.UserFileError) as err:
+        files.read_bytes(path, "field.grid_file =")
+    assert f"is {kind}" in _one_line(err)
+
+
+def test_a_file_larger_than_the_limit_is_refused_and_at_most_the_limit_is_read(tmp_path):
+    big = tmp_path / "big.toml"
+    big.write_bytes(b"#" * 5000)
+    assert files.read_bytes(big, "scene", limit=5000) == b"#" * 5000
+    with pytest.raises(files.UserFileError) as err:
+        files.read_bytes(big, "scene", limit=4999)
+    assert "larger than 4,999 bytes" in _one_line(err)
+
+
+def test_text_json_and_arrays_fail_in_one_line(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_bytes(b'{"a": "\xff"}')
+    with pytest.raises(files.UserFileError) as err:
+        files.read_json(bad, "agent metadata")
+    assert "not UTF-8 text (byte 7)" in _one_line(err)
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(files.UserFileError) as err:
+        files.read_json(deep, "agent metadata")
+    assert "nested too deeply" in _one_line(err)
+    digits = tmp_path / "digits.json"
+    digits.write_text('{"count": ' + "9" * 5000 + "}")
+    with pytest.raises(files.UserFileError) as err:
+        files.read_json(digits, "model.rates =")
+    assert "digits" in _one_line(err)
+    empty = tmp_path / "empty.npy"
+    empty.write_bytes(b"")
+    with pytest.raises(files.UserFileError) as err:
+        files.read_npy(empty, "field.grid_file =")
+    assert "not a .npy array" in _one_line(err)
+    objects = tmp_path / "objects.npy"
+    np.save(objects, np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    with pytest.raises(files.UserFileError) as err:
+        files.read_npy(objects, "field.grid_file =")
+    assert "not a .npy array" in _one_line(err)
+
+
+def _scene(tmp_path, body: str):
+    path = tmp_path / "scene.toml"
+    path.write_text(body)
+    return path
+
+
+def test_the_scene_and_model_readers_report_a_fifo_a_device_and_a_deep_file_as_scene_errors(tmp_path):
+    from viscogym.simulation.landscapes import read_grid_file
+    from viscogym.simulation.rates import read_table
+
+    fifo = tmp_path / "rates.json"
+    os.mkfifo(fifo)
+    with pytest.raises(SceneError) as err:
+        read_table(fifo)
+    assert "model.rates =" in _one_line(err) and "is a FIFO" in _one_line(err)
+    with pytest.raises(SceneError) as err:
+        read_grid_file("/dev/zero")
+    assert "field.grid_file =" in _one_line(err) and "is a character device" in _one_line(err)
+    with pytest.raises(SceneError) as err:
+        load_scene(_scene(tmp_path, "a = " + "[" * 50_000 + "]" * 50_000 + "\n"))
+    assert "nested too deeply" in _one_line(err) or "not valid TOML" in _one_line(err)
+    with pytest.raises(SceneError) as err:
+        load_scene(_scene(tmp_path, "[flagellum]\nbeads = " + "1" * 5000 + "\n"))
+    assert "digits" in _one_line(err) or "not valid TOML" in _one_line(err)
+    with pytest.raises(SceneError) as err:
+        load_scene(fifo)
+    assert "not a regular file" in _one_line(err) or "is a FIFO" in _one_line(err)

@@ -1,0 +1,103 @@
+"""The one reader of files a user may receive (scenes, grids, rate tables, agent metadata, run state,
+hyperparameters): bounded, regular files only, decoded strictly, every failure one line.
+
+- Only a regular file is read: a FIFO, a device (``/dev/zero``), a socket or a directory is refused
+  before anything is read (opened with O_NONBLOCK, so opening a FIFO without a writer cannot hang).
+- At most ``limit`` bytes are read, whatever ``stat`` says (a file in /proc says 0 bytes).
+- Text is UTF-8, strictly; JSON and TOML documents are parsed within Python's own limits (nesting
+  depth, digits of an integer), whose RecursionError and ValueError become the same one line.
+- ``.npy`` arrays are read with ``allow_pickle=False``.
+
+Every error is a :class:`UserFileError` (a ValueError) whose message names what the file is for,
+its path, and what is allowed.
+"""
+from __future__ import annotations
+
+import io
+import json
+import os
+import stat
+from pathlib import Path
+
+MAX_BYTES = 4 * 1024 * 1024
+"""Default largest file read (4 MiB: the largest shipped rate table is about 0.3 MiB)."""
+
+
+class UserFileError(ValueError):
+    """A user's file that cannot be read or parsed (one line)."""
+
+
+def _kind(mode: int) -> str:
+    for test, name in ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISSOCK, "a socket"), (stat.S_ISDIR, "a directory")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def read_bytes(path: str | os.PathLike, what: str, limit: int = MAX_BYTES) -> bytes:
+    """The bytes of the regular file ``path`` (``what``: what it is for, as the error names it),
+    at most ``limit`` of them; UserFileError otherwise."""
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as err:
+        raise UserFileError(f"{what} {path}: cannot be read ({err.strerror})") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise UserFileError(f"{what} {path}: is {_kind(mode)}; allowed: a regular file")
+        chunks, size = [], 0
+        while size <= limit:
+            chunk = os.read(fd, min(1 << 20, limit + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as err:
+        raise UserFileError(f"{what} {path}: cannot be read ({err.strerror})") from None
+    finally:
+        os.close(fd)
+    if size > limit:
+        raise UserFileError(f"{what} {path}: larger than {limit:,} bytes; allowed: at most {limit:,}")
+    return b"".join(chunks)
+
+
+def read_text(path: str | os.PathLike, what: str, limit: int = MAX_BYTES) -> str:
+    """:func:`read_bytes` decoded as UTF-8 (strict)."""
+    data = read_bytes(path, what, limit)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise UserFileError(f"{what} {path}: not UTF-8 text (byte {err.start}); allowed: a UTF-8 file") from None
+
+
+def parse_json(text: str, what: str, path: str | os.PathLike = "") -> object:
+    """``text`` parsed as JSON; too deep a nesting or too long an integer is one line too."""
+    where = f"{what} {path}".rstrip()
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as err:
+        raise UserFileError(f"{where}: not JSON ({err.msg}, line {err.lineno} column {err.colno})") from None
+    except RecursionError:
+        raise UserFileError(f"{where}: nested too deeply; allowed: a plain JSON document") from None
+    except ValueError as err:         # an integer of more than 4300 digits
+        raise UserFileError(f"{where}: {str(err).splitlines()[0]}") from None
+
+
+def read_json(path: str | os.PathLike, what: str, limit: int = MAX_BYTES) -> object:
+    """The JSON document of ``path`` (:func:`read_text`, :func:`parse_json`)."""
+    return parse_json(read_text(path, what, limit), what, path)
+
+
+def read_npy(path: str | os.PathLike, what: str, limit: int = MAX_BYTES):
+    """The array of the ``.npy`` file ``path``, read without unpickling."""
+    import numpy as np
+
+    data = read_bytes(path, what, limit)
+    try:
+        return np.load(io.BytesIO(data), allow_pickle=False)
+    except (ValueError, EOFError, OSError) as err:
+        detail = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise UserFileError(f"{what} {path}: not a .npy array ({detail}); allowed: a numpy .npy file of "
+                            "numbers") from None
