@@ -23,7 +23,6 @@ scene, uniform field, C0 L = -0.3: Omega tau = +0.0973).
 from __future__ import annotations
 
 import functools
-import json
 import math
 from pathlib import Path
 
@@ -333,7 +332,10 @@ class SB3Agent:
         The metadata's ``env_id`` must be one of viscogym's registered ids (gymnasium would import
         the module of a ``"module:Id"``, code named by the file) and, if ``env_id`` is given, that one.
         """
+        from viscogym.utils import files
+
         from .checkpoint import load_model
+        from .metadata import check_metadata
         from .train import algo_class
 
         path = Path(path).with_suffix(".zip")
@@ -342,8 +344,10 @@ class SB3Agent:
             if not meta_path.exists():
                 meta_path = path.parent / "model.json"
         meta_path = Path(meta_path)
-        meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
-        cfg = meta.get("config") or {}
+        meta = files.read_json(meta_path, "agent metadata") if meta_path.exists() else {}
+        if meta and not trust_pickle:
+            check_metadata(meta, meta_path)       # types, sizes and the env id, before a model is built
+        cfg = meta.get("config") or {} if isinstance(meta, dict) else {}
         if trust_pickle:
             model = algo_class(cfg.get("algo", "ppo")).load(str(path), device=device)
         elif meta.get("env_id") and cfg:

@@ -99,3 +99,31 @@ def test_the_scene_and_model_readers_report_a_fifo_a_device_and_a_deep_file_as_s
     with pytest.raises(SceneError) as err:
         load_scene(fifo)
     assert "not a regular file" in _one_line(err) or "is a FIFO" in _one_line(err)
+
+
+@pytest.mark.parametrize("change, words", [
+    (lambda m: m["config"]["policy_kwargs"].update(net_arch=[100000, 100000]), "net_arch"),
+    (lambda m: m["config"].update(frame_stack="8"), "config.frame_stack"),
+    (lambda m: m["config"].update(n_envs=21.7), "config.n_envs"),
+    (lambda m: m["config"].update(algo="evil"), "config.algo"),
+    (lambda m: m.update(env_id="evilmod:Viscotaxis-v0"), "is not a viscogym environment id"),
+    (lambda m: m.update(config=None), "config"),
+])
+def test_agent_metadata_is_checked_before_a_model_is_built(tmp_path, change, words):
+    """A seed<k>.json whose network would take 40 GB, whose types are coerced or whose env id names a
+    module: one line naming the key, before any allocation or import."""
+    import json
+    import shutil
+
+    pytest.importorskip("stable_baselines3")
+    from baselines.compare import SHIPPED_DIR
+    from baselines.policies import SB3Agent
+
+    src = SHIPPED_DIR / "Viscotaxis-v0" / "seed0"
+    shutil.copyfile(src.with_suffix(".zip"), tmp_path / "seed0.zip")
+    meta = json.loads(src.with_suffix(".json").read_text())
+    change(meta)
+    (tmp_path / "seed0.json").write_text(json.dumps(meta))
+    with pytest.raises(ValueError) as err:
+        SB3Agent.load(tmp_path / "seed0.zip")
+    assert words in _one_line(err) and "seed0.json" in _one_line(err)

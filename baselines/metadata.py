@@ -1,0 +1,97 @@
+"""The schema of a trained agent's metadata (``seed<k>.json`` beside a shipped zip, ``model.json`` in a
+run directory): what a file from anyone must hold before a model is built from it.
+
+Types are strict (no "30" for 30, no 21.7 for 21), sizes are bounded before anything is allocated
+(network widths and depth, frame stack, swimmers), the env id must be a registered viscogym id (no
+``module:`` part: gymnasium would import the module), the algorithm one of the trainer's. Keys the
+trainer adds (versions, timings) are kept as they are. Every failure is one line naming the file,
+the key and the allowed range.
+"""
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+MAX_WIDTH = 4096
+"""Widest hidden layer (units) an agent's network may have."""
+MAX_LAYERS = 8
+MAX_FRAMES = 64
+MAX_ENVS = 4096
+
+
+class _Open(BaseModel):
+    model_config = ConfigDict(extra="allow", strict=True)
+
+
+Width = Field(ge=1, le=MAX_WIDTH)
+
+
+class _PiVf(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    pi: list[int] = Field(default_factory=list, max_length=MAX_LAYERS)
+    vf: list[int] = Field(default_factory=list, max_length=MAX_LAYERS)
+    qf: list[int] = Field(default_factory=list, max_length=MAX_LAYERS)
+
+    @field_validator("pi", "vf", "qf")
+    @classmethod
+    def _widths(cls, v):
+        return _check_widths(v)
+
+
+def _check_widths(v: list[int]) -> list[int]:
+    bad = [w for w in v if not 1 <= w <= MAX_WIDTH]
+    if bad:
+        raise ValueError(f"layer width {bad[0]}; allowed: 1 to {MAX_WIDTH}")
+    return v
+
+
+class PolicyKwargs(_Open):
+    net_arch: list[int] | _PiVf = Field(default_factory=list)
+    lstm_hidden_size: int = Field(default=64, ge=1, le=MAX_WIDTH)
+    n_lstm_layers: int = Field(default=1, ge=1, le=MAX_LAYERS)
+    activation_fn: Literal["tanh", "relu", "elu", "Tanh", "ReLU", "ELU"] | None = None
+    log_std_init: float = 0.0
+
+    @field_validator("net_arch")
+    @classmethod
+    def _arch(cls, v):
+        if isinstance(v, list):
+            if len(v) > MAX_LAYERS:
+                raise ValueError(f"{len(v)} layers; allowed: at most {MAX_LAYERS}")
+            return _check_widths(v)
+        return v
+
+
+class AgentConfig(_Open):
+    algo: Literal["ppo", "ppo_lstm", "sac"] = "ppo"
+    policy: Literal["MlpPolicy", "MlpLstmPolicy"] = "MlpPolicy"
+    n_envs: int = Field(default=1, ge=1, le=MAX_ENVS)
+    frame_stack: int = Field(default=1, ge=1, le=MAX_FRAMES)
+    policy_kwargs: PolicyKwargs = Field(default_factory=PolicyKwargs)
+    eta_rate: float | None = None
+    egocentric: bool = False
+
+
+class AgentMeta(_Open):
+    env_id: str
+    seed: int = Field(default=0, ge=0, lt=2 ** 32)
+    config: AgentConfig
+
+
+def check_metadata(data, source) -> dict:
+    """``data`` (the parsed JSON of the file ``source``) checked against :class:`AgentMeta`, as it
+    was read (a dict); a one-line ValueError naming the first bad key otherwise."""
+    from .policies import checked_env_id
+
+    if not isinstance(data, dict):
+        raise ValueError(f"{source}: expected a JSON object of training metadata, got {type(data).__name__}")
+    try:
+        AgentMeta.model_validate(data)
+    except ValidationError as err:
+        e = err.errors()[0]
+        where = ".".join(str(p) for p in e["loc"]) or "(top)"
+        value = str(e.get("input"))[:60]
+        raise ValueError(f"{source}: {where} = {value}: {e['msg']}") from None
+    checked_env_id(data["env_id"], source)
+    return data
