@@ -20,6 +20,7 @@ from viscogym.bench.physics import timed_rate
 from viscogym.simulation import load_scene
 from viscogym.simulation.swimmers import Swimmers
 from viscogym.utils.tables import format_table
+from viscogym.utils import files
 
 SCENE = "viscotaxis-paper"
 POINTS = {"Sp^4 = 1": {"flagellum.sp4": 1.0}, "Sp^4 = 100": {}, "Sp^4 = 1e4": {"flagellum.sp4": 1e4},
@@ -70,7 +71,7 @@ def plot(rows: list[dict], path: str) -> None:
     ax.set_title("integrator.tolerance 0.03, 0.01, 0.003 (dashed)")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    files.save_figure(fig, path, dpi=120)
     plt.close(fig)
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import signal
 import sys
 import threading
@@ -25,6 +26,8 @@ import warnings
 from viscogym import __version__
 
 INTERRUPTED = 130
+BROKEN_PIPE = 141
+"""Exit status when the reader of standard output went away (128 + SIGPIPE, as a shell reports it)."""
 """Exit status after Ctrl-C (128 + SIGINT), as shells report it."""
 
 COMMANDS = ("measure", "scenes", "passive", "reproduce", "bench", "calibrate")
@@ -57,6 +60,7 @@ def main(argv: list[str] | None = None) -> int:
                 threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGINT, signal.default_int_handler)   # Ctrl-C is KeyboardInterrupt again
         from viscogym.simulation import SceneError, SimulationDiverged
+        from viscogym.utils import files
         from viscogym.utils.paths import OutputPathError
 
         args = build_parser().parse_args(argv)
@@ -68,11 +72,24 @@ def main(argv: list[str] | None = None) -> int:
         print(f"viscogym {args.command}: warning: {' '.join(str(message).split())}", file=sys.stderr)
 
     shown, warnings.showwarning = warnings.showwarning, one_line
+    if sys.stdout is None:             # started with its standard output closed (>&-): say so, as Unix tools do
+        print(f"viscogym {args.command}: error: standard output is closed", file=sys.stderr)
+        return 2
     try:
-        return command(args.command).run(args)
-    except (SceneError, SimulationDiverged, UsageError, OutputPathError) as err:
+        status = command(args.command).run(args)
+        sys.stdout.flush()             # a full disk or a closed pipe behind stdout shows here, not at exit
+        return status
+    except BrokenPipeError:            # the reader went away (| head): stop quietly, as Unix tools do
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return BROKEN_PIPE
+    except (SceneError, SimulationDiverged, UsageError, OutputPathError, files.UserFileError, files.OutputError) as err:
         message = " ".join(str(err).split())
         print(f"viscogym {args.command}: error: {message}", file=sys.stderr)
+        return 2
+    except OSError as err:             # a full disk, a file-size limit, a file that went away: one line
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"viscogym {args.command}: error: {where}{err.strerror or err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"viscogym {args.command}: interrupted", file=sys.stderr)

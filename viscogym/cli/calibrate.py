@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+from viscogym.utils import files
 
 HELP = "measure Omega0, Omega1, speed and drift of a scene's flagellum for the orientation model (model.kind = spp)"
 
@@ -36,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--steps = {steps}: allowed 16 .. 8192")
     if not str(args.out).endswith(".json"):
         raise UsageError(f"--out = {args.out}: expected a .json file")
+    files.output_file(args.out, "--out")          # before the calibration's minutes of work
     scene = load_scene(args.scene, args.overrides)
     c0_nodes, sigma_nodes = np.linspace(-1.0, 1.0, args.c0), np.linspace(0.0, 4.0, args.sigma)
     print(f"calibrating {args.scene} (N = {scene.flagellum.beads}): {args.c0} x {args.sigma} nodes, "

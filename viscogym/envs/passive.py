@@ -22,6 +22,7 @@ import numpy as np
 from viscogym.analysis.theory import PAPER_OMEGA1_TAU
 from viscogym.utils.angles import wrap
 from viscogym.utils.tables import format_table
+from viscogym.utils import files
 
 TOLERANCE = 0.03
 """Relative agreement with :data:`PAPER_OMEGA1_TAU` the benchmark requires."""
@@ -128,6 +129,6 @@ def plot(result: dict, path: str | Path) -> Path:
     bx.set_title(f"Omega1 tau = {o1:.5f} (paper {PAPER_OMEGA1_TAU}, {100 * result['rel_error']:+.1f}%)")
     bx.legend(fontsize=8)
     bx.xaxis.set_major_locator(MaxNLocator(5))
-    fig.savefig(path, dpi=120)
+    files.save_figure(fig, path, dpi=120)
     plt.close(fig)
     return path

@@ -10,6 +10,7 @@ from typing import Any, Callable
 import numpy as np
 
 from viscogym.utils.angles import wrap
+from viscogym.utils import files
 
 ALPHA = 0.4                     # the paper's gradient for Omega(theta), C0 and Sp^4 studies
 FRICTION_RATIO = 1.81           # xi_perp / xi_par
@@ -195,7 +196,7 @@ def save(fig, path: Path, cfg: Config) -> None:
     fig.text(0.995, 0.005, f"viscogym reproduce, {cfg.label}, implicit integrator", ha="right", va="bottom",
              fontsize=7, color="0.4")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    files.save_figure(fig, path, dpi=120)
     import matplotlib.pyplot as plt
     plt.close(fig)
 

@@ -113,7 +113,4 @@ def save_rates(path: str | Path, c0_nodes, sigma_nodes, values: dict, scene: Sce
                           "count": len(sigma_nodes)},
             **{name: np.asarray(values[name]).tolist() for name in RATE_NAMES},
             "provenance": provenance}
-    path = Path(path)
-    tmp = path.with_name(path.name + ".partial")
-    tmp.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    files.write_atomic(path, json.dumps(data, indent=1) + "\n", "calibration table")

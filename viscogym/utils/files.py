@@ -101,3 +101,64 @@ def read_npy(path: str | os.PathLike, what: str, limit: int = MAX_BYTES):
         detail = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise UserFileError(f"{what} {path}: not a .npy array ({detail}); allowed: a numpy .npy file of "
                             "numbers") from None
+
+
+# ------------------------------------------------------------------------------------------ output
+class OutputError(OSError):
+    """An output that cannot be written (one line naming the file and the cause)."""
+
+
+def output_file(path: str | os.PathLike, option: str = "--out") -> Path:
+    """``path`` checked before any work: not a directory, in a folder that exists (made if missing)
+    and can be written; OutputError otherwise."""
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{option} {path}: is a directory; allowed: a file name")
+    folder = path.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise OutputError(f"{option} {path}: its folder cannot be made ({err.strerror})") from None
+    if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(f"{option} {path}: its folder {folder} cannot be written; allowed: a writable folder")
+    probe = folder / f".{path.name}.{os.getpid()}.probe"   # /proc and read-only mounts pass os.access
+    try:
+        os.close(os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
+        os.unlink(probe)
+    except OSError as err:
+        raise OutputError(f"{option} {path}: its folder {folder} cannot be written ({err.strerror})") from None
+    return path
+
+
+def write_atomic(path: str | os.PathLike, data: bytes | str, what: str = "output") -> None:
+    """Write ``data`` to ``path`` whole or not at all: to a temporary file beside it, flushed and
+    fsynced, then renamed over it. A full disk (ENOSPC), a file-size limit (EFBIG), a read-only
+    or special target is one OutputError line, and no partial file is left. A target that is not a
+    regular file (``/dev/null``, ``/dev/full``) is written directly, so its errors still show."""
+    path = Path(path)
+    raw = data.encode("utf-8") if isinstance(data, str) else data
+    special = path.exists() and not path.is_file()
+    tmp = path if special else path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(raw)
+            fh.flush()
+            if not special:
+                os.fsync(fh.fileno())
+        if not special:
+            os.replace(tmp, path)
+    except OSError as err:
+        if not special:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+        raise OutputError(f"{what} {path}: cannot be written ({err.strerror or err})") from None
+
+
+def save_figure(fig, path: str | os.PathLike, **kwargs) -> None:
+    """``fig.savefig`` through :func:`write_atomic` (matplotlib does not report a full disk)."""
+    buf = io.BytesIO()
+    fmt = Path(path).suffix.lstrip(".").lower() or "png"
+    fig.savefig(buf, format=fmt, **kwargs)
+    write_atomic(path, buf.getvalue(), "figure")
