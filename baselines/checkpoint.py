@@ -116,7 +116,14 @@ def _generator_state(g):
     return None if g is None else {"generator": g.bit_generator.state}
 
 
+BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")
+"""numpy's bit generators a checkpoint may name (nothing else is looked up in np.random)."""
+
+
 def _generator(state: dict, current=None):
+    name = state.get("bit_generator") if isinstance(state, dict) else None
+    if name not in BIT_GENERATORS:
+        raise ValueError(f"generator state names {str(name)[:40]!r}; allowed: {', '.join(BIT_GENERATORS)}")
     if isinstance(current, np.random.Generator) and type(current.bit_generator).__name__ == state["bit_generator"]:
         current.bit_generator.state = state
         return current
@@ -281,8 +288,14 @@ def restore(model, ckpt: dict) -> None:
     if lstm is not None:
         for i, t in enumerate(_flat_tensors(lstm)):
             t.copy_(torch.from_numpy(arrays[f"lstm.{i}"]))
-    set_env_state(model.get_env(), state["env"],
-                  {k[4:]: v for k, v in arrays.items() if k.startswith("env.")})
+    venv = model.get_env()
+    expected = (venv.num_envs, *venv.observation_space.shape)
+    if model._last_obs.shape != expected:
+        raise ValueError(f"last observations of shape {model._last_obs.shape}, expected {expected}")
+    bad = [n for n, t in model.policy.state_dict().items() if t.is_floating_point() and not torch.isfinite(t).all()]
+    if bad:
+        raise ValueError(f"non-finite weights in {bad[0]}")
+    set_env_state(venv, state["env"], {k[4:]: v for k, v in arrays.items() if k.startswith("env.")})
     version, internal, gauss = state["python_random"]
     random.setstate((version, tuple(internal), gauss))
     name, pos, has_gauss, cached = state["numpy_random"]

@@ -58,6 +58,7 @@ against the angle to the gradient, every beat of every episode).
 from __future__ import annotations
 
 import argparse
+from viscogym.utils import files
 import csv
 import math
 import sys
@@ -362,7 +363,7 @@ def plot_learning_curves(curves: dict[str, list[tuple[str, Path]]], refs: dict[s
         ax.legend(fontsize=8, loc="lower right")
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    files.save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -408,7 +409,7 @@ def plot_trajectories(env_id: str, eps: list[Episodes], path: Path, n: int = SAM
         ax.set_ylabel("y' / L (along the gradient)")
     fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.8, label="ln(eta / eta0)")
     fig.suptitle(f"{env_id}: first {n} evaluation episodes, gradient frame (start at the origin)", fontsize=10)
-    fig.savefig(path, dpi=110)
+    files.save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -438,7 +439,7 @@ def plot_actions(env_id: str, eps: list[Episodes], path: Path):
     fig.suptitle(f"{env_id}: action against the angle to the gradient (every beat of {eps[0].n} episodes)",
                  fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    files.save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 

@@ -16,6 +16,7 @@ import csv
 import math
 import sys
 from pathlib import Path
+from viscogym.utils import files
 
 OMEGA1_ALPHA = 0.02235 * 0.4
 """Omega1 alpha of Viscotaxis-v0 at the start, 1 / tau (docs/environments.md)."""
@@ -65,7 +66,7 @@ def plot(rows: list[dict], path: Path) -> Path:
     ax.set_ylabel(f"mean return, {ENV_ID} (ln eta climbed)")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    files.save_figure(fig, path, dpi=120)
     plt.close(fig)
     return path
 

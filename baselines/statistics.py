@@ -32,6 +32,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from viscogym.utils import files
 
 REPS = 10_000
 """Bootstrap replications of each interval."""
@@ -260,7 +261,7 @@ def plot(rows: list[dict], path: Path) -> None:
     ax.set_xlim(0, 1)
     ax.set_title("probability of improvement (per task, averaged), 95 % intervals")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    files.save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 

@@ -255,16 +255,21 @@ def _checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
     return sorted(out)
 
 
-def _newest_checkpoint(run_dir: Path, warn) -> tuple[int, Path, dict] | None:
-    """(timesteps, path, contents) of the newest checkpoint that loads; a damaged newer one is
+def _newest_checkpoint(run_dir: Path, warn, restore_into=None) -> tuple[int, Path, dict] | None:
+    """(timesteps, path, contents) of the newest checkpoint that loads (and, with ``restore_into``,
+    a function of the contents, that restores: a checkpoint whose state does not fit the model, names
+    an unknown generator or holds non-finite weights counts as damaged); a damaged newer one is
     skipped with a one-line warning. None if there is none; SystemExit if none of them loads."""
     from .checkpoint import read_checkpoint
 
     found = _checkpoints(run_dir)
     for steps, path in reversed(found):
         try:
-            return steps, path, read_checkpoint(path)
-        except Exception as exc:     # a torn or foreign file: any failure to read it
+            ckpt = read_checkpoint(path)
+            if restore_into is not None:
+                restore_into(ckpt)
+            return steps, path, ckpt
+        except Exception as exc:     # a torn or foreign file: any failure to read or restore it
             why = (str(exc).splitlines() or [""])[0]
             warn(f"warning: {path}: damaged checkpoint, skipped ({type(exc).__name__}: {why})")
     if found:
@@ -463,12 +468,17 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
     set_torch_threads(int(cfg["torch_threads"]))
     Algo = algo_class(cfg)
     total = int(cfg["n_timesteps"])
-    found = _newest_checkpoint(run_dir, warn)
     venv = make_env(env_id, cfg, env_seed(seed))
+    built = {}
+
+    def restore_into(ckpt):              # a fresh model for each try: a failed restore may leave it half set
+        built["model"] = build_model(cfg, venv, seed=seed)
+        restore(built["model"], ckpt)    # weights, optimizer, counters, the env's episodes, generators
+
+    found = _newest_checkpoint(run_dir, warn, restore_into)
     if found:
         steps, path, ckpt = found
-        model = build_model(cfg, venv, seed=seed)
-        restore(model, ckpt)             # weights, optimizer, counters, the env's episodes, generators
+        model = built["model"]
         info = ckpt["state"]["info"]
         wall0, episodes0 = float(info["wall_s"]), int(info["episodes"])
         curve = _read_curve(run_dir / "progress.csv", steps)

@@ -2,6 +2,7 @@
 ``--fresh`` and the lock, models and checkpoints loaded without unpickling, a torn checkpoint, bad
 arguments. The random kills with resume are in ``tests/reliability/test_train_faults.py``."""
 import base64
+import io
 import json
 import os
 import shutil
@@ -314,3 +315,50 @@ def test_more_bad_arguments_exit_2_with_one_line(tmp_path, monkeypatch, capsys, 
     for word in words:
         assert word in err
     assert [p.name for p in tmp_path.iterdir()] == ["afile"]
+
+
+def _rewrite_entry(path: Path, name: str, change) -> None:
+    """Rewrite the zip entry ``name`` of ``path`` as change(bytes)."""
+    tmp = path.with_name("rewrite.zip")
+    with zipfile.ZipFile(path) as zin, zipfile.ZipFile(tmp, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            zout.writestr(item.filename, change(data) if item.filename == name else data)
+    os.replace(tmp, path)
+
+
+def _bad_generator(data: bytes) -> bytes:
+    state = json.loads(data)
+    for key, value in state["env"].items():
+        if isinstance(value, list) and value and isinstance(value[0], dict):
+            value[0]["generator"]["bit_generator"] = "os.system"
+            break
+    return json.dumps(state).encode()
+
+
+def _nan_weights(data: bytes) -> bytes:
+    weights = torch.load(io.BytesIO(data), weights_only=True)
+    name = next(k for k, v in weights.items() if v.is_floating_point())
+    weights[name] = weights[name] * float("nan")
+    buf = io.BytesIO()
+    torch.save(weights, buf)
+    return buf.getvalue()
+
+
+@pytest.mark.parametrize("entry, change, why", [
+    ("viscogym/state.json", _bad_generator, "allowed: PCG64"),
+    ("policy.pth", _nan_weights, "non-finite weights"),
+])
+def test_an_inconsistent_newest_checkpoint_falls_back_to_the_one_before(finished_run, tmp_path, capsys, entry, change,
+                                                                        why):
+    """A newest checkpoint that reads but does not restore (a generator name that is not numpy's, NaN
+    weights) is skipped with one warning line; the run resumes from the one before and ends as the
+    uninterrupted run does."""
+    run = tmp_path / "run"
+    _interrupted_copy(finished_run, run)
+    _rewrite_entry(run / "checkpoints" / "ckpt_128.zip", entry, change)
+    T.train(ENV_ID, 3, _tiny_cfg(), run, progress=False)
+    out, err = capsys.readouterr()
+    assert err.count("\n") == 1 and why in err and "ckpt_128.zip" in err
+    assert "resuming from ckpt_96.zip" in out
+    assert_same_weights(run / "model.zip", finished_run / "model.zip")
