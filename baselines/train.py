@@ -162,9 +162,53 @@ def _policy_kwargs(raw: dict | None) -> dict:
     import torch.nn as nn
 
     kw = dict(raw or {})
+    if not isinstance(raw or {}, dict):
+        raise TypeError(f"expected a mapping, got {raw!r}")
     if "activation_fn" in kw:
         kw["activation_fn"] = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}[str(kw["activation_fn"]).lower()]
     return kw
+
+
+RANGES = {"learning_rate": (0.0, 1.0, False), "gamma": (0.0, 1.0, False), "gae_lambda": (0.0, 1.0, True),
+          "clip_range": (0.0, 10.0, False), "vf_coef": (0.0, 100.0, True), "max_grad_norm": (0.0, 1e6, False),
+          "tau": (0.0, 1.0, False), "eta_rate": (0.0, 1e6, False), "action_bias": (-1.0, 1.0, True),
+          "ent_coef": (0.0, 10.0, True)}
+"""(low, high, low included) of the config's numbers; schedules (lin_<x>) are checked at their start value."""
+
+
+def validate_config(cfg: dict, where: str) -> None:
+    """The whole config checked before anything is written: every key a known one (the
+    algorithm's constructor's or :data:`META_KEYS`), every number finite and within :data:`RANGES`,
+    schedules and activations that parse, a policy of the algorithm; SystemExit with one line."""
+    import inspect
+
+    Algo = algo_class(cfg)
+    known = {k for k in inspect.signature(Algo.__init__).parameters if not k.startswith("_")} - {
+        "self", "env", "policy", "device", "seed", "verbose", "tensorboard_log"}     # the last four are the trainer's
+    unknown = sorted(k for k in cfg if k not in known and k not in META_KEYS)
+    if unknown:
+        raise SystemExit(f"{where} {unknown[0]}: not a key of {Algo.__name__} or of baselines.train; allowed: "
+                         f"{', '.join(sorted(known))} and the project's own, {', '.join(META_KEYS[:-len(UNSUPPORTED)])}")
+    policies = {"ppo": ("MlpPolicy",), "ppo_lstm": ("MlpLstmPolicy",), "sac": ("MlpPolicy",)}[cfg.get("algo", "ppo")]
+    if cfg.get("policy") not in policies:
+        raise SystemExit(f"{where} policy = {cfg.get('policy')!r}: allowed for {Algo.__name__}: {', '.join(policies)}")
+    for key, (lo, hi, closed) in RANGES.items():
+        if key not in cfg or (key == "ent_coef" and isinstance(cfg[key], str) and cfg[key].startswith("auto")):
+            continue
+        value = cfg[key]
+        try:
+            number = float(value[4:]) if isinstance(value, str) and value.startswith("lin_") else float(value)
+        except (TypeError, ValueError):
+            raise SystemExit(f"{where} {key} = {value!r}: expected a number or lin_<number>") from None
+        if isinstance(value, bool) or not math.isfinite(number) or not (lo <= number if closed else lo < number) \
+                or number > hi:
+            raise SystemExit(f"{where} {key} = {value!r}: expected a number in {'[' if closed else '('}{lo:g}, {hi:g}]")
+    try:
+        _policy_kwargs(cfg.get("policy_kwargs"))
+    except KeyError as exc:
+        raise SystemExit(f"{where} policy_kwargs.activation_fn = {exc.args[0]!r}: allowed: tanh, relu, elu") from None
+    except (TypeError, ValueError) as exc:
+        raise SystemExit(f"{where} policy_kwargs: {exc}") from None
 
 
 def algo_kwargs(cfg: dict) -> dict:
@@ -672,10 +716,20 @@ def main(argv=None) -> int:
         if args.timesteps is not None:
             overrides.append(f"n_timesteps={int(args.timesteps)}")
         cfg = load_config(args.env, args.config, args.budget, overrides, algo=args.algo)
+        where = f"{Path(args.config) if args.config else config_path(args.algo)} [{args.env}] (or --set)"
+        validate_config(cfg, where)
         try:
-            make_env(args.env, cfg, None).close()
+            venv = make_env(args.env, cfg, None)
         except (TypeError, ValueError) as exc:
             ap.error(f"env_kwargs {cfg.get('env_kwargs')!r} (--set or the config): {str(exc).splitlines()[0]}")
+        try:                             # what the algorithm itself refuses, before anything is written
+            from .checkpoint import build_model
+
+            build_model(cfg, venv)
+        except Exception as exc:
+            ap.error(f"{where}: {type(exc).__name__}: {(str(exc).splitlines() or [''])[0]}")
+        finally:
+            venv.close()
         command = "python -m baselines.train " + " ".join(
             shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
         for seed in args.seed:

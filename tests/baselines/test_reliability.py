@@ -305,6 +305,13 @@ def test_bad_arguments_exit_2_with_one_line_before_writing_anything(tmp_path, ar
     (["--set", "n_envs=0"], ["n_envs = 0", "positive whole number"]),
     (["--set", "env_kwargs={beads: many}"], ["env_kwargs", "flagellum.beads"]),
     (["--run-dir", "afile"], ["--run-dir afile", "is a file"]),
+    (["--set", "gamma=.nan"], ["gamma = nan", "(0, 1]"]),
+    (["--set", "learning_rate=lin_abc"], ["learning_rate = 'lin_abc'", "lin_<number>"]),
+    (["--set", "learning_rate=-1"], ["learning_rate = -1", "(0, 1]"]),
+    (["--set", "policy_kwargs={activation_fn: sigmoid}"], ["activation_fn = 'sigmoid'", "tanh, relu, elu"]),
+    (["--set", "policy=Foo"], ["policy = 'Foo'", "MlpPolicy"]),
+    (["--set", "bogus_key=1"], ["bogus_key: not a key of PPO", "n_steps"]),
+    (["--set", "batch_size=1"], ["AssertionError", "batch_size` must be greater than 1"]),
 ])
 def test_more_bad_arguments_exit_2_with_one_line(tmp_path, monkeypatch, capsys, restore_signals, argv, words):
     monkeypatch.chdir(tmp_path)
