@@ -38,7 +38,7 @@
 
 Viscotaxis-v0:
   n_envs: 64
-  n_timesteps: 300000
+  n_timesteps: 4915200      # the budget's upper limit: the stop rule ends the run (at 393,216 beats for seeds 0-2)
   policy: MlpPolicy
   frame_stack: 1
   policy_kwargs:
@@ -56,7 +56,8 @@ Viscotaxis-v0:
   max_grad_norm: 0.5
   # viscogym's own keys
   torch_threads: 1
-  checkpoint_every: 20000
+  checkpoint_every: 163840
+  stop: {window: 0.1, tolerance: 0.01, min_rows: 10}
   budget:                  # python -m baselines.train --budget / python -m baselines.compare --budget
     n_timesteps: 60000
 
@@ -93,17 +94,13 @@ ViscotaxisRandomGradient-v0:
 
 # Viscotaxis-v0 with rotational noise (D_r = 0.00447 / tau, Pe = 2 at the start) and the same compass
 # observation (cos theta, sin theta, ln eta): the task of Viscotaxis-v0 plus kicks to correct, so its
-# settings unchanged (no memory needed: the heading is observed every beat). The shipped Viscotaxis-v0
-# PPO, trained without noise, already gets 2.264 +- 0.004 here (noise sweep, 50 episodes) against the
-# compass heuristic's 2.266 +- 0.004: there is little to tune. The budget is far smaller than
-# Viscotaxis-v0's 300k because the shared machine was overloaded by other work while these were
-# trained (`uptime` load average 4-8.5 on 2 cores): the training ran at 230-300 beats/s instead of
-# ~2600. Measured (deterministic, 50 episodes, reset seeds 500000..): 2.152 +- 0.042 after 40,960
-# beats (seed 1), 2.246 +- 0.009 after 122,880 (seed 0; mean training return 2.22 at 90k beats, flat
-# after). Chosen: 10 rollouts of 4096 beats, 40,960 beats; longer training gains about 0.09.
+# settings unchanged (no memory needed: the heading is observed every beat). Trained to the stop rule:
+# all three seeds met it at its first chance (96 rows, 393,216 beats, 99-116 s at load 2.4-2.7 with
+# other work on the machine): 4.443, 4.436, 4.439 on the 100 evaluation episodes against the compass
+# heuristic's 4.467 (0.994 of it; the 40,960-beat agents of the overloaded machine had 3.92-4.16).
 ViscotaxisNoisy-v0:
   n_envs: 64
-  n_timesteps: 40960
+  n_timesteps: 4915200      # the budget's upper limit: the stop rule ends the run (at 393,216 beats for seeds 0-2)
   policy: MlpPolicy
   frame_stack: 1
   policy_kwargs:
@@ -121,7 +118,8 @@ ViscotaxisNoisy-v0:
   max_grad_norm: 0.5
   # viscogym's own keys
   torch_threads: 1
-  checkpoint_every: 20000
+  checkpoint_every: 163840
+  stop: {window: 0.1, tolerance: 0.01, min_rows: 10}
   budget:
     n_timesteps: 20480
 
