@@ -127,3 +127,17 @@ def test_agent_metadata_is_checked_before_a_model_is_built(tmp_path, change, wor
     with pytest.raises(ValueError) as err:
         SB3Agent.load(tmp_path / "seed0.zip")
     assert words in _one_line(err) and "seed0.json" in _one_line(err)
+
+
+def test_a_results_file_that_is_a_device_is_refused_not_read(tmp_path):
+    from viscogym.reproduce.sweep import ResultsFile, SweepConfigError
+
+    link = tmp_path / "sweep.jsonl"
+    link.symlink_to("/dev/zero")
+    with pytest.raises(SweepConfigError) as err:
+        ResultsFile(link, "m:f").load()
+    assert "is a character device" in _one_line(err)
+    deep = tmp_path / "deep.jsonl"
+    deep.write_text("[" * 100_000 + "\n")
+    with pytest.warns(RuntimeWarning, match="1 unreadable line"):
+        assert ResultsFile(deep, "m:f").load() == {}

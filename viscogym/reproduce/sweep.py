@@ -58,6 +58,7 @@ import time
 import warnings
 from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
+from viscogym.utils import files
 
 BACKENDS = ("local", "ray")
 SINGLE_THREAD_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
@@ -155,27 +156,25 @@ class ResultsFile:
         match are skipped with one warning; the next append starts a fresh line."""
         out: dict[str, Any] = {}
         unreadable = wrong = 0
-        try:
-            fh = open(self.path, "rb")
-        except FileNotFoundError:
+        if not os.path.lexists(self.path):
             return out
-        except OSError as err:
-            raise SweepConfigError(f"results file {self.path}: {err.strerror}; expected a JSON-lines file "
-                                   "(or none)") from None
-        with fh:
-            for raw in fh:
-                if not raw.strip():
-                    continue
-                try:  # UnicodeDecodeError is a ValueError
-                    rec = json.loads(raw.decode("utf-8"))
-                    key, result, ok = rec["key"], rec["result"], rec.get("sum") == line_checksum(rec)
-                except (ValueError, KeyError, TypeError):
-                    unreadable += 1
-                    continue
-                if not ok:
-                    wrong += 1
-                elif rec.get("fn", self.fn_name) == self.fn_name:
-                    out[key] = result
+        try:   # bounded, a regular file only (a symlink to /dev/zero or a FIFO is refused, never read)
+            data = files.read_bytes(self.path, "results file", RESULTS_FILE_LIMIT)
+        except files.UserFileError as err:
+            raise SweepConfigError(f"{err}; expected a JSON-lines file (or none)") from None
+        for raw in data.splitlines():
+            if not raw.strip():
+                continue
+            try:  # UnicodeDecodeError is a ValueError
+                rec = json.loads(raw.decode("utf-8"))
+                key, result, ok = rec["key"], rec["result"], rec.get("sum") == line_checksum(rec)
+            except (ValueError, KeyError, TypeError, RecursionError):
+                unreadable += 1
+                continue
+            if not ok:
+                wrong += 1
+            elif rec.get("fn", self.fn_name) == self.fn_name:
+                out[key] = result
         if unreadable or wrong:
             what = [f"{wrong} line(s) whose checksum does not match (edited or damaged)"] if wrong else []
             what += [f"{unreadable} unreadable line(s) (an interrupted write, or not UTF-8 JSON)"] if unreadable else []
@@ -264,6 +263,8 @@ def _local_backend(fn, todo, workers, on_done):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+RESULTS_FILE_LIMIT = 256 * 1024 * 1024
+"""Largest results file read back (bytes): some hundred thousand points of the paper's sweeps."""
 RAY_ADDRESSES = "expected host:port of a running Ray cluster (its GCS, port 6379 by default), ray://host:10001 or auto"
 RAY_TRIES = "RAY_gcs_server_port_wait_time_s"
 HTTP2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes.fromhex("000000040000000000")  # + empty SETTINGS
