@@ -11,13 +11,19 @@ on the wrapper stack it was trained on and is loaded without unpickling (``SB3Ag
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from baselines.cli import OneLineParser
 from baselines.evaluation import EVAL_SEED
+from viscogym.utils import files
+
+MAX_SIZE = 2048
+MAX_BEATS = 100_000
+FRAME_MEMORY_LIMIT = 2 * 2**30
+"""Most bytes of frames a .gif or .png strip may hold at once (a .mp4 is streamed to its encoder)."""
 
 
 def _tile(frames) -> np.ndarray:
@@ -26,6 +32,16 @@ def _tile(frames) -> np.ndarray:
 
 def policy_frames(env_id: str, name: str, episodes: int, seed: int, beats: int | None, size: int) -> list[np.ndarray]:
     """Frames of the hand-made policy ``name`` on ``episodes`` native-vector-env episodes."""
+    return list(iter_policy_frames(env_id, name, episodes, seed, beats, size))
+
+
+def agent_frames(env_id: str, path: Path, episodes: int, seed: int, beats: int | None, size: int) -> list[np.ndarray]:
+    """Frames of the trained agent ``path`` on its wrapper stack, ``episodes`` episodes."""
+    return list(iter_agent_frames(env_id, path, episodes, seed, beats, size))
+
+
+def iter_policy_frames(env_id: str, name: str, episodes: int, seed: int, beats: int | None, size: int):
+    """:func:`policy_frames` one frame at a time (a video is streamed to its encoder, never held)."""
     import gymnasium as gym
 
     import viscogym  # noqa: F401  (registers the ids)
@@ -36,21 +52,21 @@ def policy_frames(env_id: str, name: str, episodes: int, seed: int, beats: int |
     policy.reset(episodes)
     obs, info = env.reset(seed=seed)
     last = list(env.render())
-    frames, done = [_tile(last)], np.zeros(episodes, dtype=bool)
+    done = np.zeros(episodes, dtype=bool)
+    yield _tile(last)
     for _ in range(beats or env.engine.max_beats):
         obs, _, term, trunc, info = env.step(policy.act_batch(obs, info))
         now = env.render()
         last = [last[i] if done[i] else now[i] for i in range(episodes)]
         done |= term | trunc
-        frames.append(_tile(last))
+        yield _tile(last)
         if done.all():
             break
     env.close()
-    return frames
 
 
-def agent_frames(env_id: str, path: Path, episodes: int, seed: int, beats: int | None, size: int) -> list[np.ndarray]:
-    """Frames of the trained agent ``path`` on its wrapper stack, ``episodes`` episodes."""
+def iter_agent_frames(env_id: str, path: Path, episodes: int, seed: int, beats: int | None, size: int):
+    """:func:`agent_frames` one frame at a time."""
     from baselines.policies import SB3Agent
 
     agent = SB3Agent.load(path, env_id=env_id)
@@ -59,7 +75,8 @@ def agent_frames(env_id: str, path: Path, episodes: int, seed: int, beats: int |
     agent.reset()
     start = np.ones(episodes, dtype=bool)
     last = list(venv.get_images())
-    frames, done = [_tile(last)], np.zeros(episodes, dtype=bool)
+    done = np.zeros(episodes, dtype=bool)
+    yield _tile(last)
     limit = beats or venv.get_attr("engine")[0].max_beats
     for _ in range(limit):
         obs, _, dones, _ = venv.step(agent.predict(obs, start))
@@ -67,11 +84,10 @@ def agent_frames(env_id: str, path: Path, episodes: int, seed: int, beats: int |
         now = venv.get_images()           # after an autoreset: the new episode's start, kept out below
         last = [last[i] if (done[i] or dones[i]) else now[i] for i in range(episodes)]
         done |= dones
-        frames.append(_tile(last))
+        yield _tile(last)
         if done.all():
             break
     venv.close()
-    return frames
 
 
 def write(frames: list[np.ndarray], out: Path, fps: int, strip: int = 5) -> Path:
@@ -79,6 +95,8 @@ def write(frames: list[np.ndarray], out: Path, fps: int, strip: int = 5) -> Path
     the .png strip of ``strip`` frames through Pillow), via a temporary name."""
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(out.stem + ".part" + out.suffix)
+    if out.suffix != ".mp4":
+        frames = list(frames)
     if out.suffix == ".png":
         from PIL import Image
 
@@ -109,7 +127,7 @@ def write(frames: list[np.ndarray], out: Path, fps: int, strip: int = 5) -> Path
 def main(argv=None) -> int:
     from viscogym.envs.registration import ENVIRONMENTS
 
-    p = argparse.ArgumentParser(prog="python -m baselines.replay", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m baselines.replay", description=__doc__.splitlines()[0])
     p.add_argument("--env", required=True, choices=sorted(ENVIRONMENTS), metavar="ID")
     who = p.add_mutually_exclusive_group(required=True)
     who.add_argument("--agent", type=Path, help="a trained agent (.zip with its .json beside it)")
@@ -127,20 +145,49 @@ def main(argv=None) -> int:
         p.error(f"--out {args.out}: expected a .mp4, .gif or .png file name")
     if args.beats is not None and args.beats < 1:
         p.error(f"--beats {args.beats}: expected a whole number >= 1")
+    if not (16 <= args.size <= MAX_SIZE and args.size % 2 == 0):
+        p.error(f"--size {args.size}: expected an even number of pixels from 16 to {MAX_SIZE}")
+    if args.beats is not None and args.beats > MAX_BEATS:
+        p.error(f"--beats {args.beats}: expected at most {MAX_BEATS}")
+    if args.out.suffix != ".mp4":        # a .gif or a .png strip needs every frame at once: estimated first
+        import gymnasium as gym
+
+        import viscogym  # noqa: F401
+
+        beats = args.beats or gym.spec(args.env).max_episode_steps or MAX_BEATS
+        need = (beats + 1) * args.size ** 2 * args.episodes * 3
+        if need > FRAME_MEMORY_LIMIT:
+            p.error(f"--out {args.out}: {beats + 1} frames of {args.episodes} x {args.size}^2 pixels need "
+                    f"{need / 2**30:.1f} GiB held at once; allowed: {FRAME_MEMORY_LIMIT / 2**30:g} GiB (a .mp4 is "
+                    "streamed, or fewer --beats, --episodes or a smaller --size)")
     try:
+        files.output_file(args.out, "--out")
         if args.agent:
-            frames = agent_frames(args.env, args.agent, args.episodes, args.seed, args.beats, args.size)
+            frames = iter_agent_frames(args.env, args.agent, args.episodes, args.seed, args.beats, args.size)
         else:
-            frames = policy_frames(args.env, args.policy, args.episodes, args.seed, args.beats, args.size)
-    except ValueError as exc:
+            frames = iter_policy_frames(args.env, args.policy, args.episodes, args.seed, args.beats, args.size)
+        counted = _Counted(frames)
+        write(counted, args.out, args.fps, args.strip)
+    except (ValueError, OSError) as exc:
         print(f"baselines.replay: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("baselines.replay: interrupted", file=sys.stderr)
         return 130
-    write(frames, args.out, args.fps, args.strip)
-    print(f"{args.out}: {len(frames)} frames")
+    print(f"{args.out}: {counted.n} frames")
     return 0
+
+
+class _Counted:
+    """An iterable of frames that counts what it gave."""
+
+    def __init__(self, frames):
+        self.frames, self.n = frames, 0
+
+    def __iter__(self):
+        for f in self.frames:
+            self.n += 1
+            yield f
 
 
 if __name__ == "__main__":

@@ -56,6 +56,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .cli import OneLineParser
 from .stopping import plateaued, stop_config
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
@@ -638,10 +639,7 @@ def _sigterm(signum, frame):
     raise KeyboardInterrupt
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        """One line (no usage block), exit status 2."""
-        self.exit(2, f"{self.prog}: {message}\n")
+_Parser = OneLineParser
 
 
 def _check_args(ap: _Parser, args) -> None:

@@ -47,3 +47,25 @@ def test_bad_arguments_exit_2(argv, message, capsys):
     with pytest.raises(SystemExit) as err:
         replay.main(argv)
     assert err.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_frames_that_would_not_fit_in_memory_are_refused_before_rendering(capsys):
+    """8 swimmers at 2048 px for 201 frames would hold 18.8 GiB as a .gif: one line, exit 2, at once."""
+    with pytest.raises(SystemExit) as err:
+        replay.main(["--env", "Viscotaxis-v0", "--policy", "passive", "--size", "2048", "--episodes", "8",
+                     "--out", "x.gif"])
+    out = capsys.readouterr().err
+    assert err.value.code == 2 and out.count("\n") == 1 and "18.8 GiB" in out and "a .mp4 is streamed" in out
+
+
+def test_a_video_is_streamed_to_its_encoder(tmp_path):
+    """write() takes frames one at a time for a .mp4: a generator is consumed, never listed."""
+    seen = []
+
+    def frames():
+        for k in range(5):
+            seen.append(k)
+            yield np.full((32, 32, 3), 40 * k, dtype=np.uint8)
+
+    mp4 = replay.write(frames(), tmp_path / "s.mp4", fps=5)
+    assert seen == [0, 1, 2, 3, 4] and mp4.stat().st_size > 500

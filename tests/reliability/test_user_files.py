@@ -141,3 +141,14 @@ def test_a_results_file_that_is_a_device_is_refused_not_read(tmp_path):
     deep.write_text("[" * 100_000 + "\n")
     with pytest.warns(RuntimeWarning, match="1 unreadable line"):
         assert ResultsFile(deep, "m:f").load() == {}
+
+
+def test_landscape_grids_beyond_the_memory_limit_are_refused_before_allocation():
+    import gymnasium as gym
+
+    import viscogym  # noqa: F401
+
+    env = gym.make_vec("ViscotaxisLandscape-v0", num_envs=1000, overrides={"field.nodes": 2048})
+    with pytest.raises(SceneError) as err:
+        env.reset(seed=0)
+    assert "31.2 GiB" in _one_line(err) and "field.nodes = 2048" in _one_line(err)

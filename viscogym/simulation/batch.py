@@ -23,6 +23,10 @@ from viscogym.simulation.landscapes import scene_grid
 from viscogym.simulation.scene import Scene, SceneError
 
 
+LANDSCAPE_MEMORY_LIMIT = 4 * 2**30
+"""Largest memory (bytes) the per-swimmer landscape grids of a batch may take (one grid each)."""
+
+
 @dataclass
 class Samples:
     """Samples_per_beat records per beat: times (S,) of swimmer 0 (all swimmers share them unless
@@ -77,6 +81,11 @@ class SwimmerBatch:
         if fld.kind != "grid" or fld.grid_file:
             raise SceneError("set_landscape: needs field.kind = 'grid' with a generator (no field.grid_file)")
         if self.field.grids.shape[0] != self.batch:
+            need = self.batch * self.field.grids[0].nbytes
+            if need > LANDSCAPE_MEMORY_LIMIT:   # estimated before it is allocated
+                raise SceneError(f"{self.batch} swimmers x field.nodes = {fld.nodes} landscapes: {need / 2**30:.1f} GiB "
+                                 f"of grids; allowed: at most {LANDSCAPE_MEMORY_LIMIT / 2**30:g} GiB (fewer envs, "
+                                 "or fewer field.nodes)")
             grids = np.ascontiguousarray(np.repeat(self.field.grids[:1], self.batch, axis=0))
             self.field = self.field._replace(grids=grids)
             self.field.params["grid"] = np.arange(self.batch)
