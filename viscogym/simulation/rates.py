@@ -18,6 +18,7 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from viscogym.physics.params import RATE_NAMES, Rates, pad_table
 from viscogym.simulation.scene import Scene, SceneError, one_line
@@ -30,6 +31,11 @@ FLAGELLUM_KEYS = ("beads", "amplitude", "wavelength", "friction_ratio", "stiffne
 matters to the inertial integrator)."""
 
 MAX_TABLE_BYTES = 1 << 22
+AXIS_LIMIT = 1e6
+"""Largest |min| and step of a table axis (C0 L, log10 Sp^4)."""
+MAX_AXIS_NODES = 4096
+RATE_LIMIT = 100.0
+"""Largest |rate| a table may hold (rad / tau or L / tau)."""
 
 
 def shipped_dir() -> Path:
@@ -57,20 +63,71 @@ def read_table(path: str | Path) -> dict:
     if not isinstance(data, dict) or data.get("format") != FORMAT or data.get("version") != VERSION:
         raise SceneError(f"{where}: not a {FORMAT} table of version {VERSION} (regenerate it with viscogym calibrate)")
     try:
-        shape = (int(data["log10_sp4"]["count"]), int(data["c0"]["count"]))
-        for axis in ("c0", "log10_sp4"):
-            if not (math.isfinite(data[axis]["min"]) and data[axis]["step"] > 0 and data[axis]["count"] >= 2):
-                raise ValueError(f"axis {axis}: needs a finite min, step > 0 and count >= 2")
-        for name in RATE_NAMES:
-            arr = np.asarray(data[name], dtype=float)
-            if arr.shape != shape or not np.all(np.isfinite(arr)):
-                raise ValueError(f"{name}: expected finite values of shape {shape}")
-        missing = [k for k in FLAGELLUM_KEYS if k not in data["flagellum"]]
-        if missing:
-            raise ValueError(f"flagellum: missing {missing}")
-    except (KeyError, TypeError, ValueError) as err:
-        raise SceneError(f"{where}: malformed table ({err})") from None
+        RateTable.model_validate(data)
+    except ValidationError as err:
+        e = err.errors()[0]
+        key = ".".join(str(p) for p in e["loc"]) or "(top)"
+        raise SceneError(f"{where}: {key} = {one_line(str(e.get('input')), 60)}: {e['msg']}") from None
+    shape = (data["log10_sp4"]["count"], data["c0"]["count"])
+    for name in RATE_NAMES:
+        try:
+            arr = np.asarray(data.get(name), dtype=float)
+        except (TypeError, ValueError):
+            arr = np.full((), np.nan)
+        if arr.shape != shape or not np.all(np.isfinite(arr)):
+            raise SceneError(f"{where}: {name}: expected finite values of shape {shape} (log10_sp4 count x c0 count)")
+        if np.abs(arr).max() > RATE_LIMIT:
+            raise SceneError(f"{where}: {name} reaches {np.abs(arr).max():.3g}; allowed: |value| <= {RATE_LIMIT:g} "
+                             "(rad or L per beat: a flagellum swims about 0.15 L per beat)")
+    for axis in ("c0", "log10_sp4"):
+        end = data[axis]["min"] + data[axis]["step"] * (data[axis]["count"] - 1)
+        if not math.isfinite(end):
+            raise SceneError(f"{where}: {axis}: its last node min + step (count - 1) = {end} is not finite")
     return data
+
+
+class _Axis(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    min: float = Field(ge=-AXIS_LIMIT, le=AXIS_LIMIT, allow_inf_nan=False)
+    step: float = Field(gt=0.0, le=AXIS_LIMIT, allow_inf_nan=False)
+    count: int = Field(ge=2, le=MAX_AXIS_NODES)
+
+
+class _Flagellum(BaseModel):
+    model_config = ConfigDict(extra="allow", strict=True)
+    beads: int = Field(ge=3, le=100_000)
+    amplitude: float = Field(allow_inf_nan=False)
+    wavelength: float = Field(gt=0.0, allow_inf_nan=False)
+    friction_ratio: float = Field(gt=0.0, allow_inf_nan=False)
+    stiffness: float = Field(gt=0.0, allow_inf_nan=False)
+
+
+class RateTable(BaseModel):
+    """The schema of a calibration table (types strict: a count of 21.7, a step of true, beads "30"
+    are refused; the rate arrays are checked against the axes' counts after it)."""
+    model_config = ConfigDict(extra="allow", strict=True)
+    format: str
+    version: int
+    flagellum: _Flagellum
+    c0: _Axis
+    log10_sp4: _Axis
+    provenance: dict = Field(default_factory=dict)
+
+
+def check_covers(data: dict, scene: Scene, where: str) -> None:
+    """The table's axes must cover the scene: C0 L over the env's +-c0_max (and the flagellum's own
+    C0), log10 Sp^4 at eta0 (the interpolation is clamped at the edges, so a table that does not
+    reach them would run the swimmers on its edge values without a word)."""
+    c0 = table_axis(data, "c0")
+    need = max(scene.env.c0_max, abs(scene.flagellum.c0))
+    if c0[0] > -need + 1e-9 or c0[-1] < need - 1e-9:
+        raise SceneError(f"{where}: its C0 L axis spans [{c0[0]:.4g}, {c0[-1]:.4g}]; the scene needs [-{need:g}, {need:g}] "
+                         f"(env.c0_max, flagellum.c0): calibrate a table that covers it")
+    sig = table_axis(data, "log10_sp4")
+    own = math.log10(scene.flagellum.sp4)
+    if not sig[0] - 1e-9 <= own <= sig[-1] + 1e-9:
+        raise SceneError(f"{where}: its log10 Sp^4 axis spans [{sig[0]:.4g}, {sig[-1]:.4g}]; the scene's flagellum "
+                         f"has {own:.4g} at eta0: calibrate a table that covers it")
 
 
 def table_rates(data: dict, scene: Scene) -> Rates:
@@ -92,13 +149,15 @@ def find_table(scene: Scene) -> dict:
     key = flagellum_key(scene)
     if scene.model.rates:
         data = read_table(scene.model.rates)
+        where = f"model.rates = {one_line(scene.model.rates, 200)}"
         if not _matches(data["flagellum"], key):
-            raise SceneError(f"model.rates = {one_line(scene.model.rates, 200)}: measured for the flagellum "
-                             f"{data['flagellum']}, not this scene's {key}")
+            raise SceneError(f"{where}: measured for the flagellum {data['flagellum']}, not this scene's {key}")
+        check_covers(data, scene, where)
         return data
     for path in sorted(shipped_dir().glob("*.json")):
         data = read_table(path)
         if _matches(data["flagellum"], key):
+            check_covers(data, scene, f"the shipped table {path.name}")
             return data
     raise SceneError(f"model.kind = 'spp': no shipped calibration table for the flagellum {key}; make one with "
                      "`viscogym calibrate SCENE --out rates.json` and set model.rates = 'rates.json'")
