@@ -44,6 +44,9 @@ class Mutation:
 
 
 MUTATIONS = (
+    Mutation("tolerance-margin-1.5x", "viscogym/analysis/tolerance.py",
+             "target = MARGIN * tolerance", "target = 1.5 * MARGIN * tolerance",
+             why="the tolerance controller accepts step counts whose estimated error is 1.5x the margin"),
     # ---- the ten mistakes of the tests issue ----------------------------------------------------
     Mutation("gradient-mirrored-in-drag", "viscogym/physics/fields.py",
              "eta[i] = _gradient_viscosity(kind, fp, dx, dy, pos[i, 0], pos[i, 1], xc, yc)",

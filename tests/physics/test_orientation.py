@@ -164,9 +164,9 @@ def test_a_table_of_another_flagellum_is_refused(tmp_path):
 
 @pytest.mark.parametrize("change, message", [
     (lambda d: d.update(format="other"), "not a viscogym-rates table"),
-    (lambda d: d.update(speed=[[1.0]]), "malformed table .*speed"),
+    (lambda d: d.update(speed=[[1.0]]), "malformed table: speed"),
     (lambda d: d["omega0"][0].__setitem__(0, None), "malformed table"),
-    (lambda d: d["c0"].update(step=0.0), "malformed table .*step > 0"),
+    (lambda d: d["c0"].update(step=0.0), "malformed table: c0.step = 0.0: Input should be greater than 0"),
 ])
 def test_a_malformed_table_gets_one_line(tmp_path, change, message):
     scene = load_scene("viscotaxis")

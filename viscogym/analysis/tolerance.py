@@ -109,18 +109,36 @@ def _steps(flagellum_json: str, spb: int, sigmas: tuple, c0s: tuple, tolerance: 
     scene = validate_scene({"flagellum": json.loads(flagellum_json), "run": {"samples_per_beat": spb},
                             "integrator": {"order": order}})
     motion = cache(lambda sigma, c0, steps: _motion(scene, sigma, c0, steps))
-    ladder = _ladder(spb)
+    return choose_steps(motion, _ladder(spb), sigmas, c0s, tolerance, order)
+
+
+def choose_steps(motion, ladder: list[int], sigmas, c0s, tolerance: float, order: int = 2) -> tuple[int, float]:
+    """(steps per beat, the pilot's error estimate there): the smallest count of ``ladder`` whose
+    estimate meets MARGIN x ``tolerance`` (errors falling with n), found from the count predicted by
+    the estimate at the third rung (the error falls as n^-order), raised rung by rung while its
+    estimate misses and lowered while the rung below meets it (the last rung if none does).
+    ``motion(sigma, c0, steps)``: the beat-averaged motion (Omega, Omega1, v)."""
+    target = MARGIN * tolerance                                   # what the pilot's estimate must meet
     first = ladder[min(2, len(ladder) - 1)]                       # 64 steps per beat (or its multiple)
     need = first
     for sigma in sigmas:                                          # predicted from the error at `first`
         e = pilot_error(motion, sigma, c0s, first, order)
-        need = max(need, first * (e / (MARGIN * tolerance)) ** (1.0 / order))
+        need = max(need, first * (e / target) ** (1.0 / order))
     k = next((i for i, n in enumerate(ladder) if n >= need), len(ladder) - 1)
-    while True:                                                   # confirmed at the count chosen
-        worst = max(pilot_error(motion, sigma, c0s, ladder[k], order) for sigma in sigmas)
-        if worst <= MARGIN * tolerance or k == len(ladder) - 1:
-            return ladder[k], worst
+
+    def error(i):
+        return max(pilot_error(motion, sigma, c0s, ladder[i], order) for sigma in sigmas)
+
+    worst = error(k)
+    while worst > target and k < len(ladder) - 1:      # raised while the estimate misses ...
         k += 1
+        worst = error(k)
+    while k > 0 and worst <= target:                  # ... and lowered while the rung below meets it
+        below = error(k - 1)
+        if below > target:
+            break
+        k, worst = k - 1, below
+    return ladder[k], worst
 
 
 def steps_for_tolerance(scene: Scene) -> tuple[int, float]:

@@ -67,7 +67,7 @@ def read_table(path: str | Path) -> dict:
     except ValidationError as err:
         e = err.errors()[0]
         key = ".".join(str(p) for p in e["loc"]) or "(top)"
-        raise SceneError(f"{where}: {key} = {one_line(str(e.get('input')), 60)}: {e['msg']}") from None
+        raise SceneError(f"{where}: malformed table: {key} = {repr(e.get('input'))[:60]}: {e['msg']}") from None
     shape = (data["log10_sp4"]["count"], data["c0"]["count"])
     for name in RATE_NAMES:
         try:
@@ -75,7 +75,8 @@ def read_table(path: str | Path) -> dict:
         except (TypeError, ValueError):
             arr = np.full((), np.nan)
         if arr.shape != shape or not np.all(np.isfinite(arr)):
-            raise SceneError(f"{where}: {name}: expected finite values of shape {shape} (log10_sp4 count x c0 count)")
+            raise SceneError(f"{where}: malformed table: {name}: expected finite values of shape {shape} (log10_sp4 "
+                             "count x c0 count)")
         if np.abs(arr).max() > RATE_LIMIT:
             raise SceneError(f"{where}: {name} reaches {np.abs(arr).max():.3g}; allowed: |value| <= {RATE_LIMIT:g} "
                              "(rad or L per beat: a flagellum swims about 0.15 L per beat)")
