@@ -66,7 +66,7 @@ Viscotaxis-v0:
 # on the adapter), with the features of baselines/wrappers.py.
 ViscotaxisRandomGradient-v0:
   n_envs: 64
-  n_timesteps: 600000
+  n_timesteps: 4915200      # the budget's upper limit: the stop rule ends the run (at 606,208-1,216,512 beats)
   policy: MlpPolicy
   frame_stack: 16          # the last 16 of the features below
   policy_kwargs:
@@ -87,7 +87,8 @@ ViscotaxisRandomGradient-v0:
   egocentric: true         # (turn of the last beat, rate, ln eta) instead of (cos, sin, ln eta, rate)
   action_bias: -0.5        # initial mean action: breaks the left-right symmetry (see baselines/train.py)
   torch_threads: 1
-  checkpoint_every: 20000
+  checkpoint_every: 163840
+  stop: {window: 0.1, tolerance: 0.01, min_rows: 10}
   budget:                  # python -m baselines.compare --budget: 8 frames learn faster, 16 end higher
     n_timesteps: 200000
     frame_stack: 8
