@@ -93,22 +93,23 @@ def _leaf(value) -> bool:
 
 
 def _slots(root) -> dict:
-    """key -> (owner, attribute name, value) of every state value reachable from ``root``
-    (attribute paths, each object visited once, depth first)."""
+    """key -> (owner, attribute name, value, parent) of every state value reachable from ``root``
+    (attribute paths, each object visited once, depth first); ``parent`` is (object, attribute) of
+    a namedtuple owner, whose fields are replaced through it (None otherwise)."""
     seen, out = set(), {}
 
-    def walk(obj, prefix):
+    def walk(obj, prefix, parent):
         if id(obj) in seen:
             return
         seen.add(id(obj))
         items = obj._asdict().items() if _namedtuple(obj) else list(vars(obj).items())
         for name, value in items:
             if _leaf(value) and (not _namedtuple(obj) or isinstance(value, np.ndarray)):
-                out[prefix + name] = (obj, name, value)
+                out[prefix + name] = (obj, name, value, parent if _namedtuple(obj) else None)
             elif _walked(value):
-                walk(value, f"{prefix}{name}.")
+                walk(value, f"{prefix}{name}.", (obj, name))
 
-    walk(root, "")
+    walk(root, "", None)
     return out
 
 
@@ -135,7 +136,7 @@ def _generator(state: dict, current=None):
 def env_state(venv) -> tuple[dict, dict]:
     """(JSON values, arrays) of the state of the VecEnv ``venv`` (see the module docstring)."""
     values, arrays = {}, {}
-    for key, (_, _, value) in _slots(venv).items():
+    for key, (_, _, value, _) in _slots(venv).items():
         if isinstance(value, (np.ndarray, np.generic)):
             arrays[key] = np.array(value)
         elif isinstance(value, list):
@@ -153,7 +154,7 @@ def set_env_state(venv, values: dict, arrays: dict) -> None:
     differ = sorted(set(slots) ^ (set(values) | set(arrays)))
     if differ:
         raise ValueError(f"the saved env state does not fit this env (differs in {', '.join(differ[:3])})")
-    for key, (owner, name, current) in slots.items():
+    for key, (owner, name, current, parent) in slots.items():
         if key in arrays:
             saved = arrays[key]
             if isinstance(current, np.ndarray) and current.shape == saved.shape and current.dtype == saved.dtype:
@@ -172,8 +173,12 @@ def set_env_state(venv, values: dict, arrays: dict) -> None:
                     continue
             else:
                 new = saved
-        if _namedtuple(owner):
-            raise ValueError(f"the saved env state does not fit this env ({key})")
+        if _namedtuple(owner):       # e.g. a batch's field bundle, whose grids grow to one per swimmer
+            holder, attr = parent if parent is not None else (None, None)
+            if holder is None or _namedtuple(holder):
+                raise ValueError(f"the saved env state does not fit this env ({key})")
+            setattr(holder, attr, getattr(holder, attr)._replace(**{name: new}))
+            continue
         setattr(owner, name, new)
 
 

@@ -369,3 +369,22 @@ def test_an_inconsistent_newest_checkpoint_falls_back_to_the_one_before(finished
     assert err.count("\n") == 1 and why in err and "ckpt_128.zip" in err
     assert "resuming from ckpt_96.zip" in out
     assert_same_weights(run / "model.zip", finished_run / "model.zip")
+
+
+def test_a_landscape_run_resumes_bit_for_bit(tmp_path):
+    """ViscotaxisLandscape-v0 gives each swimmer a landscape of its own at its first reset (the field
+    bundle's grids grow from one to n_envs): a fresh env restored from a checkpoint takes them, and
+    the resumed run ends as the uninterrupted one."""
+    env_id = "ViscotaxisLandscape-v0"
+    cfg = T.load_config(env_id, overrides=TINY + ["n_timesteps=128"])
+    whole, resumed = tmp_path / "whole", tmp_path / "resumed"
+    T.train(env_id, 5, cfg, whole, progress=False, log=lambda *a: None)
+    T.train(env_id, 5, T.load_config(env_id, overrides=TINY + ["n_timesteps=96"]), resumed, progress=False,
+            log=lambda *a: None)
+    (resumed / "model.json").unlink()
+    (resumed / "model.zip").unlink()
+    said, warned = [], []
+    T.train(env_id, 5, cfg, resumed, progress=False, log=said.append, warn=warned.append)
+    assert warned == [] and any("resuming from ckpt_96.zip" in line for line in said)
+    assert_same_weights(resumed / "model.zip", whole / "model.zip")
+    assert _curve(resumed) == _curve(whole)
