@@ -122,6 +122,75 @@ def card(env_id: str, folder: Path, results: dict) -> str:
     return "\n".join(lines)
 
 
+HARD = {"Viscotaxis-v0": "nothing: the compass and the gradient direction are known",
+        "ViscotaxisRandomGradient-v0": "the gradient direction must be inferred from the path",
+        "ViscotaxisNoisy-v0": "rotational noise, Pe = 2",
+        "ViscotaxisEgocentric-v0": "no compass: temporal sensing and the body's own turn only",
+        "ViscotaxisLandscape-v0": "local maxima; a new landscape per episode"}
+RULES = ("heuristic", "sensing", "klinotaxis", "landscape")
+RULE_NAMES = {"landscape": "landscape climber", "sensing": "sensing heuristic"}
+README = HERE.parent / "README.md"
+TABLE_START, TABLE_END = "<!-- task table: python -m baselines.cards -->", "<!-- end of the task table -->"
+
+
+def _ret(row: dict, top: bool = False) -> str:
+    text = f"{float(row['return_mean']):.3f} +- {float(row['return_ci95']):.3f}"
+    return text + (f" (top {row['top_reached']}/{row['episodes']})" if top else "")
+
+
+def task_table(results: dict, trained: Path = TRAINED) -> str:
+    """The README's table of every task: passive, the best hand-made rule without privileged
+    information, each learned algorithm (pooled over its seeds, with its beats and wall time per seed,
+    how its runs stopped and the load), the oracle and the ceiling, all from the reference table and
+    the agents' metadata."""
+    from baselines.compare import ALGO_LABELS, ENVS, LANDSCAPES
+
+    lines = ["| task | what makes it hard | passive | best hand-made (no privileged information) | learned "
+             "(seeds pooled; beats and wall time per seed, load) | ceiling |", "|---|---|---|---|---|---|"]
+    for env_id in ENVS:
+        rows = {p: r for (e, p), r in results.items() if e == env_id}
+        if not rows:
+            continue
+        top = env_id in LANDSCAPES
+        rules = [r for p, r in rows.items() if p in RULES]
+        best = max(rules, key=lambda r: float(r["return_mean"])) if rules else None
+        agents = _agents(trained / env_id) if (trained / env_id).is_dir() else []
+        learned = []
+        for algo, label in ALGO_LABELS.items():
+            pooled = rows.get(f"{algo} (seeds pooled)")
+            metas = [m for _, name, m in agents if name.startswith(f"{algo} seed")]
+            if pooled is None or not metas:
+                continue
+            beats = sorted(int(m["timesteps"]) for m in metas)
+            walls = sorted(float(m["wall_s"]) for m in metas)
+            loads = [x for m in metas for x in (m.get("load_average") or [])]
+            stopped = sum(m.get("stopped_by") == "plateau" for m in metas)
+            span = (lambda v, f: f(v[0]) if v[0] == v[-1] else f"{f(v[0])}-{f(v[-1])}")
+            learned.append(f"{label} {_ret(pooled, top)}: {len(metas)} seeds, {span(beats, lambda x: f'{x:,}')} beats, "
+                           f"{span(walls, lambda x: f'{x:.0f}')} s"
+                           + (f", load {min(loads):.1f}-{max(loads):.1f}" if loads else "")
+                           + (f", {stopped} of {len(metas)} stopped by the rule" if stopped < len(metas) else ""))
+        first = next(iter(rows.values()))
+        ceiling = f"{float(first['ceiling']):.3f}"
+        if top:
+            ceiling += f" +- {float(first['ceiling_ci95']):.3f} (per-episode ln(eta_max / eta_start) + 1)"
+        if "oracle" in rows:
+            ceiling += f"; oracle {_ret(rows['oracle'])}"
+        lines.append(f"| `{env_id}` | {HARD.get(env_id, '')} | {_ret(rows['passive'], top)} | "
+                     + (f"{RULE_NAMES.get(best['policy'], best['policy'])} {_ret(best, top)}" if best else "-") + " | "
+                     + ("; ".join(learned) or "-") + f" | {ceiling} |")
+    return "\n".join(lines)
+
+
+def readme_with_table(text: str, table: str) -> str:
+    """``text`` (the README) with the part between TABLE_START and TABLE_END replaced by ``table``."""
+    head, sep, rest = text.partition(TABLE_START)
+    _, sep2, tail = rest.partition(TABLE_END)
+    if not sep or not sep2:
+        raise SystemExit(f"{README}: no {TABLE_START} ... {TABLE_END} block to write the task table into")
+    return f"{head}{TABLE_START}\n{table}\n{TABLE_END}{tail}"
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m baselines.cards", description=__doc__.splitlines()[0])
     p.add_argument("--trained", type=Path, default=TRAINED)
@@ -142,6 +211,9 @@ def main(argv=None) -> int:
                 replay.write(frames, folder / f"{stem}.mp4", fps=20)
         (folder / "README.md").write_text(card(env_id, folder, results))
         print(f"{folder / 'README.md'}")
+    if README.exists() and not args.env:
+        README.write_text(readme_with_table(README.read_text(), task_table(results, args.trained)))
+        print(f"{README} (the task table)")
     return 0
 
 

@@ -165,12 +165,13 @@ ViscotaxisEgocentric-v0:
 # 300 beats; reward the climb in ln eta plus 1 on reaching the top region, which ends the episode. The
 # local gradient is seen only through the viscosity sensed along the path, so the policy needs memory:
 # the last 8 egocentric features of baselines/wrappers.py (turn, rate, ln eta), as in the budget run of
-# ViscotaxisRandomGradient-v0 (8 frames learned faster than 16 there). The budget is set by the machine:
-# the grid field costs ~1.2x the linear one per beat, and on the shared machine (load 5-7) training ran
-# at ~154 beats/s (a 8192-beat run: 53 s), so 3 seeds of 30 rollouts of 4096 beats take ~40 min.
+# ViscotaxisRandomGradient-v0. Trained to the stop rule: 471,040, 532,480 and 503,808 beats (150-183 s at
+# about 2900 beats/s, load 0.8-3.0): 1.420, 1.584, 1.523 on the 100 evaluation episodes (top reached
+# 38-46/100), below the landscape climber's 1.861 (64/100) with overlapping intervals: converged PPO
+# with an 8-beat memory does not learn the climber's escape from a circled peak (it needs 50-100 beats).
 ViscotaxisLandscape-v0:
   n_envs: 64
-  n_timesteps: 122880       # 30 rollouts of 4096 beats
+  n_timesteps: 4915200      # the budget's upper limit: the stop rule ends the run (at 471,040-532,480 beats)
   policy: MlpPolicy
   frame_stack: 8
   policy_kwargs:
@@ -191,6 +192,7 @@ ViscotaxisLandscape-v0:
   egocentric: true          # (turn of the last beat, rate, ln eta): the task is symmetric under rotations
   action_bias: -0.5         # as ViscotaxisRandomGradient-v0: breaks the left-right symmetry
   torch_threads: 1
-  checkpoint_every: 20000
+  checkpoint_every: 163840
+  stop: {window: 0.1, tolerance: 0.01, min_rows: 10}
   budget:
     n_timesteps: 61440
