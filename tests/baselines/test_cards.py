@@ -15,3 +15,11 @@ def test_every_shipped_card_is_regenerated_exactly():
         for stem, _, _ in cards._agents(folder):
             assert (folder / f"{stem}.mp4").stat().st_size > 10_000          # its replay video
             assert f"`{stem}`" in text and "not evaluated" not in text
+
+
+def test_the_readmes_task_table_is_regenerated_exactly():
+    """Every number of the README's task table comes from results/comparison.csv and the agents'
+    metadata: the table in the README is what python -m baselines.cards writes."""
+    results = cards._results(cards.RESULTS)
+    text = cards.README.read_text()
+    assert text == cards.readme_with_table(text, cards.task_table(results))
