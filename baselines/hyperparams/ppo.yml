@@ -27,6 +27,10 @@
 #   checkpoint_every  timesteps between checkpoints of the run directory (default 20000)
 #   env_kwargs      keyword arguments of the env (gym.make_vec), e.g. {max_beats: 20}; none here
 #                   (the zoo takes them on its command line, --env-kwargs)
+#   stop            the stop rule, {window: 0.1, tolerance: 0.01, min_rows: 10}: training ends when the
+#                   mean training return of the last `window` of the timesteps is within `tolerance`
+#                   of the `window` before, each holding `min_rows` curve rows (baselines/stopping.py);
+#                   n_timesteps is then the budget's upper limit
 #   budget          a sub-section of overrides applied by `python -m baselines.train --budget` and
 #                   `python -m baselines.compare --budget` (a small, fast training run)
 #

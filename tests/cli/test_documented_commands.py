@@ -49,6 +49,7 @@ RUNS: dict[str, tuple[list[str], tuple[int, ...]]] = {
         ["--env", "Viscotaxis-v0", "--episodes", "2", "--beats", "3", "--no-progress"], (0,)),
     "python -m baselines.compare --shipped --env ViscotaxisLandscape-v0": (
         ["--episodes", "2", "--beats", "3", "--no-progress"], (0,)),
+    "python -m baselines.statistics": ([], (0,)),
 }
 """Commands run here, in a scratch folder (their outputs land there)."""
 
