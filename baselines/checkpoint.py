@@ -34,6 +34,10 @@ import numpy as np
 STATE_JSON = "viscogym/state.json"
 STATE_ARRAYS = "viscogym/arrays.npz"
 FORMAT = 1
+STATE_JSON_LIMIT = 64 * 2**20
+STATE_ARRAYS_LIMIT = 4 * 2**30
+"""Largest unpacked resume state of a checkpoint (bytes): a SAC replay buffer of 300,000 transitions of
+48 features is about 120 MB."""
 _WALKED = ("viscogym.", "baselines.", "stable_baselines3.common.vec_env.")
 _PLAIN = (bool, int, float, str, type(None))
 REPLAY_ARRAYS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
@@ -250,6 +254,10 @@ def read_checkpoint(path: Path, device: str = "cpu") -> dict:
     """Everything a resume needs from checkpoint ``path``, read without unpickling (``state``,
     ``arrays``, ``tensors``); raises if the file is damaged or not a checkpoint of this format."""
     with zipfile.ZipFile(path) as zf:
+        for name, limit in ((STATE_JSON, STATE_JSON_LIMIT), (STATE_ARRAYS, STATE_ARRAYS_LIMIT)):
+            size = zf.getinfo(name).file_size          # what it unpacks to, before it is unpacked
+            if size > limit:
+                raise ValueError(f"{name} unpacks to {size:,} bytes; allowed: at most {limit:,}")
         state = json.loads(zf.read(STATE_JSON))
         with np.load(io.BytesIO(zf.read(STATE_ARRAYS)), allow_pickle=False) as npz:
             arrays = {k: npz[k] for k in npz.files}

@@ -103,6 +103,8 @@ TABLE_FIELDS = ("env_id", "policy", "episodes", "beats", "return_mean", "return_
                 "climb_mean", "climb_ci95", "efficiency", "beats_to_30deg_mean", "reached_30deg", "diverged",
                 "passive_speed", "ceiling", "ceiling_ci95", "top_reached", "score", "source")
 SAMPLE_PATHS = 8
+MAX_EPISODES = 10_000
+MAX_BEATS = 100_000
 
 
 # ---------------------------------------------------------------------------------------- metrics
@@ -261,11 +263,17 @@ def verdicts(rows: list[dict]) -> list[str]:
 
 
 def write_csv(path: Path, rows: list[dict], fields) -> None:
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=fields)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (repr(float(v)) if isinstance(v, (float, np.floating)) else v) for k, v in r.items()})
+    """``rows`` as a CSV with the columns ``fields`` (floats as repr: exact), written atomically."""
+    import io
+
+    from viscogym.utils import files
+
+    buf = io.StringIO(newline="")
+    w = csv.DictWriter(buf, fieldnames=fields)
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (repr(float(v)) if isinstance(v, (float, np.floating)) else v) for k, v in r.items()})
+    files.write_atomic(path, buf.getvalue(), "table")
 
 
 def check_against(reference: Path, path: Path) -> tuple[bool, str]:
@@ -602,7 +610,12 @@ def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path,
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m baselines.compare", description=__doc__.split("\n\n")[0])
+    from viscogym.utils import files
+    from viscogym.utils.paths import OutputPathError, output_folder
+
+    from .cli import OneLineParser
+
+    ap = OneLineParser(prog="python -m baselines.compare", description=__doc__.split("\n\n")[0])
     mode = ap.add_mutually_exclusive_group()
     mode.add_argument("--shipped", action="store_true", help="the shipped agents of baselines/trained (default)")
     mode.add_argument("--budget", action="store_true", help="train PPO from scratch (budget) first")
@@ -621,12 +634,32 @@ def main(argv=None) -> int:
                     "file runs (only for files you trust)")
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
+    if not 1 <= args.episodes <= MAX_EPISODES:
+        ap.error(f"--episodes {args.episodes}: expected a whole number from 1 to {MAX_EPISODES}")
+    if args.beats is not None and not 1 <= args.beats <= MAX_BEATS:
+        ap.error(f"--beats {args.beats}: expected a whole number from 1 to {MAX_BEATS}")
+    if not 0 <= args.seed < 2 ** 32:
+        ap.error(f"--seed {args.seed}: expected a whole number from 0 to {2 ** 32 - 1}")
+    if args.runs and not Path(args.runs).is_dir():
+        ap.error(f"--runs {args.runs}: no such folder; expected the parent of <env-id>/seed<k> run directories")
     kind = "budget" if args.budget else "runs" if args.runs else "shipped"
     root = Path(args.runs) if args.runs else SHIPPED_DIR
     out = Path(args.out) if args.out else Path("out") / f"compare-{kind}"
-    return run(kind, args.env or list(ENVS), args.episodes, args.seed, args.beats, out, root,
-               tuple(args.train_seeds), progress=not args.no_progress, reference=args.reference,
-               trust_pickle=args.trust_pickle)
+    try:
+        if args.reference:          # readable UTF-8 CSV with the table's columns, before any work
+            header = files.read_text(args.reference, "--reference").split("\n", 1)[0]
+            if not header.startswith("env_id,policy,"):
+                ap.error(f"--reference {args.reference}: not a comparison table (its header: {header[:60]!r})")
+        output_folder(out)
+    except (files.UserFileError, OutputPathError) as exc:
+        ap.error(str(exc))
+    try:
+        return run(kind, args.env or list(ENVS), args.episodes, args.seed, args.beats, out, root,
+                   tuple(args.train_seeds), progress=not args.no_progress, reference=args.reference,
+                   trust_pickle=args.trust_pickle)
+    except (OSError, ValueError) as exc:       # a full disk, an agent's file: one line
+        print(f"python -m baselines.compare: {(str(exc).splitlines() or [type(exc).__name__])[0]}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

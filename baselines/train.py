@@ -61,6 +61,8 @@ from .stopping import plateaued, stop_config
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 """``<algo>.yml`` per algorithm, one section per env id (RL Zoo's layout); shipped with the package."""
+HYPERPARAMS_LIMIT = 1 << 20
+"""Largest hyperparameter file read (bytes)."""
 RUNS_DIR = Path("runs")
 """Default parent of the run directories, relative to the current directory (outputs only)."""
 ALGOS = ("ppo", "ppo_lstm", "sac")
@@ -130,10 +132,15 @@ def load_config(env_id: str, path: str | Path | None = None, budget: bool = Fals
 
 def read_sections(path: Path) -> dict:
     """The sections of a hyperparameter file (a mapping); SystemExit with one line if it cannot be read."""
+    from viscogym.utils import files
+
     try:
-        data = yaml.safe_load(Path(path).read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise SystemExit(f"{path}: cannot read it ({type(exc).__name__}: {str(exc).splitlines()[0]})") from None
+        data = yaml.safe_load(files.read_text(path, "hyperparameter file", HYPERPARAMS_LIMIT)) or {}
+    except files.UserFileError as exc:
+        raise SystemExit(str(exc)) from None
+    except (yaml.YAMLError, RecursionError, ValueError) as exc:
+        detail = (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise SystemExit(f"{path}: cannot read it ({type(exc).__name__}: {detail})") from None
     if not isinstance(data, dict):
         raise SystemExit(f"{path}: expected a mapping of env ids to sections")
     return data

@@ -1,0 +1,25 @@
+"""python -m baselines.compare refuses bad arguments in one line, exit status 2, before any work."""
+import pytest
+
+from baselines import compare
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--episodes", "0"], "--episodes 0: expected a whole number from 1"),
+    (["--beats", "-5"], "--beats -5: expected a whole number from 1"),
+    (["--seed", "-1"], "--seed -1"),
+    (["--runs", "no/such/folder"], "--runs no/such/folder: no such folder"),
+    (["--out", "/dev/full"], "--out /dev/full: is a file"),
+    (["--reference", "/dev/zero"], "is a character device"),
+    (["--reference", "bad.csv"], "not UTF-8 text"),
+    (["--reference", "other.csv"], "not a comparison table"),
+])
+def test_bad_arguments_are_one_line_and_exit_2(tmp_path, monkeypatch, capsys, argv, words):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "bad.csv").write_bytes(b"env_id,policy\n\xff\n")
+    (tmp_path / "other.csv").write_text("a,b\n1,2\n")
+    with pytest.raises(SystemExit) as err:
+        compare.main(argv)
+    out = capsys.readouterr().err
+    assert err.value.code == 2 and out.count("\n") == 1 and words in out
+    assert not (tmp_path / "out").exists()
