@@ -65,6 +65,17 @@ def run(args: argparse.Namespace) -> int:
 
         return run_physics(quick=args.quick, as_json=args.json)
     from viscogym.bench.envs import run as run_envs
+    from viscogym.envs.registration import ENVIRONMENTS
 
+    if args.env is not None and args.env not in ENVIRONMENTS:
+        raise UsageError(f"--env {args.env}: not a viscogym environment; allowed: {', '.join(ENVIRONMENTS)}")
+    widest = 16 if args.quick else 64
+    if args.episodes is not None and (args.episodes < widest or args.episodes % widest):
+        raise UsageError(f"--episodes {args.episodes}: expected a multiple of {widest} (the widest configuration's "
+                         "swimmers)")
+    if args.beats is not None and not 1 <= args.beats <= 100_000:
+        raise UsageError(f"--beats {args.beats}: expected a whole number from 1 to 100000")
+    if args.beads is not None and not 3 <= args.beads <= 2000:
+        raise UsageError(f"--beads {args.beads}: expected a whole number from 3 to 2000")
     return run_envs(env_id=args.env or "Viscotaxis-v0", episodes=args.episodes, beats=args.beats,
                     beads=args.beads, quick=args.quick, as_json=args.json)

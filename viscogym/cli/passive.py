@@ -3,6 +3,9 @@ from __future__ import annotations
 
 import argparse
 
+MAX_ANGLES = 4096
+"""Most start angles (one swimmer each) of the passive benchmark."""
+
 HELP = ("the passive benchmark through ViscotaxisPaper-v0: Omega(theta) and Omega1 from observations, "
         "against the paper's value (exit status 1 outside 3 %%)")
 
@@ -25,8 +28,8 @@ def run(args: argparse.Namespace) -> int:
     from viscogym.envs.passive import plot, report, run_passive
     from viscogym.utils.paths import output_folder
 
-    if args.angles < 1:
-        raise UsageError(f"--angles = {args.angles}: allowed >= 1")
+    if not 1 <= args.angles <= MAX_ANGLES:
+        raise UsageError(f"--angles = {args.angles}: allowed 1 to {MAX_ANGLES}")
     if args.transient < 0 or args.beats < args.transient + 2:
         raise UsageError(f"--beats = {args.beats}, --transient = {args.transient}: allowed transient >= 0 and "
                          f"beats >= transient + 2 (a slope needs two beats after the transient)")
