@@ -47,8 +47,6 @@ RUNS: dict[str, tuple[list[str], tuple[int, ...]]] = {
                                               "--no-progress"], (0,)),
     "python -m baselines.compare --shipped --out baselines/results": (
         ["--env", "Viscotaxis-v0", "--episodes", "2", "--beats", "3", "--no-progress"], (0,)),
-    "python -m baselines.compare --shipped --env ViscotaxisLandscape-v0": (
-        ["--episodes", "2", "--beats", "3", "--no-progress"], (0,)),
     "python -m baselines.statistics": ([], (0,)),
 }
 """Commands run here, in a scratch folder (their outputs land there)."""
@@ -79,6 +77,10 @@ ELSEWHERE: dict[str, str] = {
     "viscogym reproduce": "every figure of the paper, minutes: tests/reproduce/test_sweep.py",
     "viscogym bench": "the full benchmark, minutes: `viscogym bench --quick` runs here",
     "python -m baselines.replay": NAME_ONLY,
+    "python -m baselines.cards": NAME_ONLY,
+    "python -m baselines.compare": NAME_ONLY,
+    "python -m baselines.train --env ViscotaxisLandscape-v0 --seed 0 1 2 --ship baselines/trained --fresh":
+        "three seeds of training, minutes, and rewrites the shipped agents: tests/baselines/test_baselines.py",
     "python -m baselines.train": NAME_ONLY,
     "python -m baselines.score": NAME_ONLY,
     "viscogym calibrate": NAME_ONLY,
@@ -126,3 +128,13 @@ def test_documented_command_runs(command, tmp_path):
     res = subprocess.run(_argv(command) + shrink, cwd=tmp_path, env=env, capture_output=True, text=True,
                          timeout=600, stdin=subprocess.DEVNULL)
     assert res.returncode in allowed, f"{command} {' '.join(shrink)}: exit {res.returncode}\n{res.stdout[-2000:]}\n{res.stderr[-2000:]}"
+
+
+def test_every_test_named_by_the_bad_input_page_exists():
+    """docs/bad-input.md names the tests that show its rows: each named file, and test in it, exists."""
+    text = (ROOT / "docs" / "bad-input.md").read_text()
+    named = re.findall(r"`(tests/[\w/]+\.py)(?:::(\w+))?`", text)
+    assert len(named) >= 12
+    for path, test in named:
+        source = (ROOT / path).read_text()
+        assert test == "" or f"def {test}(" in source, f"{path}::{test}"
