@@ -11,7 +11,7 @@
 # throughput").
 Viscotaxis-v0:
   n_envs: 256
-  n_timesteps: 300000
+  n_timesteps: 4915200      # the budget's upper limit, as ppo.yml's: the stop rule ends the run
   policy: MlpPolicy
   frame_stack: 1
   policy_kwargs:
@@ -29,7 +29,8 @@ Viscotaxis-v0:
   max_grad_norm: 0.5
   # viscogym's own keys
   torch_threads: 2
-  checkpoint_every: 20000
+  checkpoint_every: 163840
+  stop: {window: 0.1, tolerance: 0.01, min_rows: 10}
   env_kwargs:
     model: spp
   budget:
