@@ -12,11 +12,11 @@
 # observation (6 values). No action_bias: on ViscotaxisRandomGradient-v0 RecurrentPPO learned from
 # the raw observation without it (1.770 +- 0.151 at 300k beats, baselines/README.md) and did worse
 # with it (1.291 +- 0.332, with other features too).
+# Trained to the stop rule, every seed at its first chance (96 rows, 393,216 beats, 334-357 s at about
+# 1100-1200 beats/s, load 1.1-1.4): the 20,480-beat agents of the overloaded machine were at passive level.
 ViscotaxisEgocentric-v0:
   n_envs: 64
-  n_timesteps: 20480        # 5 rollouts of 4096 beats: a budget forced by the overloaded shared machine
-                            # (`uptime` load 7-10 on 2 cores, ~100 beats/s), not a choice: far too few for
-                            # RecurrentPPO to learn this task (the frame-stack PPO needed ~80k beats)
+  n_timesteps: 1966080      # the upper limit (28 min at 1176 beats/s: above the 20 min aimed at; no seed came near it)
   policy: MlpLstmPolicy
   frame_stack: 1
   policy_kwargs:
@@ -38,6 +38,7 @@ ViscotaxisEgocentric-v0:
   max_grad_norm: 0.5
   # viscogym's own keys
   torch_threads: 1
-  checkpoint_every: 20000
+  checkpoint_every: 163840
+  stop: {window: 0.1, tolerance: 0.01, min_rows: 10}
   budget:
     n_timesteps: 8192
