@@ -20,7 +20,9 @@ current directory unless ``--run-dir``; ``runs/<env-id>/ppo_lstm_seed<k>`` for p
   boundary, after the update (the last 2 kept): the model with everything a resume needs
   (:mod:`baselines.checkpoint`: optimizer, counters, random generators, the env's episodes in flight,
   and for ppo_lstm the LSTM states and episode-start flags of the rollout in flight);
-- ``progress.csv``: the learning curve, one row per rollout in which episodes finished:
+- ``progress.csv``: the learning curve, one row per rollout in which episodes finished (for SAC, whose
+  rollouts are one env step, per ``row_every`` timesteps, 4096 by default; a checkpoint keeps the
+  returns of a row in progress):
   timesteps, episodes, mean and std of the training episode returns of that rollout (stochastic
   policy), wall_s (training wall time, summed over resumed segments), beats_per_s;
 - ``tensorboard/``: SB3's logger as TensorBoard event files (``tensorboard --logdir runs``): the
@@ -74,9 +76,13 @@ UNSUPPORTED = ("normalize", "env_wrapper", "vec_env_wrapper", "callback", "monit
 """RL Zoo keys train.py does not implement: a section that sets one (to anything but false / null) is
 refused rather than trained without it. The features of baselines/wrappers.py are set by ``eta_rate``."""
 META_KEYS = ("algo", "n_envs", "n_timesteps", "frame_stack", "policy", "eta_rate", "egocentric", "action_bias",
-             "torch_threads", "checkpoint_every", "env_kwargs", "budget", "stop") + UNSUPPORTED
+             "torch_threads", "checkpoint_every", "env_kwargs", "budget", "stop", "row_every") + UNSUPPORTED
 """Config keys that are not arguments of the algorithm's constructor (RL Zoo's and this project's own)."""
 KEEP_CHECKPOINTS = 2
+ROW_EVERY_SAC = 4096
+"""Default fewest timesteps a learning-curve row of SAC spans (config key ``row_every``; PPO: one row per
+rollout): SAC's rollouts are one env step, and rows of single episodes made the stop rule fire on noise
+(a Viscotaxis-v0 seed stopped at 23,312 beats, returning 3.57 where the others reached 4.30-4.33)."""
 LOCK_NAME = "train.lock"
 RUN_FILES = ("model.zip", "model.json", "run.json", "progress.csv", LOCK_NAME)
 """What a trainer writes in a run directory (besides ``checkpoints/`` and ``tensorboard/``); ``--fresh``
@@ -84,6 +90,7 @@ deletes only these (and their temporary files, ``<name>.tmp``, ``model.saving.zi
 TENSORBOARD_DIR = "tensorboard"
 """Subfolder of a run directory with SB3's TensorBoard event files (``tensorboard --logdir runs``)."""
 POSITIVE_INTS = ("n_timesteps", "n_envs", "n_steps", "batch_size", "n_epochs", "checkpoint_every", "frame_stack",
+                 "row_every",
                  "torch_threads")
 """Config keys that must be positive whole numbers."""
 EXTENSIBLE = ("n_timesteps", "checkpoint_every")
@@ -353,11 +360,13 @@ def _write_curve(path: Path, rows: list[dict]) -> None:
 
 
 def make_callback(run_dir: Path, total: int, cfg: dict, wall0: float, episodes0: int, curve: list[dict],
-                  progress: bool):
+                  progress: bool, pending: list[float] | None = None):
     from stable_baselines3.common.callbacks import BaseCallback
     from tqdm import tqdm
 
     from .checkpoint import save_checkpoint
+
+    row_every = int(cfg.get("row_every") or (ROW_EVERY_SAC if cfg.get("algo") == "sac" else 1))
 
     class TrainingLog(BaseCallback):
         """Progress bar, learning curve rows and checkpoints at rollout boundaries."""
@@ -368,7 +377,7 @@ def make_callback(run_dir: Path, total: int, cfg: dict, wall0: float, episodes0:
             self.t_start = time.perf_counter()
             self.start_steps = self.num_timesteps
             self.episodes = episodes0
-            self.returns: list[float] = []
+            self.returns: list[float] = list(pending or [])   # finished episodes not yet in a row
             self.last_ckpt = self.num_timesteps
             self.bar = tqdm(total=total, initial=self.num_timesteps, unit="beat", unit_scale=True,
                             desc=f"{run_dir.parent.name}/{run_dir.name}", disable=not progress,
@@ -396,8 +405,9 @@ def make_callback(run_dir: Path, total: int, cfg: dict, wall0: float, episodes0:
                 self.checkpoint()
 
         def _on_rollout_end(self) -> None:
-            if not self.returns:
-                return
+            last = int(curve[-1]["timesteps"]) if curve else 0
+            if not self.returns or self.num_timesteps - last < row_every:
+                return                    # a row spans row_every timesteps at least (SAC's rollouts are one env step)
             self.episodes += len(self.returns)
             wall = self.wall()
             row = {"timesteps": self.num_timesteps, "episodes": self.episodes,
@@ -416,7 +426,8 @@ def make_callback(run_dir: Path, total: int, cfg: dict, wall0: float, episodes0:
             ckdir = run_dir / "checkpoints"
             ckdir.mkdir(parents=True, exist_ok=True)
             save_checkpoint(self.model, ckdir / f"ckpt_{steps}.zip",
-                            {"timesteps": steps, "wall_s": self.wall(), "episodes": self.episodes})
+                            {"timesteps": steps, "wall_s": self.wall(), "episodes": self.episodes,
+                             "pending_returns": [float(r) for r in self.returns]})
             # keep the newest KEEP_CHECKPOINTS up to now; newer ones are damaged leftovers of a resume
             found = _checkpoints(run_dir)
             keep = [p for t, p in found if t <= steps][-KEEP_CHECKPOINTS:]
@@ -533,6 +544,7 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
         model = built["model"]
         info = ckpt["state"]["info"]
         wall0, episodes0 = float(info["wall_s"]), int(info["episodes"])
+        pending = [float(r) for r in info.get("pending_returns", [])]
         curve = _read_curve(run_dir / "progress.csv", steps)
         _write_curve(run_dir / "progress.csv", curve)
         log(f"{run_dir}: resuming from {path.name} at {model.num_timesteps} timesteps "
@@ -542,7 +554,7 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
         if cfg.get("action_bias"):
             init_action_bias(model, float(cfg["action_bias"]))
         venv.seed(env_seed(seed))        # the constructor seeded the envs with `seed`; distinct per seed
-        wall0, episodes0, curve = 0.0, 0, []
+        wall0, episodes0, curve, pending = 0.0, 0, [], []
         _write_curve(run_dir / "progress.csv", curve)
         log(f"{run_dir}: training {env_id} seed {seed} for {total} timesteps")
     model.set_logger(training_logger(run_dir))
@@ -552,7 +564,7 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
     per_rollout = int(cfg["n_envs"]) * int(cfg.get("n_steps", freq[0] if isinstance(freq, list) else freq
                                                    if cfg["algo"] == "sac" else 2048))
     bar_total = model.num_timesteps + per_rollout * math.ceil(max(remaining, 0) / per_rollout)
-    callback = make_callback(run_dir, bar_total, cfg, wall0, episodes0, curve, progress)
+    callback = make_callback(run_dir, bar_total, cfg, wall0, episodes0, curve, progress, pending)
     stopped_at = None
     if remaining > 0 and not plateaued(curve, cfg.get("stop")):
         model.learn(remaining, callback=callback, reset_num_timesteps=False)

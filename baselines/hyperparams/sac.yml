@@ -10,6 +10,8 @@
 # settings are a first choice, not a search: 16 swimmers per env step, 4 gradient steps of 256
 # transitions per env step (one update per 4 transitions), a replay buffer of 300,000 transitions,
 # 5,000 random transitions first; SB3's defaults otherwise (auto-tuned entropy coefficient).
+# A learning-curve row spans 4096 beats (row_every, the trainer's default for SAC: its rollouts are one
+# env step, and rows of single episodes made the stop rule fire on noise).
 # Every checkpoint holds the replay buffer (about 300,000 x (2 x obs + 3) float32 values).
 
 Viscotaxis-v0:

@@ -19,8 +19,9 @@ from .test_reliability import _curve  # noqa: E402
 
 ENV_ID = "Viscotaxis-v0"
 TINY = ["n_envs=2", "buffer_size=400", "learning_starts=40", "batch_size=16", "gradient_steps=2",
-        "checkpoint_every=32", "env_kwargs={max_beats: 12, beads: 10}", "stop=null"]
+        "checkpoint_every=32", "env_kwargs={max_beats: 12, beads: 10}", "stop=null", "row_every=48"]
 """2 transitions per env step, a checkpoint every 16 env steps (32 timesteps): the first at 32, in the
+middle of a learning-curve row (rows span 48 timesteps: its returns so far must be in the checkpoint),
 random warm-up (40), the others after it; episodes of 12 beats, some in flight at every checkpoint."""
 TOTAL = 128
 
