@@ -13,6 +13,8 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from viscogym.utils.validation import first_error
+
 MAX_WIDTH = 4096
 """Widest hidden layer (units) an agent's network may have."""
 MAX_LAYERS = 8
@@ -89,9 +91,6 @@ def check_metadata(data, source) -> dict:
     try:
         AgentMeta.model_validate(data)
     except ValidationError as err:
-        e = err.errors()[0]
-        where = ".".join(str(p) for p in e["loc"]) or "(top)"
-        value = str(e.get("input"))[:60]
-        raise ValueError(f"{source}: {where} = {value}: {e['msg']}") from None
+        raise ValueError(f"{source}: {first_error(err)}") from None
     checked_env_id(data["env_id"], source)
     return data

@@ -23,6 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from viscogym.physics.params import RATE_NAMES, Rates, pad_table
 from viscogym.simulation.scene import Scene, SceneError, one_line
 from viscogym.utils import files
+from viscogym.utils.validation import first_error
 
 FORMAT = "viscogym-rates"
 VERSION = 1
@@ -65,9 +66,7 @@ def read_table(path: str | Path) -> dict:
     try:
         RateTable.model_validate(data)
     except ValidationError as err:
-        e = err.errors()[0]
-        key = ".".join(str(p) for p in e["loc"]) or "(top)"
-        raise SceneError(f"{where}: malformed table: {key} = {repr(e.get('input'))[:60]}: {e['msg']}") from None
+        raise SceneError(f"{where}: malformed table: {first_error(err)}") from None
     shape = (data["log10_sp4"]["count"], data["c0"]["count"])
     for name in RATE_NAMES:
         try:
