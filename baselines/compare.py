@@ -262,18 +262,7 @@ def verdicts(rows: list[dict]) -> list[str]:
     return out
 
 
-def write_csv(path: Path, rows: list[dict], fields) -> None:
-    """``rows`` as a CSV with the columns ``fields`` (floats as repr: exact), written atomically."""
-    import io
-
-    from viscogym.utils import files
-
-    buf = io.StringIO(newline="")
-    w = csv.DictWriter(buf, fieldnames=fields)
-    w.writeheader()
-    for r in rows:
-        w.writerow({k: (repr(float(v)) if isinstance(v, (float, np.floating)) else v) for k, v in r.items()})
-    files.write_atomic(path, buf.getvalue(), "table")
+write_csv = statistics.write_csv
 
 
 def check_against(reference: Path, path: Path) -> tuple[bool, str]:

@@ -59,7 +59,7 @@ def _rows(table: Path) -> list[dict]:
 def score_matrices(rows: list[dict]) -> tuple[list[str], dict[str, np.ndarray], dict[str, dict[str, np.ndarray]]]:
     """(tasks, {algorithm: (runs x tasks) scores} of the algorithms with runs on every task,
     {algorithm: {task: scores of its runs}} of all) from the comparison table's rows."""
-    from .compare import ALGO_LABELS
+    from .train import ALGOS
 
     tasks = list(dict.fromkeys(r["env_id"] for r in rows))
     per_task: dict[str, dict[str, list[float]]] = {}
@@ -74,7 +74,7 @@ def score_matrices(rows: list[dict]) -> tuple[list[str], dict[str, np.ndarray], 
         rules = [float(r["return_mean"]) for r in mine if r["policy"] in RULES]
         if rules:
             per_task.setdefault(RULE, {})[task] = [norm(max(rules))]
-        for algo in ALGO_LABELS:
+        for algo in ALGOS:
             runs = [norm(float(r["return_mean"])) for r in mine if r["policy"].startswith(f"{algo} seed")]
             if runs:
                 per_task.setdefault(algo, {})[task] = runs
@@ -155,9 +155,22 @@ def estimates(rows: list[dict], reps: int = REPS) -> list[dict]:
     return out
 
 
-def write(rows: list[dict], path: Path) -> None:
-    from .compare import write_csv
+def write_csv(path: Path, rows: list[dict], fields) -> None:
+    """``rows`` as a CSV with the columns ``fields`` (floats as repr: exact), written atomically
+    (the tables of ``baselines.compare`` too)."""
+    import io
 
+    from viscogym.utils import files
+
+    buf = io.StringIO(newline="")
+    w = csv.DictWriter(buf, fieldnames=fields)
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (repr(float(v)) if isinstance(v, (float, np.floating)) else v) for k, v in r.items()})
+    files.write_atomic(path, buf.getvalue(), "table")
+
+
+def write(rows: list[dict], path: Path) -> None:
     write_csv(path, rows, FIELDS)
 
 
@@ -266,10 +279,9 @@ def plot(rows: list[dict], path: Path) -> None:
 
 
 def main(argv=None) -> int:
-    from .compare import RESULTS_DIR
-
     ap = argparse.ArgumentParser(prog="python -m baselines.statistics", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--table", default=str(RESULTS_DIR / "comparison.csv"), help="a comparison.csv")
+    ap.add_argument("--table", default=str(Path(__file__).parent / "results" / "comparison.csv"),
+                    help="a comparison.csv")
     ap.add_argument("--out", help="write aggregate.csv and aggregate.png into this folder")
     args = ap.parse_args(argv)
     if args.out:
