@@ -84,8 +84,6 @@ class AgentMeta(_Open):
 def check_metadata(data, source) -> dict:
     """``data`` (the parsed JSON of the file ``source``) checked against :class:`AgentMeta`, as it
     was read (a dict); a one-line ValueError naming the first bad key otherwise."""
-    from .policies import checked_env_id
-
     if not isinstance(data, dict):
         raise ValueError(f"{source}: expected a JSON object of training metadata, got {type(data).__name__}")
     try:
@@ -94,3 +92,16 @@ def check_metadata(data, source) -> dict:
         raise ValueError(f"{source}: {first_error(err)}") from None
     checked_env_id(data["env_id"], source)
     return data
+
+
+def checked_env_id(value, source, expected: str | None = None) -> str:
+    """``value`` (an env id read from the file ``source``) if it is a registered viscogym id (and
+    ``expected``, when given); else a one-line ValueError."""
+    from viscogym.envs.registration import ENVIRONMENTS
+
+    if not isinstance(value, str) or value not in ENVIRONMENTS:
+        raise ValueError(f"{source}: env_id = {str(value)[:80]!r} is not a viscogym environment id; allowed: "
+                         f"{', '.join(ENVIRONMENTS)}")
+    if expected is not None and value != expected:
+        raise ValueError(f"{source}: the agent was trained on {value}, not on {expected}")
+    return value

@@ -335,7 +335,7 @@ class SB3Agent:
         from viscogym.utils import files
 
         from .checkpoint import load_model
-        from .metadata import check_metadata
+        from .metadata import check_metadata, checked_env_id
         from .train import algo_class
 
         path = Path(path).with_suffix(".zip")
@@ -379,19 +379,6 @@ class SB3Agent:
         else:
             action, _ = self.model.predict(obs, deterministic=True)
         return action
-
-
-def checked_env_id(value, source, expected: str | None = None) -> str:
-    """``value`` (an env id read from the file ``source``) if it is a registered viscogym id (and
-    ``expected``, when given); else a one-line ValueError."""
-    from viscogym.envs.registration import ENVIRONMENTS
-
-    if not isinstance(value, str) or value not in ENVIRONMENTS:
-        raise ValueError(f"{source}: env_id = {str(value)[:80]!r} is not a viscogym environment id; allowed: "
-                         f"{', '.join(ENVIRONMENTS)}")
-    if expected is not None and value != expected:
-        raise ValueError(f"{source}: the agent was trained on {value}, not on {expected}")
-    return value
 
 
 def make(name: str) -> Policy:
