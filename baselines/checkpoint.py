@@ -56,7 +56,7 @@ def read_tensors(path: str | Path, names=("policy",), device: str = "cpu") -> di
 
 def build_model(cfg: dict, venv, seed: int | None = None, device: str = "cpu"):
     """A new model of the config's algorithm and policy on ``venv`` (its spaces and env count)."""
-    from .train import algo_class, algo_kwargs
+    from .algorithms import algo_class, algo_kwargs
 
     return algo_class(cfg)(cfg["policy"], venv, seed=seed, device=device, verbose=0, **algo_kwargs(cfg))
 

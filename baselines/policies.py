@@ -336,7 +336,7 @@ class SB3Agent:
 
         from .checkpoint import load_model
         from .metadata import check_metadata, checked_env_id
-        from .train import algo_class
+        from .algorithms import algo_class
 
         path = Path(path).with_suffix(".zip")
         if meta_path is None:

@@ -58,6 +58,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .algorithms import ALGOS, META_KEYS, UNSUPPORTED, _policy_kwargs, algo_class, algo_kwargs
 from .cli import OneLineParser
 from .stopping import plateaued, stop_config
 
@@ -67,17 +68,7 @@ HYPERPARAMS_LIMIT = 1 << 20
 """Largest hyperparameter file read (bytes)."""
 RUNS_DIR = Path("runs")
 """Default parent of the run directories, relative to the current directory (outputs only)."""
-ALGOS = ("ppo", "ppo_lstm", "sac")
-"""Algorithms, by RL Zoo's names: stable-baselines3's PPO, sb3-contrib's RecurrentPPO (``ppo_lstm``,
-policy ``MlpLstmPolicy``) and stable-baselines3's SAC (off-policy, with its replay buffer in every
-checkpoint); hyperparameters in ``hyperparams/<algo>.yml``."""
 CSV_FIELDS = ("timesteps", "episodes", "mean_return", "std_return", "wall_s", "beats_per_s")
-UNSUPPORTED = ("normalize", "env_wrapper", "vec_env_wrapper", "callback", "monitor_kwargs")
-"""RL Zoo keys train.py does not implement: a section that sets one (to anything but false / null) is
-refused rather than trained without it. The features of baselines/wrappers.py are set by ``eta_rate``."""
-META_KEYS = ("algo", "n_envs", "n_timesteps", "frame_stack", "policy", "eta_rate", "egocentric", "action_bias",
-             "torch_threads", "checkpoint_every", "env_kwargs", "budget", "stop", "row_every") + UNSUPPORTED
-"""Config keys that are not arguments of the algorithm's constructor (RL Zoo's and this project's own)."""
 KEEP_CHECKPOINTS = 2
 ROW_EVERY_SAC = 4096
 """Default fewest timesteps a learning-curve row of SAC spans (config key ``row_every``; PPO: one row per
@@ -165,25 +156,6 @@ def _positive_int(value, what: str) -> int:
     return int(number)
 
 
-def _schedule(value):
-    """A learning rate or clip range: a number, or ``lin_<x>`` (linear decay from x to 0, RL Zoo)."""
-    if isinstance(value, str) and value.startswith("lin_"):
-        start = float(value[4:])
-        return lambda progress_remaining: progress_remaining * start
-    return float(value)
-
-
-def _policy_kwargs(raw: dict | None) -> dict:
-    import torch.nn as nn
-
-    kw = dict(raw or {})
-    if not isinstance(raw or {}, dict):
-        raise TypeError(f"expected a mapping, got {raw!r}")
-    if "activation_fn" in kw:
-        kw["activation_fn"] = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}[str(kw["activation_fn"]).lower()]
-    return kw
-
-
 RANGES = {"learning_rate": (0.0, 1.0, False), "gamma": (0.0, 1.0, False), "gae_lambda": (0.0, 1.0, True),
           "clip_range": (0.0, 10.0, False), "vf_coef": (0.0, 100.0, True), "max_grad_norm": (0.0, 1e6, False),
           "tau": (0.0, 1.0, False), "eta_rate": (0.0, 1e6, False), "action_bias": (-1.0, 1.0, True),
@@ -224,35 +196,6 @@ def validate_config(cfg: dict, where: str) -> None:
         raise SystemExit(f"{where} policy_kwargs.activation_fn = {exc.args[0]!r}: allowed: tanh, relu, elu") from None
     except (TypeError, ValueError) as exc:
         raise SystemExit(f"{where} policy_kwargs: {exc}") from None
-
-
-def algo_kwargs(cfg: dict) -> dict:
-    kw = {k: v for k, v in cfg.items() if k not in META_KEYS}
-    for key in ("learning_rate", "clip_range"):
-        if key in kw:
-            kw[key] = _schedule(kw[key])
-    for key in ("n_steps", "batch_size", "n_epochs"):
-        if key in kw:
-            kw[key] = int(kw[key])
-    if isinstance(kw.get("train_freq"), list):          # SAC: [n, "step" or "episode"], as in the zoo
-        kw["train_freq"] = tuple(kw["train_freq"])
-    kw["policy_kwargs"] = _policy_kwargs(kw.get("policy_kwargs"))
-    return kw
-
-
-def algo_class(algo: str | dict):
-    """The class of ``algo`` (a name of :data:`ALGOS`, or a config with key ``algo``)."""
-    name = algo.get("algo", "ppo") if isinstance(algo, dict) else algo
-    if name == "ppo":
-        from stable_baselines3 import PPO
-        return PPO
-    if name == "ppo_lstm":
-        from sb3_contrib import RecurrentPPO
-        return RecurrentPPO
-    if name == "sac":
-        from stable_baselines3 import SAC
-        return SAC
-    raise SystemExit(f"algo {name!r}: expected one of {', '.join(ALGOS)}")
 
 
 # ----------------------------------------------------------------------------------------- versions
