@@ -90,7 +90,7 @@ def test_numpy_integer_seeds_work_in_the_single_env_as_in_the_vector_env():
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["passive", "--angles", "0"], ["--angles = 0", ">= 1"]),                          # was ZeroDivisionError
+    (["passive", "--angles", "0"], ["--angles = 0", "allowed 1 to 4096"]),                          # was ZeroDivisionError
     (["passive", "--beats", "0", "--transient", "50"], ["--beats = 0", "transient + 2"]),  # was ValueError
     (["passive", "--alphas", "0"], ["--alphas", "non-zero"]),
     (["bench", "--beats", "5"], ["--beats", "bench env"]),
