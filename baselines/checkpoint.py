@@ -12,9 +12,10 @@ A checkpoint is an SB3 zip (``model.save``) with two more entries written by :fu
 ``viscogym/state.json`` and ``viscogym/arrays.npz`` (read with ``allow_pickle=False``). They hold
 what a resume needs to continue exactly where the run stopped: the counters, the random generators
 of python, numpy and torch, the last observations, the replay buffer of an off-policy algorithm
-(SAC), and the whole state of the training VecEnv, so the episodes in flight go on. The env's state is every numpy array, numpy generator and plain value
-(number, string, None, list of them) in the attributes of the wrapper stack and of the viscogym,
-baselines and SB3 vec_env objects it reaches (:func:`env_state`).
+(SAC), and the whole state of the training VecEnv, so the episodes in flight go on. The env's state
+is every numpy array, numpy generator and plain value (number, string, None, list of them) in the
+attributes of the wrapper stack and of the viscogym, baselines and SB3 vec_env objects it reaches
+(:func:`env_state`).
 """
 from __future__ import annotations
 
@@ -261,10 +262,9 @@ def read_checkpoint(path: Path, device: str = "cpu") -> dict:
         state = json.loads(zf.read(STATE_JSON))
         with np.load(io.BytesIO(zf.read(STATE_ARRAYS)), allow_pickle=False) as npz:
             arrays = {k: npz[k] for k in npz.files}
+        names = tuple(n[:-4] for n in zf.namelist() if n.endswith(".pth"))
     if state.get("format") != FORMAT:
         raise ValueError(f"checkpoint format {state.get('format')!r}, expected {FORMAT}")
-    with zipfile.ZipFile(path) as zf:
-        names = tuple(n[:-4] for n in zf.namelist() if n.endswith(".pth"))
     tensors = read_tensors(path, names, device)
     return {"state": state, "arrays": arrays, "tensors": tensors}
 

@@ -58,7 +58,6 @@ against the angle to the gradient, every beat of every episode).
 from __future__ import annotations
 
 import argparse
-from viscogym.utils import files
 import csv
 import math
 import sys
@@ -67,7 +66,7 @@ from pathlib import Path
 
 import numpy as np
 
-from viscogym.utils import tables
+from viscogym.utils import files, tables
 
 from . import policies as P
 from . import statistics
@@ -599,7 +598,6 @@ def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path,
 
 
 def main(argv=None) -> int:
-    from viscogym.utils import files
     from viscogym.utils.paths import OutputPathError, output_folder
 
     from .cli import OneLineParser

@@ -16,6 +16,7 @@ import csv
 import math
 import sys
 from pathlib import Path
+
 from viscogym.utils import files
 
 OMEGA1_ALPHA = 0.02235 * 0.4

@@ -32,6 +32,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
 from viscogym.utils import files
 
 REPS = 10_000
@@ -159,8 +160,6 @@ def write_csv(path: Path, rows: list[dict], fields) -> None:
     """``rows`` as a CSV with the columns ``fields`` (floats as repr: exact), written atomically
     (the tables of ``baselines.compare`` too)."""
     import io
-
-    from viscogym.utils import files
 
     buf = io.StringIO(newline="")
     w = csv.DictWriter(buf, fieldnames=fields)

@@ -19,8 +19,8 @@ from viscogym.analysis.measure import FitWarning, measure
 from viscogym.bench.physics import timed_rate
 from viscogym.simulation import load_scene
 from viscogym.simulation.swimmers import Swimmers
-from viscogym.utils.tables import format_table
 from viscogym.utils import files
+from viscogym.utils.tables import format_table
 
 SCENE = "viscotaxis-paper"
 POINTS = {"Sp^4 = 1": {"flagellum.sp4": 1.0}, "Sp^4 = 100": {}, "Sp^4 = 1e4": {"flagellum.sp4": 1e4},

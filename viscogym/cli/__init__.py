@@ -26,9 +26,9 @@ import warnings
 from viscogym import __version__
 
 INTERRUPTED = 130
+"""Exit status after Ctrl-C (128 + SIGINT), as shells report it."""
 BROKEN_PIPE = 141
 """Exit status when the reader of standard output went away (128 + SIGPIPE, as a shell reports it)."""
-"""Exit status after Ctrl-C (128 + SIGINT), as shells report it."""
 
 COMMANDS = ("measure", "scenes", "passive", "reproduce", "bench", "calibrate")
 """The command modules, in the order ``viscogym --help`` lists them."""

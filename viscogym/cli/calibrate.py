@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+
 from viscogym.utils import files
 
 HELP = "measure Omega0, Omega1, speed and drift of a scene's flagellum for the orientation model (model.kind = spp)"

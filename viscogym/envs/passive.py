@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from viscogym.analysis.theory import PAPER_OMEGA1_TAU
+from viscogym.utils import files
 from viscogym.utils.angles import wrap
 from viscogym.utils.tables import format_table
-from viscogym.utils import files
 
 TOLERANCE = 0.03
 """Relative agreement with :data:`PAPER_OMEGA1_TAU` the benchmark requires."""

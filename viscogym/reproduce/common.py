@@ -9,8 +9,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from viscogym.utils.angles import wrap
 from viscogym.utils import files
+from viscogym.utils.angles import wrap
 
 ALPHA = 0.4                     # the paper's gradient for Omega(theta), C0 and Sp^4 studies
 FRICTION_RATIO = 1.81           # xi_perp / xi_par

@@ -58,6 +58,7 @@ import time
 import warnings
 from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
+
 from viscogym.utils import files
 
 BACKENDS = ("local", "ray")

@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from viscogym.utils import files
 from viscogym.simulation.scene import LOG_ETA_LIMIT, GRID_NODES_LIMIT, SceneError, ViscosityField
+from viscogym.utils import files
 
 GRID_FILE_LIMIT = 8 * GRID_NODES_LIMIT ** 2 + 4096
 """Largest .npy grid file read, bytes."""
