@@ -127,7 +127,6 @@ HARD = {"Viscotaxis-v0": "nothing: the compass and the gradient direction are kn
         "ViscotaxisNoisy-v0": "rotational noise, Pe = 2",
         "ViscotaxisEgocentric-v0": "no compass: temporal sensing and the body's own turn only",
         "ViscotaxisLandscape-v0": "local maxima; a new landscape per episode"}
-RULES = ("heuristic", "sensing", "klinotaxis", "landscape")
 RULE_NAMES = {"landscape": "landscape climber", "sensing": "sensing heuristic"}
 README = HERE.parent / "README.md"
 TABLE_START, TABLE_END = "<!-- task table: python -m baselines.cards -->", "<!-- end of the task table -->"
@@ -144,6 +143,7 @@ def task_table(results: dict, trained: Path = TRAINED) -> str:
     how its runs stopped and the load), the oracle and the ceiling, all from the reference table and
     the agents' metadata."""
     from baselines.compare import ALGO_LABELS, ENVS, LANDSCAPES
+    from baselines.statistics import RULES
 
     lines = ["| task | what makes it hard | passive | best hand-made (no privileged information) | learned "
              "(seeds pooled; beats and wall time per seed, load) | ceiling |", "|---|---|---|---|---|---|"]

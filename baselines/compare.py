@@ -70,6 +70,7 @@ from viscogym.utils import files, tables
 
 from . import policies as P
 from . import statistics
+from .statistics import write_csv
 from .evaluation import EVAL_SEED, Episodes, mean_ci, rollout
 
 ENVS = ("Viscotaxis-v0", "ViscotaxisRandomGradient-v0", "ViscotaxisNoisy-v0", "ViscotaxisEgocentric-v0",
@@ -261,7 +262,6 @@ def verdicts(rows: list[dict]) -> list[str]:
     return out
 
 
-write_csv = statistics.write_csv
 
 
 def check_against(reference: Path, path: Path) -> tuple[bool, str]:
@@ -477,9 +477,8 @@ def compare_env(env_id: str, models: list[tuple[str, Path, Path]], episodes: int
             rows.append(row)
         elif len(runs) == 1:
             rows.append({**rows[-1], "policy": f"{algo} (seeds pooled)"})
-    passive = rows[0]["return_mean"]
     for r in rows:
-        r["score"] = (r["return_mean"] - passive) / (bound - passive)
+        r["score"] = statistics.normalised(r["return_mean"], rows)
         r["source"] = "rule" if r["policy"] in HAND_MADE[env_id] else source
     if env_id in LANDSCAPES:      # no gradient direction: climb, efficiency and heading would be meaningless
         for r in rows:

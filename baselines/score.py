@@ -126,10 +126,9 @@ def table_rows(env_id: str, table: Path = TABLE) -> list[dict]:
 def normalised(value: float, env_id: str, table: Path = TABLE, rows: list[dict] | None = None) -> float:
     """(value - passive) / (ceiling - passive), both from the table's rows of ``env_id`` (``rows``:
     those rows, already read)."""
-    rows = table_rows(env_id, table) if rows is None else rows
-    passive = next(float(r["return_mean"]) for r in rows if r["policy"] == "passive")
-    ceiling = float(rows[0]["ceiling"])
-    return (value - passive) / (ceiling - passive)
+    from .statistics import normalised as of_rows
+
+    return of_rows(value, table_rows(env_id, table) if rows is None else rows)
 
 
 def score(policy, env_id: str, episodes: int = 100, seed: int = EVAL_SEED, **env_kwargs) -> dict:

@@ -57,6 +57,14 @@ def _rows(table: Path) -> list[dict]:
         return list(csv.DictReader(fh))
 
 
+def normalised(value, rows: list[dict]) -> float:
+    """(value - passive) / (ceiling - passive), the passive return and the ceiling from the comparison
+    rows of one task (``rows``: dicts of the table, as read or as compare makes them)."""
+    passive = next(float(r["return_mean"]) for r in rows if r["policy"] == "passive")
+    ceiling = float(rows[0]["ceiling"])
+    return (float(value) - passive) / (ceiling - passive)
+
+
 def score_matrices(rows: list[dict]) -> tuple[list[str], dict[str, np.ndarray], dict[str, dict[str, np.ndarray]]]:
     """(tasks, {algorithm: (runs x tasks) scores} of the algorithms with runs on every task,
     {algorithm: {task: scores of its runs}} of all) from the comparison table's rows."""
@@ -66,11 +74,9 @@ def score_matrices(rows: list[dict]) -> tuple[list[str], dict[str, np.ndarray], 
     per_task: dict[str, dict[str, list[float]]] = {}
     for task in tasks:
         mine = [r for r in rows if r["env_id"] == task]
-        passive = next(float(r["return_mean"]) for r in mine if r["policy"] == "passive")
-        ceiling = float(mine[0]["ceiling"])
 
         def norm(value: float) -> float:
-            return (value - passive) / (ceiling - passive)
+            return normalised(value, mine)
 
         rules = [float(r["return_mean"]) for r in mine if r["policy"] in RULES]
         if rules:
