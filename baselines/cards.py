@@ -42,29 +42,21 @@ def _results(path: Path) -> dict[tuple[str, str], dict]:
         return {(row["env_id"], row["policy"]): row for row in csv.DictReader(fh)}
 
 
-def _curve(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
-
-
-def _rows(path: Path) -> int:
-    return len(_curve(path))
-
-
 def _stopped_by(path: Path, meta: dict) -> str:
     """"plateau" (the stop rule ended the run), else "budget" and whether the curve meets the
     default rule at its end (:mod:`baselines.stopping`)."""
     from baselines.stopping import DEFAULTS, plateaued
+    from baselines.train import read_curve
 
     if meta.get("stopped_by") == "plateau":
         return "plateau"
-    return "budget (curve " + ("meets" if plateaued(_curve(path), DEFAULTS) else "does not meet") + " the rule)"
+    return "budget (curve " + ("meets" if plateaued(read_curve(path), DEFAULTS) else "does not meet") + " the rule)"
 
 
 def card(env_id: str, folder: Path, results: dict) -> str:
     """The README.md text of the agents in ``folder``."""
+    from baselines.train import read_curve
+
     agents = _agents(folder)
     lines = [f"# Trained agents for `{env_id}`", "",
              f"{len(agents)} agent(s), each a stable-baselines3 zip (`<agent>.zip`, only its tensors are read "
@@ -87,7 +79,7 @@ def card(env_id: str, folder: Path, results: dict) -> str:
         load = f"{load[0]:.2f}, {load[1]:.2f}" if load else "not recorded"
         score = f"{float(row['score']):.3f}" if row and row.get("score") else "-"
         lines.append(f"| `{stem}` | {ALGO_NAMES.get(algo, algo)} | {int(meta.get('timesteps', 0)):,} | "
-                     f"{_stopped_by(folder / f'{stem}.csv', meta)} | {_rows(folder / f'{stem}.csv')} | "
+                     f"{_stopped_by(folder / f'{stem}.csv', meta)} | {len(read_curve(folder / f'{stem}.csv'))} | "
                      f"{float(meta.get('wall_s', 0)):.0f} s | {float(meta.get('beats_per_s', 0)):.0f} | {machine} | "
                      f"{load} | {ret} | {score} | {video} |")
     lines += ["", "Stopped by: *plateau* when the trainer's stop rule (`stop` in the section: the mean training "

@@ -285,7 +285,8 @@ def _atomic_json(path: Path, data: dict) -> None:
     os.replace(tmp, path)
 
 
-def _read_curve(path: Path, upto: int | None) -> list[dict]:
+def read_curve(path: Path, upto: int | None = None) -> list[dict]:
+    """The rows of a learning curve ``progress.csv`` (none if it is missing), up to ``upto`` timesteps."""
     if not path.exists():
         return []
     with open(path, newline="") as fh:
@@ -488,7 +489,7 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
         info = ckpt["state"]["info"]
         wall0, episodes0 = float(info["wall_s"]), int(info["episodes"])
         pending = [float(r) for r in info.get("pending_returns", [])]
-        curve = _read_curve(run_dir / "progress.csv", steps)
+        curve = read_curve(run_dir / "progress.csv", steps)
         _write_curve(run_dir / "progress.csv", curve)
         log(f"{run_dir}: resuming from {path.name} at {model.num_timesteps} timesteps "
             f"({wall0:.0f} s of training so far)")

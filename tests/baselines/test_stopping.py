@@ -63,7 +63,7 @@ def test_a_run_stopped_by_the_rule_is_the_run_with_that_budget(tmp_path):
     assert meta["stopped_by"] == "plateau"
     at = meta["timesteps"]
     assert 0 < at < 4096 and at % 16 == 0                       # a rollout boundary (16 timesteps each)
-    rows = T._read_curve(stopped / "progress.csv", None)
+    rows = T.read_curve(stopped / "progress.csv")
     assert int(rows[-1]["timesteps"]) == at and plateaued(rows, cfg["stop"])
     assert not plateaued(rows[:-1], cfg["stop"])                # it stopped at the first row the rule held
 
