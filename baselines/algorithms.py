@@ -6,6 +6,8 @@ ALGOS = ("ppo", "ppo_lstm", "sac")
 """Algorithms, by RL Zoo's names: stable-baselines3's PPO, sb3-contrib's RecurrentPPO (``ppo_lstm``,
 policy ``MlpLstmPolicy``) and stable-baselines3's SAC (off-policy, with its replay buffer in every
 checkpoint); hyperparameters in ``hyperparams/<algo>.yml``."""
+POLICIES = {"ppo": "MlpPolicy", "ppo_lstm": "MlpLstmPolicy", "sac": "MlpPolicy"}
+"""The policy of each algorithm (the ``policy`` a section gets if it names none, and the one allowed)."""
 UNSUPPORTED = ("normalize", "env_wrapper", "vec_env_wrapper", "callback", "monitor_kwargs")
 """RL Zoo keys train.py does not implement: a section that sets one (to anything but false / null) is
 refused rather than trained without it. The features of baselines/wrappers.py are set by ``eta_rate``."""

@@ -15,6 +15,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from viscogym.utils.validation import first_error
 
+from .algorithms import ALGOS, POLICIES
+
 MAX_WIDTH = 4096
 """Widest hidden layer (units) an agent's network may have."""
 MAX_LAYERS = 8
@@ -66,8 +68,8 @@ class PolicyKwargs(_Open):
 
 
 class AgentConfig(_Open):
-    algo: Literal["ppo", "ppo_lstm", "sac"] = "ppo"
-    policy: Literal["MlpPolicy", "MlpLstmPolicy"] = "MlpPolicy"
+    algo: Literal[ALGOS] = "ppo"
+    policy: Literal[tuple(sorted(set(POLICIES.values())))] = "MlpPolicy"
     n_envs: int = Field(default=1, ge=1, le=MAX_ENVS)
     frame_stack: int = Field(default=1, ge=1, le=MAX_FRAMES)
     policy_kwargs: PolicyKwargs = Field(default_factory=PolicyKwargs)

@@ -58,7 +58,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .algorithms import ALGOS, META_KEYS, UNSUPPORTED, _policy_kwargs, algo_class, algo_kwargs
+from .algorithms import ALGOS, META_KEYS, POLICIES, UNSUPPORTED, _policy_kwargs, algo_class, algo_kwargs
 from .cli import OneLineParser
 from .stopping import plateaued, stop_config
 
@@ -119,7 +119,7 @@ def load_config(env_id: str, path: str | Path | None = None, budget: bool = Fals
     cfg.setdefault("frame_stack", 1)
     cfg.setdefault("torch_threads", 1)
     cfg.setdefault("checkpoint_every", 20_000)
-    cfg.setdefault("policy", "MlpLstmPolicy" if cfg["algo"] == "ppo_lstm" else "MlpPolicy")
+    cfg.setdefault("policy", POLICIES.get(cfg["algo"], "MlpPolicy"))
     for key in POSITIVE_INTS:
         if key in cfg:
             cfg[key] = _positive_int(cfg[key], f"{path} [{env_id}] {key}")
@@ -176,9 +176,9 @@ def validate_config(cfg: dict, where: str) -> None:
     if unknown:
         raise SystemExit(f"{where} {unknown[0]}: not a key of {Algo.__name__} or of baselines.train; allowed: "
                          f"{', '.join(sorted(known))} and the project's own, {', '.join(META_KEYS[:-len(UNSUPPORTED)])}")
-    policies = {"ppo": ("MlpPolicy",), "ppo_lstm": ("MlpLstmPolicy",), "sac": ("MlpPolicy",)}[cfg.get("algo", "ppo")]
-    if cfg.get("policy") not in policies:
-        raise SystemExit(f"{where} policy = {cfg.get('policy')!r}: allowed for {Algo.__name__}: {', '.join(policies)}")
+    policy = POLICIES[cfg.get("algo", "ppo")]
+    if cfg.get("policy") != policy:
+        raise SystemExit(f"{where} policy = {cfg.get('policy')!r}: allowed for {Algo.__name__}: {policy}")
     for key, (lo, hi, closed) in RANGES.items():
         if key not in cfg or (key == "ent_coef" and isinstance(cfg[key], str) and cfg[key].startswith("auto")):
             continue
