@@ -257,20 +257,19 @@ def _checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
     return sorted(out)
 
 
-def _newest_checkpoint(run_dir: Path, warn, restore_into=None) -> tuple[int, Path, dict] | None:
-    """(timesteps, path, contents) of the newest checkpoint that loads (and, with ``restore_into``,
-    a function of the contents, that restores: a checkpoint whose state does not fit the model, names
-    an unknown generator or holds non-finite weights counts as damaged); a damaged newer one is
-    skipped with a one-line warning. None if there is none; SystemExit if none of them loads."""
+def _newest_checkpoint(run_dir: Path, warn, restore_into=None) -> tuple[int, Path, dict, object] | None:
+    """(timesteps, path, contents, restored) of the newest checkpoint that loads and, with
+    ``restore_into`` (contents -> the restored model), restores: a checkpoint whose state does not
+    fit the model, names an unknown generator or holds non-finite weights counts as damaged; a
+    damaged newer one is skipped with a one-line warning. None if there is none; SystemExit if none
+    of them loads."""
     from .checkpoint import read_checkpoint
 
     found = _checkpoints(run_dir)
     for steps, path in reversed(found):
         try:
             ckpt = read_checkpoint(path)
-            if restore_into is not None:
-                restore_into(ckpt)
-            return steps, path, ckpt
+            return steps, path, ckpt, None if restore_into is None else restore_into(ckpt)
         except Exception as exc:     # a torn or foreign file: any failure to read or restore it
             why = (str(exc).splitlines() or [""])[0]
             warn(f"warning: {path}: damaged checkpoint, skipped ({type(exc).__name__}: {why})")
@@ -476,16 +475,15 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
     Algo = algo_class(cfg)
     total = int(cfg["n_timesteps"])
     venv = make_env(env_id, cfg, env_seed(seed))
-    built = {}
 
     def restore_into(ckpt):              # a fresh model for each try: a failed restore may leave it half set
-        built["model"] = build_model(cfg, venv, seed=seed)
-        restore(built["model"], ckpt)    # weights, optimizer, counters, the env's episodes, generators
+        model = build_model(cfg, venv, seed=seed)
+        restore(model, ckpt)             # weights, optimizer, counters, the env's episodes, generators
+        return model
 
     found = _newest_checkpoint(run_dir, warn, restore_into)
     if found:
-        steps, path, ckpt = found
-        model = built["model"]
+        steps, path, ckpt, model = found
         info = ckpt["state"]["info"]
         wall0, episodes0 = float(info["wall_s"]), int(info["episodes"])
         pending = [float(r) for r in info.get("pending_returns", [])]
