@@ -28,9 +28,6 @@ class _Open(BaseModel):
     model_config = ConfigDict(extra="allow", strict=True)
 
 
-Width = Field(ge=1, le=MAX_WIDTH)
-
-
 class _PiVf(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
     pi: list[int] = Field(default_factory=list, max_length=MAX_LAYERS)
