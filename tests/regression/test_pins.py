@@ -1,5 +1,6 @@
-"""Behaviour pinned across refactorings: trajectories of every shipped scene and env id, and the
-measure output of the shipped scenes, to 1e-12 relative (see pins.py for how they were written)."""
+"""Behaviour pinned across refactorings: trajectories of every shipped scene and env id (the
+orientation model's too), tolerance mode, a grid file, and the measure output of the shipped
+scenes, to 1e-12 relative (see pins.py for how they were written)."""
 import json
 
 import pytest
