@@ -87,6 +87,23 @@ def test_a_swimmer_stops_at_the_first_sample_beyond_the_viscosity_range(tmp_path
     assert sw.xy[0, 0] - s.com[0, k - 1, 0] == pytest.approx(sw.dt, rel=1e-9)   # the step that crossed
 
 
+def test_a_swimmer_stops_at_the_first_sample_beyond_the_position_range(tmp_path):
+    """Straight along +x at v = 100 L/tau (the largest rate a table may hold) from 200 L inside the
+    position range: it stops with POSITION_RANGE at the step that crossed x = POSITION_RUN_LIMIT, the
+    samples before it recorded, as the chain stops (same check, sampling.run_range_status)."""
+    from viscogym.physics.params import POSITION_RUN_LIMIT
+    from viscogym.physics.sampling import POSITION_RANGE
+
+    sw = swimmers(tmp_path, speed=100.0)
+    sw.reset(np.array([0.0]), np.array([[POSITION_RUN_LIMIT - 200.0, 0.0]]))
+    s = sw.advance(20, raise_on_divergence=False)
+    assert sw.status[0] == POSITION_RANGE
+    recorded = np.isfinite(s.com[0, :, 0])
+    k = int(recorded.sum())
+    assert 0 < k < recorded.size and recorded[:k].all()
+    assert s.com[0, k - 1, 0] <= POSITION_RUN_LIMIT < sw.xy[0, 0]
+
+
 @pytest.mark.parametrize("theta", [0.0, 0.7, 1.5707963, 2.5, -1.2])
 def test_body_gradient_in_the_comoving_field_is_the_calibrations(theta):
     """The kernel's body-averaged gradient and the formula the calibration divides by agree."""

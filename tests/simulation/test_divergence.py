@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from viscogym.cli import main
-from viscogym.physics.sampling import BOND_STRAIN, NEWTON_FAILED, NON_FINITE, OK, STRAIN_LIMIT, VISCOSITY_RANGE
+from viscogym.physics.sampling import (BOND_STRAIN, NEWTON_FAILED, NON_FINITE, OK, POSITION_RANGE, STRAIN_LIMIT,
+                                       VISCOSITY_RANGE)
 from viscogym.simulation.errors import STATUS_REASONS, status_reason
 from viscogym.simulation.model import verlet_dt_bound
 from viscogym.simulation.scene import load_scene
@@ -38,7 +39,8 @@ def test_status_reasons():
     assert "bond strain" in status_reason(BOND_STRAIN) and "25%" in status_reason(BOND_STRAIN)
     assert "Newton" in status_reason(NEWTON_FAILED) and "steps_per_beat" in status_reason(NEWTON_FAILED)
     assert "ln(eta/eta0)" in status_reason(VISCOSITY_RANGE) and "field.alpha" in status_reason(VISCOSITY_RANGE)
-    assert set(STATUS_REASONS) == {OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED, VISCOSITY_RANGE}
+    assert "1e+07 L" in status_reason(POSITION_RANGE) and "round-off" in status_reason(POSITION_RANGE)
+    assert set(STATUS_REASONS) == {OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED, VISCOSITY_RANGE, POSITION_RANGE}
     assert status_reason(7) == "status 7"
     err = SimulationDiverged(3.0, "why", [1, 4])
     assert (err.beat, err.reason, err.swimmers) == (3.0, "why", [1, 4])
@@ -50,12 +52,11 @@ def test_nan_is_reported_not_returned(kind):
     sw = Swimmers(_scene(**{"integrator.kind": kind}), 2)
     sw.advance(1)
     sw.pos[0, 3, 0] = np.nan
-    with pytest.raises(SimulationDiverged, match=r"beat 1 .*(non-finite|Newton)") as err, \
-            warnings.catch_warnings():
-        warnings.simplefilter("ignore", SubdividedStepWarning)  # NaN fails Newton, then the substeps
+    with pytest.raises(SimulationDiverged, match=r"beat 1 .*non-finite") as err, warnings.catch_warnings():
+        warnings.simplefilter("error", SubdividedStepWarning)   # refused before any step: no substeps
         sw.advance(1)
     assert err.value.beat == 1 and err.value.swimmers == [0]
-    assert sw.status[0] == (NON_FINITE if kind == "verlet" else NEWTON_FAILED)
+    assert sw.status[0] == NON_FINITE
     assert sw.status[1] == OK and np.isfinite(sw.pos[1]).all() and sw.t[1] == pytest.approx(2.0)  # the other ran on
     assert sw.failure_reason(0) == status_reason(sw.status[0])
 
@@ -224,3 +225,36 @@ def test_swimming_out_of_the_range_stops_at_the_crossing():
     assert "ln(eta/eta0)" in err.value.reason and sw.status[0] == VISCOSITY_RANGE
     assert np.isfinite(sw.pos).all()
     assert np.abs(alpha * (sw.pos[0] @ e)).max() > LOG_ETA_RUN_LIMIT
+
+
+def test_position_range_predicate_is_the_box_at_every_bead():
+    """run_range_status is POSITION_RANGE exactly when some bead has |x| or |y| above
+    POSITION_RUN_LIMIT (checked against that rule in numpy for chains straddling the box's edges),
+    and OK inside it in a uniform field."""
+    from viscogym.physics.params import POSITION_RUN_LIMIT, UNIFORM, Field, field_params
+    from viscogym.physics.sampling import OK, POSITION_RANGE, run_range_status
+
+    field = Field(UNIFORM, field_params(1, 0.0, 0.0, 0.05))
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        centre = rng.choice([-1.0, 1.0], 2) * POSITION_RUN_LIMIT * rng.uniform(0.999999, 1.000001, 2)
+        pos = centre + rng.normal(0.0, 5.0, (8, 2))
+        outside = bool(np.any(np.abs(pos) > POSITION_RUN_LIMIT))
+        assert run_range_status(field, 0, 0.0, pos) == (POSITION_RANGE if outside else OK)
+
+
+@pytest.mark.parametrize("integrator", ["implicit", "verlet"])
+def test_a_chain_beyond_the_position_range_is_stopped_before_any_step(integrator):
+    """A chain moved beyond |x| = POSITION_RUN_LIMIT stops with POSITION_RANGE in beat 0, unmoved,
+    and the reason names the limit."""
+    from viscogym.physics.params import POSITION_RUN_LIMIT
+    from viscogym.physics.sampling import POSITION_RANGE
+
+    sw = Swimmers(_scene(**{"integrator.kind": integrator}))
+    sw.pos[0, :, 0] += 1.5 * POSITION_RUN_LIMIT
+    before = sw.pos.copy()
+    with pytest.raises(SimulationDiverged) as err:
+        sw.advance(1)
+    assert err.value.beat == 0 and f"{POSITION_RUN_LIMIT:g} L" in err.value.reason
+    assert sw.status[0] == POSITION_RANGE
+    np.testing.assert_array_equal(sw.pos, before)

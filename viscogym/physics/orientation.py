@@ -28,7 +28,7 @@ from viscogym.physics.forces import _cos_sin_small
 from viscogym.physics.jit import kernel
 from viscogym.physics.noise import next_normal
 from viscogym.physics.params import EXPONENTIAL, GRID, UNIFORM
-from viscogym.physics.sampling import NON_FINITE, OK, VISCOSITY_RANGE, viscosity_in_range
+from viscogym.physics.sampling import NON_FINITE, OK, run_range_status
 
 INV_LN10 = 1.0 / math.log(10.0)
 U = np.uint64
@@ -254,8 +254,9 @@ def _midpoint_run(rates, line, field, site, noise, steps, state, rec, bi, per_st
             return
         state.xy[bi, 0], state.xy[bi, 1], state.theta[bi] = x, y, th
         state.t[bi] = (k0 + step) * dt
-        if field.kind == EXPONENTIAL and not viscosity_in_range(field, bi, state.t[bi], state.xy[bi:bi + 1]):
-            rec.status[bi] = VISCOSITY_RANGE
+        st = run_range_status(field, bi, state.t[bi], state.xy[bi:bi + 1])
+        if st != OK:
+            rec.status[bi] = st
             return
         for j in range(per_step - 1):
             f = (j + 1.0) / per_step
@@ -297,7 +298,7 @@ def orientation_advance(rates, field, noise, steps, state, rec, per_step=1):
     """Advance every swimmer whose ``rec.status`` is OK by steps.n_samples * steps.steps_per_sample
     / ``per_step`` midpoint steps of steps.dt, in place, recording its angle and centre after every
     steps_per_sample steps, or ``per_step`` samples per step (interpolated along the step). A
-    swimmer whose state turns non-finite, or whose centre leaves the viscosity range, stops with
+    swimmer whose state turns non-finite, or whose centre leaves the position or viscosity range, stops with
     that status (the state of its last good sample kept). Parallel over the batch, in chunks of
     ORIENTATION_CHUNK swimmers (each with its scratch line); each swimmer is stepped by one thread,
     so the results do not depend on the threads."""
@@ -319,7 +320,8 @@ def orientation_advance_serial(rates, field, noise, steps, state, rec, per_step=
 @kernel
 def _advance_if_running(rates, field, noise, steps, state, rec, bi, line, per_step):
     if rec.status[bi] == OK:
-        if viscosity_in_range(field, bi, state.t[bi], state.xy[bi:bi + 1]):
+        st = run_range_status(field, bi, state.t[bi], state.xy[bi:bi + 1])
+        if st == OK:
             _advance_swimmer(rates, field, noise, steps, state, rec, bi, line, per_step)
         else:
-            rec.status[bi] = VISCOSITY_RANGE
+            rec.status[bi] = st

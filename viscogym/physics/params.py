@@ -45,6 +45,10 @@ LOG_ETA_RUN_LIMIT = 20.0
 """|ln eta / eta0| at any bead beyond which a run stops (measured: at N = 20 the implicit step's
 speed is within 0.3 % of an 8x finer step at ln eta = -15, and wrong by order one at -20)."""
 
+POSITION_RUN_LIMIT = 1e7
+"""|x| or |y| of any bead (L) beyond which a run stops: ten times the largest start (1e6 L); there
+float64 still resolves the bead spacing b = L / (N - 1) to about 1e-7 b at N = 30."""
+
 FIELD_DTYPE = np.dtype([("alpha", np.float64),    # relative gradient L |grad eta| / eta0
                         ("dx", np.float64),       # unit gradient direction at t = 0, x
                         ("dy", np.float64),       # unit gradient direction at t = 0, y

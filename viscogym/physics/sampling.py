@@ -4,15 +4,17 @@ Status codes (``Record.status``): OK while running, NON_FINITE (a NaN or inf pos
 BOND_STRAIN (a bond strained beyond STRAIN_LIMIT: the chain tore), NEWTON_FAILED (the implicit
 step failed even in substeps), VISCOSITY_RANGE (a bead where |ln eta / eta0| > LOG_ETA_RUN_LIMIT,
 which only the exponential field reaches: beyond it the overdamped step loses its accuracy, and far
-beyond it eta underflows to 0). The reasons users read are in :mod:`viscogym.simulation.errors`.
+beyond it eta underflows to 0), POSITION_RANGE (a bead beyond |x| or |y| = POSITION_RUN_LIMIT).
+:func:`run_range_status` is the one check of both ranges, for the chain and for the orientation
+model. The reasons users read are in :mod:`viscogym.simulation.errors`.
 """
 import math
 
 from viscogym.physics.fields import centre_of_mass, log_viscosity_at
 from viscogym.physics.jit import kernel
-from viscogym.physics.params import EXPONENTIAL, LOG_ETA_RUN_LIMIT
+from viscogym.physics.params import EXPONENTIAL, LOG_ETA_RUN_LIMIT, POSITION_RUN_LIMIT
 
-OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED, VISCOSITY_RANGE = 0, 1, 2, 3, 4
+OK, NON_FINITE, BOND_STRAIN, NEWTON_FAILED, VISCOSITY_RANGE, POSITION_RANGE = 0, 1, 2, 3, 4, 5
 SKIPPED = -1
 """Status of a swimmer masked out of one kernel call (the kernels step only status OK)."""
 STRAIN_LIMIT = 0.25
@@ -53,12 +55,28 @@ def viscosity_in_range(field, bi, t, pos):
 
 
 @kernel
+def run_range_status(field, bi, t, pos):
+    """OK if every bead (rows of ``pos``, L) of swimmer bi at time t is within the position range
+    (|x|, |y| <= POSITION_RUN_LIMIT) and the viscosity range (:func:`viscosity_in_range`), else
+    POSITION_RANGE or VISCOSITY_RANGE."""
+    for i in range(pos.shape[0]):
+        if not (abs(pos[i, 0]) <= POSITION_RUN_LIMIT and abs(pos[i, 1]) <= POSITION_RUN_LIMIT):
+            return POSITION_RANGE
+    return OK if viscosity_in_range(field, bi, t, pos) else VISCOSITY_RANGE
+
+
+@kernel
 def may_advance(field, state, rec, bi):
-    """Whether swimmer bi is running and starts inside the viscosity range (else its status says why)."""
+    """Whether swimmer bi is running and starts inside the position and viscosity ranges (else its
+    status says why)."""
     if rec.status[bi] != OK:
         return False
-    if not viscosity_in_range(field, bi, state.t[bi], state.pos[bi]):
-        rec.status[bi] = VISCOSITY_RANGE if positions_finite(state.pos[bi]) else NON_FINITE
+    if not positions_finite(state.pos[bi]):
+        rec.status[bi] = NON_FINITE
+        return False
+    st = run_range_status(field, bi, state.t[bi], state.pos[bi])
+    if st != OK:
+        rec.status[bi] = st
         return False
     return True
 
@@ -78,8 +96,8 @@ def take_sample(chain, field, pos, t, state, rec, bi, si):
     keep its unwrapped angle in ``state.theta``; False (and ``rec.status`` set) if the swimmer failed."""
     st, worst = chain_status(pos, chain.b)
     rec.max_strain[bi] = max(rec.max_strain[bi], worst)
-    if st == OK and not viscosity_in_range(field, bi, t, pos):
-        st = VISCOSITY_RANGE
+    if st == OK:
+        st = run_range_status(field, bi, t, pos)
     if st != OK:
         rec.status[bi] = st
         return False

@@ -1,8 +1,9 @@
 """How a simulation reports failure: the exception, the warning, and the reason of each status."""
 from __future__ import annotations
 
-from viscogym.physics.sampling import (BOND_STRAIN, LOG_ETA_RUN_LIMIT, NEWTON_FAILED, NON_FINITE, OK, STRAIN_LIMIT,
-                                       VISCOSITY_RANGE)
+from viscogym.physics.params import POSITION_RUN_LIMIT
+from viscogym.physics.sampling import (BOND_STRAIN, LOG_ETA_RUN_LIMIT, NEWTON_FAILED, NON_FINITE, OK, POSITION_RANGE,
+                                       STRAIN_LIMIT, VISCOSITY_RANGE)
 
 STATUS_REASONS = {
     OK: "running",
@@ -12,6 +13,8 @@ STATUS_REASONS = {
                    "even in 64 substeps (raise integrator.steps_per_beat)",
     VISCOSITY_RANGE: f"the swimmer reached |ln(eta/eta0)| > {LOG_ETA_RUN_LIMIT:g} (exponential field), beyond "
                      "the range the integrators are accurate in (a smaller field.alpha, or a shorter run)",
+    POSITION_RANGE: f"a bead left |x|, |y| <= {POSITION_RUN_LIMIT:g} L, beyond which the bead spacing nears "
+                    "round-off (a start nearer the origin, or a shorter run)",
 }
 """Sampling status code -> the reason users read."""
 
