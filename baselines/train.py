@@ -107,11 +107,14 @@ def load_config(env_id: str, path: str | Path | None = None, budget: bool = Fals
     small = cfg.pop("budget", None) or {}
     if budget:
         cfg.update(small)
+    from viscogym.utils.validation import split_override
+
     for item in overrides or []:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise SystemExit(f"--set {item!r}: expected key=value")
-        cfg[key.strip()] = yaml.safe_load(value)
+        split = split_override(item)
+        if isinstance(split, str):
+            raise SystemExit(split)
+        key, value = split
+        cfg[key] = yaml.safe_load(value)
     unsupported = [k for k in UNSUPPORTED if cfg.get(k)]
     if unsupported:
         raise SystemExit(f"{path} [{env_id}]: {', '.join(unsupported)}: not supported by baselines.train")

@@ -312,6 +312,7 @@ def test_bad_arguments_exit_2_with_one_line_before_writing_anything(tmp_path, ar
     (["--set", "policy=Foo"], ["policy = 'Foo'", "MlpPolicy"]),
     (["--set", "bogus_key=1"], ["bogus_key: not a key of PPO", "n_steps"]),
     (["--set", "batch_size=1"], ["AssertionError", "batch_size` must be greater than 1"]),
+    (["--set", "gamma=0.9\nn_envs=2"], ["--set 'gamma=0.9\\nn_envs=2'", "control character '\\n'", "one line"]),
 ])
 def test_more_bad_arguments_exit_2_with_one_line(tmp_path, monkeypatch, capsys, restore_signals, argv, words):
     monkeypatch.chdir(tmp_path)

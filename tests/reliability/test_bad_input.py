@@ -38,6 +38,23 @@ def test_numpy_scalars_are_numbers_and_a_string_override_is_one_override():
         load_scene("viscotaxis", [3])
 
 
+@pytest.mark.parametrize("item, words", [
+    ("run.beats=2\nrun.transient=1", ["control character '\\n'", "its own --set"]),   # used to set both keys
+    ("run.beats=2\rx", ["control character '\\r'"]),
+    ("run.beats=2\x00", ["control character '\\x00'"]),
+    ("=3", ["'=3'", "expected key=value"]),
+    ("run.beats", ["expected key=value"]),
+])
+def test_an_override_is_one_line_of_one_key(item, words):
+    """A `--set` value holding a line break would be read as a second TOML line: refused, one line."""
+    with pytest.raises(SceneError) as exc:
+        load_scene("viscotaxis", [item])
+    message = str(exc.value)
+    assert "\n" not in message
+    for word in words:
+        assert word in message
+
+
 def test_measure_refuses_a_start_beyond_the_viscosity_range(capsys):
     status = cli.main(["measure", "viscotaxis", "--set", "field.kind='exponential'", "--set", "field.alpha=1.0",
                        "--set", "initial.y=600.0"])

@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from viscogym.physics.params import LOG_ETA_RUN_LIMIT
 from viscogym.utils import files
+from viscogym.utils.validation import split_override
 
 
 class SceneError(ValueError):
@@ -399,14 +400,15 @@ def _parse_overrides(overrides) -> dict[str, Any]:
         raise SceneError(f"overrides = {one_line(overrides)}: expected a dict or 'section.key=value' strings")
     parsed = {}
     for item in overrides:
-        key, sep, raw = item.partition("=")
-        if not sep:
-            raise SceneError(f"override {one_line(item)}: expected section.key=value")
+        split = split_override(item)
+        if isinstance(split, str):
+            raise SceneError(split)
+        key, raw = split
         try:
             value = tomllib.loads(f"v = {raw}")["v"]
         except tomllib.TOMLDecodeError:
             value = raw
-        parsed[key.strip()] = value
+        parsed[key] = value
     return parsed
 
 
