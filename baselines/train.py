@@ -84,6 +84,8 @@ POSITIVE_INTS = ("n_timesteps", "n_envs", "n_steps", "batch_size", "n_epochs", "
                  "row_every",
                  "torch_threads")
 """Config keys that must be positive whole numbers."""
+REQUIRED = ("n_envs", "n_timesteps")
+"""Config keys every section must set."""
 EXTENSIBLE = ("n_timesteps", "checkpoint_every")
 """Config keys a resumed or finished run may change (training longer, checkpointing more often)."""
 
@@ -103,8 +105,15 @@ def load_config(env_id: str, path: str | Path | None = None, budget: bool = Fals
     data = read_sections(path)
     if env_id not in data:
         raise SystemExit(f"{path}: no section {env_id!r} (sections: {', '.join(map(str, data)) or 'none'})")
+    if not isinstance(data[env_id], dict):
+        raise SystemExit(f"{path} [{env_id}]: expected a mapping of hyperparameters, got {type(data[env_id]).__name__}")
     cfg = dict(data[env_id])
+    missing = [k for k in REQUIRED if k not in cfg]
+    if missing:
+        raise SystemExit(f"{path} [{env_id}]: {', '.join(missing)} missing; every section sets {', '.join(REQUIRED)}")
     small = cfg.pop("budget", None) or {}
+    if not isinstance(small, dict):
+        raise SystemExit(f"{path} [{env_id}] budget: expected a mapping of hyperparameters, got {type(small).__name__}")
     if budget:
         cfg.update(small)
     from viscogym.utils.validation import split_override
@@ -199,6 +208,26 @@ def validate_config(cfg: dict, where: str) -> None:
         raise SystemExit(f"{where} policy_kwargs.activation_fn = {exc.args[0]!r}: allowed: tanh, relu, elu") from None
     except (TypeError, ValueError) as exc:
         raise SystemExit(f"{where} policy_kwargs: {exc}") from None
+
+
+def check_buildable(env_id: str, cfg: dict, where: str) -> None:
+    """:func:`validate_config`, then the env and the model built once and dropped: what the env or
+    the algorithm itself refuses shows before anything is written; SystemExit with one line."""
+    validate_config(cfg, where)
+    try:
+        venv = make_env(env_id, cfg, None)
+    except (TypeError, ValueError) as exc:
+        raise SystemExit(f"python -m baselines.train: env_kwargs {cfg.get('env_kwargs')!r} (--set or the config): "
+                         f"{(str(exc).splitlines() or [''])[0]}") from None
+    try:
+        from .checkpoint import build_model
+
+        build_model(cfg, venv)
+    except Exception as exc:
+        raise SystemExit(f"python -m baselines.train: {where}: {type(exc).__name__}: "
+                         f"{(str(exc).splitlines() or [''])[0]}") from None
+    finally:
+        venv.close()
 
 
 # ----------------------------------------------------------------------------------------- versions
@@ -679,19 +708,7 @@ def main(argv=None) -> int:
             overrides.append(f"n_timesteps={int(args.timesteps)}")
         cfg = load_config(args.env, args.config, args.budget, overrides, algo=args.algo)
         where = f"{Path(args.config) if args.config else config_path(args.algo)} [{args.env}] (or --set)"
-        validate_config(cfg, where)
-        try:
-            venv = make_env(args.env, cfg, None)
-        except (TypeError, ValueError) as exc:
-            ap.error(f"env_kwargs {cfg.get('env_kwargs')!r} (--set or the config): {str(exc).splitlines()[0]}")
-        try:                             # what the algorithm itself refuses, before anything is written
-            from .checkpoint import build_model
-
-            build_model(cfg, venv)
-        except Exception as exc:
-            ap.error(f"{where}: {type(exc).__name__}: {(str(exc).splitlines() or [''])[0]}")
-        finally:
-            venv.close()
+        check_buildable(args.env, cfg, where)
         command = "python -m baselines.train " + " ".join(
             shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
         for seed in args.seed:

@@ -96,6 +96,12 @@ def test_omega1_of_a_nearly_constant_rate_is_recovered_without_warning():
     assert row["omega1_tau"] == pytest.approx(0.022, rel=2e-3)
 
 
+@pytest.mark.bad_input(
+    'a measurement whose swimmer turned over the fit window (long runs: it aligns)',
+    '`viscogym measure`',
+    'a one-line `FitWarning`: Omega1 is not meaningful, with the change of the gradient cosine; fewer'
+    ' `run.beats` or a smaller `field.alpha`',
+    section='runs')
 def test_omega1_after_the_swimmer_has_aligned_warns():
     from viscogym.analysis.measure import FitWarning, summarise_beats
     from viscogym.simulation.scene import load_scene

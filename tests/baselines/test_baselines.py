@@ -456,6 +456,13 @@ def test_compare_runs_reads_training_run_folders(tmp_path):
     assert "PPO seed0" in names or "ppo seed0" in names, names
 
 
+@pytest.mark.bad_input(
+    'an agent\'s metadata whose `env_id` is not a registered viscogym id (`"module:Viscotaxis-v0"` '
+    'would make gymnasium import `module`), or names another env than the one asked for',
+    '`SB3Agent.load`, `baselines.replay`, `compare`',
+    '`ValueError` naming the file, the value and the allowed ids, before any env is made '
+    '(`tests/baselines/test_baselines.py::test_an_agents_metadata_cannot_name_code_to_import`)',
+    section='training')
 def test_an_agents_metadata_cannot_name_code_to_import(tmp_path, monkeypatch):
     """gymnasium imports the module of an env id "module:Id": an agent's metadata that names one is
     refused before any env is made, and so is an agent of another env than the one asked for."""

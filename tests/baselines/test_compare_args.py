@@ -4,6 +4,12 @@ import pytest
 from baselines import compare
 
 
+@pytest.mark.bad_input(
+    '`--episodes 0`, `--beats -5`, `--runs` of a missing folder, `--out /dev/full`, a `--reference` '
+    'that is a device, not UTF-8 or not a table',
+    '`python -m baselines.compare`',
+    'one line, exit 2, before any work',
+    section='commands')
 @pytest.mark.parametrize("argv, words", [
     (["--episodes", "0"], "--episodes 0: expected a whole number from 1"),
     (["--beats", "-5"], "--beats -5: expected a whole number from 1"),

@@ -129,6 +129,12 @@ def test_the_safe_loader_acts_bit_for_bit_as_sb3s_loader_on_the_shipped_agents(e
     assert 0.1 < np.mean(np.abs(a_ref) < 1.0)         # not all saturated: the actions say something
 
 
+@pytest.mark.bad_input(
+    "a model zip without the project's `seed<k>.json` / `model.json` beside it (a foreign SB3 zip)",
+    '`SB3Agent.load`, `compare --runs`',
+    'refused, nothing unpickled; `trust_pickle=True` / `--trust-pickle` loads it with '
+    "stable-baselines3's loader, **which runs any code in the file**",
+    section='training')
 def test_a_crafted_model_zip_runs_no_code_unless_pickles_are_trusted(tmp_path):
     shipped = compare.SHIPPED_DIR / ENV_ID / "seed0.zip"
     marker = tmp_path / "code-ran"
@@ -181,6 +187,11 @@ def test_a_finished_run_trained_further_equals_a_run_trained_that_long(finished_
     assert _curve(run) == _curve(finished_run)
 
 
+@pytest.mark.bad_input(
+    'a torn or damaged newest checkpoint',
+    'resume in `baselines.train`',
+    'one warning line naming the file; resumes from the previous checkpoint, bit-exact',
+    section='training')
 def test_a_torn_newest_checkpoint_falls_back_to_the_previous_one(finished_run, tmp_path, capsys):
     run = tmp_path / "run"
     _interrupted_copy(finished_run, run)
@@ -232,6 +243,13 @@ TRAIN_ARGS = ["--env", ENV_ID, "--seed", "3", "--no-progress", "--timesteps", "1
     [a for kv in TINY for a in ("--set", kv)]
 
 
+@pytest.mark.bad_input(
+    'a second `train` (with or without `--fresh`) on a directory a live trainer holds',
+    '`python -m baselines.train`',
+    "one line naming the live trainer's pid, exit 2, nothing touched; a killed trainer's lock is "
+    'taken over',
+    section='training',
+    also=('tests/baselines/test_baselines.py::test_training_lock_refuses_a_second_trainer', 'tests/baselines/test_reliability.py::test_fresh_takes_over_a_killed_trainers_lock_and_deletes_only_its_files'))
 def test_fresh_never_touches_a_directory_another_process_holds(tmp_path, capsys, restore_signals):
     run = tmp_path / "run"
     _fake_run(run)
@@ -263,6 +281,11 @@ def test_fresh_takes_over_a_killed_trainers_lock_and_deletes_only_its_files(tmp_
     assert not (run / "train.lock").exists() and not (run / "progress.csv.tmp").exists()
 
 
+@pytest.mark.bad_input(
+    '`--fresh` on a directory holding files a trainer did not write',
+    '`python -m baselines.train`',
+    'refused with one line naming a foreign file, exit 2, nothing deleted',
+    section='training')
 def test_fresh_refuses_a_directory_that_is_not_a_run_directory(tmp_path, capsys, restore_signals):
     for i, extra in enumerate(("notes.txt", "checkpoints/best.zip", "data/")):
         run = tmp_path / str(i) / "run"
@@ -279,6 +302,16 @@ def test_fresh_refuses_a_directory_that_is_not_a_run_directory(tmp_path, capsys,
 
 
 # ----------------------------------------------------------------------------- bad arguments
+@pytest.mark.bad_input(
+    '`--timesteps -5` (or `nan`, `2.5`), `--set n_envs=0`, `--seed -1`',
+    '`python -m baselines.train`',
+    'refused before anything is written: one line naming the parameter and what is allowed, exit 2',
+    section='training')
+@pytest.mark.bad_input(
+    '`--env Nope-v0`, a missing `--config`, an algorithm without its hyperparameter file',
+    '`python -m baselines.train`',
+    'one line listing the allowed ids or the missing file, exit 2, nothing written',
+    section='training')
 @pytest.mark.parametrize("argv, words", [
     (["--timesteps", "-5"], ["--timesteps -5", "positive whole number"]),
     (["--env", "Nope-v0"], ["--env Nope-v0", "Viscotaxis-v0, ViscotaxisRandomGradient-v0"]),
@@ -293,6 +326,12 @@ def test_bad_arguments_exit_2_with_one_line_before_writing_anything(tmp_path, ar
     assert list(tmp_path.iterdir()) == []              # no runs/ folder, no run.json, no model.json
 
 
+@pytest.mark.bad_input(
+    '`--set gamma=.nan`, `learning_rate=lin_abc`, `learning_rate=-1`, `policy_kwargs={activation_fn: '
+    'sigmoid}`, `policy=Foo`, `bogus_key=1`, `batch_size=1`',
+    '`python -m baselines.train`',
+    'one line naming the key and the allowed values, exit 2; nothing written (no run directory)',
+    section='training')
 @pytest.mark.parametrize("argv, words", [
     (["--timesteps", "nan"], ["--timesteps nan"]),
     (["--timesteps", "2.5"], ["--timesteps 2.5"]),
@@ -353,6 +392,12 @@ def _nan_weights(data: bytes) -> bytes:
     return buf.getvalue()
 
 
+@pytest.mark.bad_input(
+    "a newest checkpoint that reads but does not restore (a generator named other than numpy's bit "
+    'generators, last observations of another shape, NaN weights)',
+    'resume in `baselines.train`',
+    'one warning line; resumes from the checkpoint before, bit for bit',
+    section='training')
 @pytest.mark.parametrize("entry, change, why", [
     ("viscogym/state.json", _bad_generator, "allowed: PCG64"),
     ("policy.pth", _nan_weights, "non-finite weights"),
@@ -370,6 +415,63 @@ def test_an_inconsistent_newest_checkpoint_falls_back_to_the_one_before(finished
     assert err.count("\n") == 1 and why in err and "ckpt_128.zip" in err
     assert "resuming from ckpt_96.zip" in out
     assert_same_weights(run / "model.zip", finished_run / "model.zip")
+
+
+def _state_paths(node, prefix=()):
+    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+    out = []
+    for key, value in items:
+        out += [prefix + (key,)] + _state_paths(value, prefix + (key,))
+    return out
+
+
+@pytest.mark.bad_input(
+    "any node of a newest checkpoint's state set to a hostile value (hypothesis)",
+    "resume in `baselines.train`",
+    "taken if it fits; otherwise one warning line and a resume from the checkpoint before, bit for bit",
+    section="training")
+@pytest.mark.slow
+def test_any_damage_to_the_newest_checkpoints_state_resumes_or_falls_back(finished_run, tmp_path_factory):
+    """Hypothesis sets one node of the newest checkpoint's state.json (any depth) to a hostile value:
+    the resume either takes it (the value fitted) or skips it with one warning line and resumes from
+    the checkpoint before, ending with the uninterrupted run's weights; never another exception."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    with zipfile.ZipFile(finished_run / "checkpoints" / "ckpt_128.zip") as zf:
+        state = json.loads(zf.read("viscogym/state.json"))
+    paths = _state_paths(state)
+    hostile = st.one_of(st.none(), st.booleans(), st.integers(-10**30, 10**30), st.floats(allow_nan=True),
+                        st.text(max_size=6), st.lists(st.integers(), max_size=3), st.just({}), st.just([[1.0] * 7] * 99))
+
+    @settings(max_examples=6, deadline=None, derandomize=True, database=None,
+              suppress_health_check=[HealthCheck.too_slow])
+    @given(where=st.sampled_from(paths), value=hostile)
+    def resume(where, value):
+        run = tmp_path_factory.mktemp("fuzz") / "run"
+        _interrupted_copy(finished_run, run)
+
+        def change(data):
+            doc = json.loads(data)
+            node = doc
+            for key in where[:-1]:
+                node = node[key]
+            node[where[-1]] = value
+            return json.dumps(doc).encode()
+
+        _rewrite_entry(run / "checkpoints" / "ckpt_128.zip", "viscogym/state.json", change)
+        logged, warned = [], []
+        T.train(ENV_ID, 3, _tiny_cfg(), run, progress=False, log=logged.append, warn=warned.append)
+        resumed = next(line for line in logged if "resuming from" in line)
+        if warned:             # refused: one line, and the run before it resumed to the same end
+            assert len(warned) == 1 and "\n" not in warned[0] and "ckpt_128.zip" in warned[0]
+            assert "resuming from ckpt_96.zip" in resumed
+            assert_same_weights(run / "model.zip", finished_run / "model.zip")
+        else:                  # taken as it is
+            assert "resuming from ckpt_128.zip" in resumed and (run / "model.zip").exists()
+        shutil.rmtree(run.parent)
+
+    resume()
 
 
 def test_a_landscape_run_resumes_bit_for_bit(tmp_path):

@@ -49,6 +49,12 @@ def test_bad_arguments_exit_2(argv, message, capsys):
     assert err.value.code == 2 and message in capsys.readouterr().err
 
 
+@pytest.mark.bad_input(
+    '`replay --size 2048 --episodes 8` to a `.gif` (18.8 GiB of frames)',
+    '`python -m baselines.replay`',
+    'one line with the estimate, exit 2; a `.mp4` is streamed to its encoder, never held',
+    section='files',
+    also=('tests/baselines/test_replay.py::test_a_video_is_streamed_to_its_encoder',))
 def test_frames_that_would_not_fit_in_memory_are_refused_before_rendering(capsys):
     """8 swimmers at 2048 px for 201 frames would hold 18.8 GiB as a .gif: one line, exit 2, at once."""
     with pytest.raises(SystemExit) as err:

@@ -43,6 +43,12 @@ def test_the_weights_alone_act_as_sb3_predicts(outside_agent):
     np.testing.assert_array_equal(ours, np.asarray(theirs).reshape(-1))
 
 
+@pytest.mark.bad_input(
+    'an outside SB3 zip to score',
+    '`python -m baselines.score`',
+    "only its `policy.pth` is read, by torch's weights-only loader; a zip without one, or whose input"
+    ' width does not fit the env, exits 2 with one line',
+    section='training')
 def test_nothing_but_the_weights_is_read(outside_agent, tmp_path):
     """A zip whose other members are garbage (they would be unpickled by SB3's loader) still loads."""
     _, path = outside_agent

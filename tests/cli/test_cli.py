@@ -37,6 +37,12 @@ def test_bench_options_are_reachable():
     assert args.target == "physics"
 
 
+@pytest.mark.bad_input(
+    'options of one command given to another (`bench --episodes`)',
+    'CLI',
+    'exit 2: which command they belong to',
+    section='commands',
+    also=('tests/reliability/test_bad_input.py::test_bad_command_options_are_one_line_errors_with_status_2',))
 def test_env_options_of_the_physics_bench_are_one_line_errors(capsys):
     assert cli.main(["bench", "--episodes", "3"]) == 2
     err = capsys.readouterr().err.strip()
@@ -69,6 +75,11 @@ def test_scenes_lists_every_shipped_scene(capsys):
     assert [line.split()[0] for line in out.splitlines()] == shipped_scenes()
 
 
+@pytest.mark.bad_input(
+    'a scene path that does not exist',
+    '`viscogym measure SCENE`',
+    '`SceneError` listing the shipped scenes',
+    section='scenes')
 def test_unknown_scene_is_a_one_line_error(capsys):
     assert cli.main(["measure", "no-such-scene"]) == 2
     err = capsys.readouterr().err
@@ -100,6 +111,13 @@ def _wait_until_numpy_is_loading(pid: int) -> None:
         time.sleep(0.005)
 
 
+@pytest.mark.bad_input(
+    'Ctrl-C during a command, also while the package still loads',
+    'CLI',
+    'one line "interrupted", exit status 130, within about a second (long runs advance in chunks of '
+    'about half a second of one core)',
+    section='commands',
+    also=('tests/reliability/test_bad_input.py::test_ctrl_c_stops_a_long_measure_within_seconds_with_status_130',))
 @pytest.mark.slow
 @pytest.mark.parametrize("delay", [0.0, 0.2, 0.5, 0.8, 1.2])
 def test_ctrl_c_at_any_moment_of_start_up_is_one_line(delay):

@@ -4,6 +4,11 @@ import pytest
 from viscogym import cli
 
 
+@pytest.mark.bad_input(
+    '`passive --angles 100000000`, `bench env --episodes 10`, `bench env --env Nope-v0`',
+    '`viscogym`',
+    'one line, exit 2',
+    section='commands')
 @pytest.mark.parametrize("argv, words", [
     (["passive", "--angles", "100000000"], "--angles = 100000000: allowed 1 to 4096"),
     (["bench", "env", "--episodes", "10", "--beats", "2"], "--episodes 10: expected a multiple of 64"),

@@ -130,11 +130,15 @@ def test_documented_command_runs(command, tmp_path):
     assert res.returncode in allowed, f"{command} {' '.join(shrink)}: exit {res.returncode}\n{res.stdout[-2000:]}\n{res.stderr[-2000:]}"
 
 
-def test_every_test_named_by_the_bad_input_page_exists():
-    """docs/bad-input.md names the tests that show its rows: each named file, and test in it, exists."""
-    text = (ROOT / "docs" / "bad-input.md").read_text()
-    named = re.findall(r"`(tests/[\w/]+\.py)(?:::(\w+))?`", text)
-    assert len(named) >= 12
-    for path, test in named:
-        source = (ROOT / path).read_text()
-        assert test == "" or f"def {test}(" in source, f"{path}::{test}"
+def test_the_bad_input_page_is_generated_from_the_tests_it_names():
+    """docs/bad-input.md is exactly what tests/bad_input_page.py makes from the tests' bad_input
+    markers (a row stands only on a test), and every further test a row names exists."""
+    from tests.bad_input_page import PAGE, collect_rows, page
+
+    rows = collect_rows()
+    assert len(rows) >= 50
+    assert PAGE.read_text() == page(rows), "docs/bad-input.md is stale: python -m tests.bad_input_page --write"
+    for row in rows:
+        for ref in row.tests:
+            path, _, test = ref.partition("::")
+            assert f"def {test}(" in (ROOT / path).read_text(), ref

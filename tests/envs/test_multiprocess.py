@@ -44,6 +44,12 @@ def reference():
     return _rollout(gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="sync", **KW))
 
 
+@pytest.mark.bad_input(
+    'multiprocess vector envs after the parent ran the batched kernel',
+    '`AsyncVectorEnv`, `SubprocVecEnv`, pools',
+    'work with fork, forkserver and spawn (forked children run the serial kernel, see numerics.md)',
+    section='runs',
+    also=('tests/envs/test_multiprocess.py::test_sb3_subproc_vec_env_with_fork',))
 @pytest.mark.slow
 @pytest.mark.parametrize("method", ["fork", "forkserver", "spawn"])
 def test_async_vector_env_with_every_start_method(method, reference):

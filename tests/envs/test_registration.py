@@ -102,6 +102,12 @@ def test_spec_max_episode_steps_is_where_the_env_truncates(env_id):
     assert venv.engine.max_beats == spec.max_episode_steps
 
 
+@pytest.mark.bad_input(
+    '`max_beats` above the registered `max_episode_steps`',
+    '`gym.make(id, max_beats=K)`',
+    "a warning: pass `max_episode_steps=K` too, or gym.make's TimeLimit ends the episode at the "
+    'registered limit',
+    section='scenes')
 def test_max_beats_sets_the_episode_length_beyond_the_spec_limit():
     """Episodes longer than the spec's max_episode_steps, as documented: max_beats=K together with
     max_episode_steps=K for gym.make's TimeLimit (max_beats alone warns that the TimeLimit ends

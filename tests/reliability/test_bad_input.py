@@ -12,6 +12,21 @@ from viscogym.simulation.scene import LOG_ETA_LIMIT
 SMALL = {"beads": 10, "max_beats": 3}
 
 
+@pytest.mark.bad_input(
+    'a string for a number (`beads = "30"`), `1` or `"yes"` for a boolean, `30.0` for a count',
+    'scene file, overrides',
+    '`SceneError` ("Input should be a valid integer / boolean"): nothing is coerced silently',
+    section='scenes')
+@pytest.mark.bad_input(
+    'NaN or infinity',
+    'scene file, overrides',
+    '`SceneError`: "Input should be a finite number"',
+    section='scenes')
+@pytest.mark.bad_input(
+    'a wavelength the chain cannot resolve (lambda < 4 b)',
+    '`flagellum.wavelength`',
+    '`SceneError` with the smallest allowed wavelength for that N',
+    section='scenes')
 @pytest.mark.parametrize("override, words", [
     ({"flagellum.beads": "30"}, ["flagellum.beads", "valid integer"]),          # no silent str -> int
     ({"flagellum.beads": 30.0}, ["flagellum.beads", "valid integer"]),
@@ -31,6 +46,11 @@ def test_bad_scene_values_are_one_line_errors(override, words):
         assert word in message
 
 
+@pytest.mark.bad_input(
+    'overrides that are neither a dict nor `section.key=value` strings',
+    '`overrides=`',
+    '`SceneError`; one string is taken as one override',
+    section='scenes')
 def test_numpy_scalars_are_numbers_and_a_string_override_is_one_override():
     assert load_scene("viscotaxis", {"flagellum.beads": np.int64(12)}).flagellum.beads == 12
     assert load_scene("viscotaxis", "flagellum.beads=12").flagellum.beads == 12
@@ -38,6 +58,12 @@ def test_numpy_scalars_are_numbers_and_a_string_override_is_one_override():
         load_scene("viscotaxis", [3])
 
 
+@pytest.mark.bad_input(
+    'a `--set` value with a line break or another control character (`run.beats=2\\nrun.transient=1` '
+    'used to set both keys silently), an empty key',
+    '`--set` of `viscogym` and `baselines.train`, `overrides=` strings',
+    'one line naming the override: set each key with its own `--set`, exit 2',
+    section='scenes')
 @pytest.mark.parametrize("item, words", [
     ("run.beats=2\nrun.transient=1", ["control character '\\n'", "its own --set"]),   # used to set both keys
     ("run.beats=2\rx", ["control character '\\r'"]),
@@ -63,6 +89,13 @@ def test_measure_refuses_a_start_beyond_the_viscosity_range(capsys):
     assert err.count("\n") == 1 and "initial.x, initial.y" in err
 
 
+@pytest.mark.bad_input(
+    'reset options of the wrong shape or type (`position = 1.0`, `theta = "north"`), non-finite or '
+    'beyond the limits (|position| <= 1e6 L, |theta|, |direction| <= 100 rad), unknown keys',
+    '`reset(options=...)`',
+    '`ValueError` naming the option and the expected shape or range',
+    section='scenes',
+    also=('tests/reliability/test_fuzz.py::test_any_reset_options_reset_finite_or_are_refused_in_one_line',))
 @pytest.mark.parametrize("options, words", [
     ({"position": 1.0}, ["'position'", "(x, y)"]),                  # was an IndexError
     ({"position": (1e20, 0.0)}, ["'position'", "1e+06"]),           # was a misleading Newton failure
@@ -78,6 +111,13 @@ def test_bad_reset_options_are_one_line_errors(options, words):
         assert word in str(exc.value)
 
 
+@pytest.mark.bad_input(
+    'a start where |ln eta / eta0| > 15 (exponential field far from the origin)',
+    '`initial.x/y`, reset `position`',
+    '`SceneError` / `ValueError` naming ln eta there and the range [-15, 15] (a run stops at 20, see '
+    'numerics.md)',
+    section='scenes',
+    also=('tests/reliability/test_bad_input.py::test_bad_scene_values_are_one_line_errors', 'tests/reliability/test_bad_input.py::test_measure_refuses_a_start_beyond_the_viscosity_range'))
 def test_a_start_beyond_the_viscosity_range_is_refused_at_reset():
     env = gym.make("Viscotaxis-v0", overrides={"field.kind": "exponential", "field.alpha": 1.0}, **SMALL)
     with pytest.raises(ValueError, match=r"ln\(eta/eta0\) = 1000"):
@@ -86,6 +126,11 @@ def test_a_start_beyond_the_viscosity_range_is_refused_at_reset():
     assert np.all(np.isfinite(obs)) and np.isfinite(info["eta"])
 
 
+@pytest.mark.bad_input(
+    'complex or non-finite actions',
+    '`step(action)`',
+    '`ValueError` ("actions must be real numbers" / "must be finite")',
+    section='scenes')
 def test_complex_actions_are_refused_not_truncated():
     env = gym.make("Viscotaxis-v0", **SMALL)
     env.reset(seed=0)
@@ -97,6 +142,11 @@ def test_complex_actions_are_refused_not_truncated():
         venv.step(np.array([[0.5 + 1j], [0.0]]))
 
 
+@pytest.mark.bad_input(
+    'numpy integer seeds',
+    '`reset(seed=np.int64(5))`',
+    'accepted, the same as `seed=5` (single and vector env alike)',
+    section='scenes')
 def test_numpy_integer_seeds_work_in_the_single_env_as_in_the_vector_env():
     single = gym.make("Viscotaxis-v0", **SMALL)
     a, _ = single.reset(seed=np.int64(5))
@@ -106,6 +156,11 @@ def test_numpy_integer_seeds_work_in_the_single_env_as_in_the_vector_env():
     assert np.array_equal(a, b) and np.array_equal(a, c[0])
 
 
+@pytest.mark.bad_input(
+    '`passive --angles 0`, `--beats` below `--transient + 2`, a zero gradient',
+    'CLI',
+    'exit 2 with the allowed values',
+    section='commands')
 @pytest.mark.parametrize("argv, words", [
     (["passive", "--angles", "0"], ["--angles = 0", "allowed 1 to 4096"]),                          # was ZeroDivisionError
     (["passive", "--beats", "0", "--transient", "50"], ["--beats = 0", "transient + 2"]),  # was ValueError
@@ -139,6 +194,11 @@ def test_ctrl_c_stops_a_long_measure_within_seconds_with_status_130():
     assert proc.returncode == 130 and err.strip().splitlines()[-1] == "viscogym measure: interrupted"
 
 
+@pytest.mark.bad_input(
+    'a measurement whose beat series would exceed 2 GiB',
+    '`run.beats` x swimmers',
+    '`SceneError` with the estimate and the largest allowed `run.beats`',
+    section='runs')
 def test_a_measurement_beyond_the_memory_limit_is_refused_with_the_estimate():
     from viscogym.analysis.measure import MEMORY_LIMIT, measure
 

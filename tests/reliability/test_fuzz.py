@@ -142,6 +142,14 @@ def assert_good_step(space, obs, info, reward=0.0, truncated=None) -> None:
 
 
 # -- scene keys ------------------------------------------------------------------------------------
+@pytest.mark.bad_input(
+    'a beat above the work limit (beads x steps per beat x swimmers > 2e7 implicit, 5e8 verlet), e.g.'
+    ' verlet with a tiny `flagellum.mass`',
+    'scene, `--set`, `gym.make_vec(num_envs=...)`',
+    '`SceneError` with the bead-steps, the limit and the keys: refused, not run (also `flagellum.sp4 '
+    '>= 1e-3`, `mass`, `stiffness >= 1e-9`)',
+    section='scenes',
+    also=('tests/reliability/test_fuzz.py::test_any_make_vec_keywords_give_a_working_env_or_one_line',))
 @settings(FUZZ, max_examples=400)
 @given(kv=st.one_of([st.tuples(st.just(key), values_for(key)) for key in sorted(KEYS)]))
 @example(kv=("flagellum.beads", {"a": 1}))      # lost the key's name: "invalid scene: Input should be ..."
@@ -312,6 +320,11 @@ def write(folder: Path, name: str, content) -> Path:
     return path
 
 
+@pytest.mark.bad_input(
+    'a directory, binary, non-UTF-8, empty or over-1-MiB scene file, invalid TOML',
+    '`load_scene`, `viscogym measure SCENE`, `gym.make(scene=...)`',
+    "`SceneError` naming the file (exit 2); errors in a file's keys also name the file",
+    section='scenes')
 @pytest.mark.parametrize("what", sorted(BAD_FILES))
 def test_a_bad_scene_file_is_one_scene_error_and_exit_2(what, tmp_path, capsys):
     """Were IsADirectoryError and UnicodeDecodeError tracebacks; the empty file ran the defaults; a
@@ -427,6 +440,13 @@ def good_actions(actions, n) -> bool:
         return bool(np.all(np.isfinite(a.astype(np.float64))))
 
 
+@pytest.mark.bad_input(
+    'actions that are not real numbers (strings, booleans, objects, `10**400`) or not one per '
+    'environment',
+    '`step(action)`',
+    '`ValueError` ("actions must be real numbers" / "actions of shape ...: expected n number(s)")',
+    section='scenes',
+    also=('tests/reliability/test_fuzz.py::test_any_vector_actions_step_finite_or_are_refused_in_one_line',))
 @settings(FUZZ, max_examples=200)
 @given(action=action_arrays(1))
 @example(action="abc")            # was ValueError: could not convert string to float (no parameter named)
@@ -459,6 +479,12 @@ def good_seed(seed) -> bool:
                             and seed >= 0)
 
 
+@pytest.mark.bad_input(
+    'seeds that are not non-negative integers (`-1`, `2.0`, `"x"`, `True`)',
+    "`reset(seed=...)`, also each element of a vector env's seed list",
+    '`TypeError` / `ValueError` naming `seed` (or `seed[i]`)',
+    section='scenes',
+    also=('tests/reliability/test_fuzz.py::test_any_vector_seed_and_options_reset_finite_or_one_line',))
 @settings(FUZZ, max_examples=80)
 @given(seed=SEEDS)
 @example(seed=-1)                 # was gymnasium.error.Error (not a ValueError)
@@ -590,6 +616,12 @@ def test_a_bad_render_mode_is_one_value_error(render_mode):
         assert_one_line(err.value, "render_mode")
 
 
+@pytest.mark.bad_input(
+    '`num_envs`, `render_size`, `render_mode` of the wrong type or range',
+    '`gym.make`, `gym.make_vec`',
+    '`TypeError` / `ValueError` naming the argument and the allowed range',
+    section='scenes',
+    also=('tests/reliability/test_fuzz.py::test_any_make_keywords_give_a_working_env_or_one_line', 'tests/reliability/test_fuzz.py::test_a_bad_render_mode_is_one_value_error'))
 @settings(FUZZ, max_examples=60)
 @given(kwargs=make_kwargs(VEC_ARGS))
 @example(kwargs={"num_envs": 10**9})       # was a MemoryError / a kill

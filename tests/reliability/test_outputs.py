@@ -12,6 +12,12 @@ def _viscogym(args, **kw):
     return subprocess.run([sys.executable, "-m", "viscogym", *args], capture_output=True, text=True, timeout=300, **kw)
 
 
+@pytest.mark.bad_input(
+    'standard output full (`> /dev/full`), closed (`>&-`) or a broken pipe (`| head`)',
+    'every `viscogym` command',
+    'one line and exit 2 (full, closed); a broken pipe ends quietly (exit 141)',
+    section='commands',
+    also=('tests/reliability/test_outputs.py::test_a_closed_standard_output_is_an_error_not_lost_output', 'tests/reliability/test_outputs.py::test_a_broken_pipe_ends_quietly'))
 def test_a_full_standard_output_is_one_line_and_exit_2():
     with open("/dev/full", "w") as full:
         out = subprocess.run([sys.executable, "-m", "viscogym", "scenes"], stdout=full, stderr=subprocess.PIPE,
@@ -32,6 +38,12 @@ def test_a_broken_pipe_ends_quietly():
     assert "Traceback" not in out.stderr and "BrokenPipe" not in out.stderr
 
 
+@pytest.mark.bad_input(
+    'a figure or table on a full disk or beyond `ulimit -f`',
+    '`bench tolerance --plot`, `compare`, `calibrate`',
+    'one line naming the file, no partial file left',
+    section='files',
+    also=('tests/reliability/test_outputs.py::test_a_write_beyond_the_file_size_limit_leaves_no_partial_file',))
 def test_a_figure_on_a_full_disk_is_reported(tmp_path):
     import matplotlib
 
@@ -66,6 +78,13 @@ def test_an_output_name_that_is_a_directory_is_refused_before_work(tmp_path):
     assert files.output_file(tmp_path / "new" / "t.json") == tmp_path / "new" / "t.json"
 
 
+@pytest.mark.bad_input(
+    '`--out /proc/t.json`, `--out no/such/dir/t.json` under a read-only folder, an output name that '
+    'is a directory',
+    '`viscogym calibrate`, figures, tables',
+    'refused in one line before the work (a probe write), not after it',
+    section='files',
+    also=('tests/reliability/test_outputs.py::test_an_output_name_that_is_a_directory_is_refused_before_work',))
 def test_calibrate_refuses_an_unwritable_output_before_its_work():
     for out in ("/proc/t.json", "/dev/null/t.json"):
         res = _viscogym(["calibrate", "envs/viscotaxis.toml", "--out", out])

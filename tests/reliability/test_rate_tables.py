@@ -57,6 +57,14 @@ def test_a_truncated_table_is_refused_in_one_line(tmp_path_factory, cut):
     assert _outcome(_write(tmp_path_factory.mktemp("t"), raw)) is None
 
 
+@pytest.mark.bad_input(
+    'a rate table with a count of 21.7, a step `true`, beads `"30"`, a speed of 1e300, axes that do '
+    'not cover the scene (C0 min 1e308, a log10 Sp^4 step of 1e-300), truncated, or any of '
+    "hypothesis' mutations of the shipped table",
+    '`model.rates`',
+    '`SceneError` in one line: the key, the value, the allowed range',
+    section='files',
+    also=('tests/reliability/test_rate_tables.py::test_a_mutated_table_is_read_or_refused_in_one_line', 'tests/reliability/test_rate_tables.py::test_a_truncated_table_is_refused_in_one_line'))
 @pytest.mark.parametrize("where, value, words", [
     (("c0", "count"), 21.7, "c0.count"),
     (("c0", "step"), True, "c0.step"),

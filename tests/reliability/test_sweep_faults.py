@@ -110,6 +110,13 @@ def reference(tmp_path_factory) -> Path:
 
 
 # ------------------------------------------------------------------------------- finding 1: checksums
+@pytest.mark.bad_input(
+    'a line of `OUT/sweep.jsonl` edited by hand, damaged, not UTF-8 or torn by a kill',
+    '`viscogym reproduce`',
+    'one warning with the counts; those points are computed again (each line carries a sha256 of its '
+    'content), every other line is reused',
+    section='commands',
+    also=('tests/reliability/test_sweep_faults.py::test_a_line_that_is_not_utf8_is_computed_again_with_a_warning', 'tests/reproduce/test_sweep.py::test_results_file_survives_a_torn_line'))
 @pytest.mark.slow
 def test_an_edited_result_line_is_computed_again_with_a_warning(reference, tmp_path, capsys):
     skip_if_the_code_changed(reference)
@@ -153,6 +160,11 @@ def test_a_line_that_is_not_utf8_is_computed_again_with_a_warning(reference, tmp
     assert (tmp_path / "summary.csv").read_text() == (reference / "summary.csv").read_text()
 
 
+@pytest.mark.bad_input(
+    'an `OUT/sweep.jsonl` that is a directory',
+    '`viscogym reproduce`',
+    'exit 2 naming the path',
+    section='commands')
 def test_a_results_file_that_is_a_directory_is_one_line(tmp_path, capsys):
     (tmp_path / "sweep.jsonl").mkdir()
     assert run_here(tmp_path) == 2
@@ -161,6 +173,12 @@ def test_a_results_file_that_is_a_directory_is_one_line(tmp_path, capsys):
     assert not (tmp_path / "summary.csv").exists()
 
 
+@pytest.mark.bad_input(
+    'an `--out` that is a file, lies under a file or cannot be made',
+    '`viscogym passive`, `viscogym reproduce`',
+    'exit 2 naming the path, before any work; nothing written',
+    section='commands',
+    also=('tests/cli/test_cli.py::test_passive_out_that_is_a_file_is_refused_before_the_run',))
 @pytest.mark.parametrize("where", ["out", "parent"])
 def test_an_out_that_is_a_file_is_one_line(tmp_path, capsys, where):
     path = tmp_path / "a-file"
@@ -173,6 +191,11 @@ def test_an_out_that_is_a_file_is_one_line(tmp_path, capsys, where):
 
 
 # ------------------------------------------------------------------------------- finding 5: --workers
+@pytest.mark.bad_input(
+    '`--workers 0`, `--workers -3`',
+    '`viscogym reproduce`',
+    'exit 2: an integer >= 1, or no `--workers` for all CPUs',
+    section='commands')
 @pytest.mark.parametrize("workers", ["0", "-3"])
 def test_workers_below_one_are_refused(tmp_path, capsys, workers):
     out = tmp_path / "out"
@@ -202,6 +225,12 @@ def test_a_worker_set_to_one_thread_may_still_compile():
 
 
 # ------------------------------------------------------------------------------- findings 2 and 3
+@pytest.mark.bad_input(
+    'a second `reproduce` on an `--out` a running one uses',
+    'CLI',
+    'exit 2 at once naming the running process (lock `OUT/.lock`, freed by the kernel when its owner '
+    'dies, even by SIGKILL)',
+    section='commands')
 @pytest.mark.slow
 def test_a_second_run_on_the_folder_is_refused_and_the_killed_first_leaves_no_workers(tmp_path):
     """Two processes on one --out: the second fails at once naming the first; SIGKILL of the first
@@ -232,6 +261,12 @@ def test_a_second_run_on_the_folder_is_refused_and_the_killed_first_leaves_no_wo
 
 
 # ------------------------------------------------------------------------------- finding 4: Ray address
+@pytest.mark.bad_input(
+    'an `--address` where nothing, or nothing Ray-like, answers',
+    '`reproduce --backend ray`',
+    'exit 2 within about 5 to 10 s naming the address and the accepted forms',
+    section='commands',
+    also=('tests/reliability/test_sweep_faults.py::test_an_address_where_something_silent_listens_fails_within_seconds',))
 def test_an_unreachable_ray_address_fails_within_seconds(tmp_path):
     t0 = time.monotonic()
     res = subprocess.run(command(tmp_path, "--backend", "ray", "--address", "127.0.0.1:1"), env=ENV,
@@ -257,6 +292,13 @@ def test_an_address_where_something_silent_listens_fails_within_seconds(tmp_path
 
 
 # ------------------------------------------------------------------------------- finding 7: fault injection
+@pytest.mark.bad_input(
+    'Ctrl-C or SIGKILL during a sweep',
+    'CLI',
+    'Ctrl-C: workers stopped, exit 130; SIGKILL: the workers exit with their parent; a rerun resumes '
+    'and stores each point once',
+    section='commands',
+    also=('tests/reliability/test_sweep_faults.py::test_a_second_run_on_the_folder_is_refused_and_the_killed_first_leaves_no_workers',))
 @pytest.mark.slow
 def test_random_kills_and_resumes_lose_duplicate_and_change_nothing(reference, tmp_path):
     """Kill a run at random points (SIGINT or SIGKILL once a random number of results is stored,

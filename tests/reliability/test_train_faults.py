@@ -47,6 +47,13 @@ def _wait_for_checkpoint(proc, run_dir, steps, timeout=300.0) -> None:
         time.sleep(0.005)
 
 
+@pytest.mark.bad_input(
+    'Ctrl-C or SIGKILL during training',
+    '`python -m baselines.train`',
+    'Ctrl-C: one line, exit 130 within about 0.3 s; a rerun resumes from the last checkpoint and ends'
+    ' with the same weights and curve as an uninterrupted run',
+    section='training',
+    also=('tests/reliability/test_train_faults.py::test_ctrl_c_during_a_checkpoint_write_is_raised_after_it',))
 @pytest.mark.slow
 def test_random_kills_and_resumes_end_exactly_where_an_uninterrupted_run_ends(tmp_path):
     reference = tmp_path / "uninterrupted"

@@ -78,6 +78,13 @@ def _scene(tmp_path, body: str):
     return path
 
 
+@pytest.mark.bad_input(
+    'a FIFO, `/dev/zero`, a directory, an oversized, non-UTF-8, too deeply nested (`[` x 100000) or '
+    '5000-digit file',
+    "`model.rates`, `field.grid_file`, a scene, a hyperparameter file, a sweep's results file",
+    'one line naming the key or file and what is allowed',
+    section='files',
+    also=('tests/reliability/test_user_files.py::test_a_fifo_is_refused_at_once_without_waiting_for_a_writer', 'tests/reliability/test_user_files.py::test_devices_and_directories_are_refused_before_reading', 'tests/reliability/test_user_files.py::test_a_file_larger_than_the_limit_is_refused_and_at_most_the_limit_is_read', 'tests/reliability/test_user_files.py::test_text_json_and_arrays_fail_in_one_line', 'tests/reliability/test_user_files.py::test_a_results_file_that_is_a_device_is_refused_not_read'))
 def test_the_scene_and_model_readers_report_a_fifo_a_device_and_a_deep_file_as_scene_errors(tmp_path):
     from viscogym.simulation.landscapes import read_grid_file
     from viscogym.simulation.rates import read_table
@@ -101,6 +108,12 @@ def test_the_scene_and_model_readers_report_a_fifo_a_device_and_a_deep_file_as_s
     assert "not a regular file" in _one_line(err) or "is a FIFO" in _one_line(err)
 
 
+@pytest.mark.bad_input(
+    'an agent\'s `seed<k>.json` with `net_arch: [100000, 100000]` (40 GB), `frame_stack: "8"`, '
+    '`n_envs: 21.7`, an unknown algorithm or `env_id: "evilmod:Viscotaxis-v0"`',
+    '`SB3Agent.load`, `replay`, `compare`, `score`',
+    '`ValueError` naming the file and the key, before a model is built or anything imported',
+    section='files')
 @pytest.mark.parametrize("change, words", [
     (lambda m: m["config"]["policy_kwargs"].update(net_arch=[100000, 100000]), "net_arch"),
     (lambda m: m["config"].update(frame_stack="8"), "config.frame_stack"),
@@ -143,6 +156,11 @@ def test_a_results_file_that_is_a_device_is_refused_not_read(tmp_path):
         assert ResultsFile(deep, "m:f").load() == {}
 
 
+@pytest.mark.bad_input(
+    '1000 landscape envs with `field.nodes = 2048` (31.2 GiB of grids)',
+    '`gym.make_vec`, the engine',
+    '`SceneError` with the estimate and the 4 GiB limit, before allocating',
+    section='files')
 def test_landscape_grids_beyond_the_memory_limit_are_refused_before_allocation():
     import gymnasium as gym
 

@@ -120,6 +120,14 @@ def test_cli_errors_exit_2(capsys):
     assert "paper-symmetric" in capsys.readouterr().out
 
 
+@pytest.mark.bad_input(
+    'a simulation that diverges (NaN, torn chain, Newton failure, a bead beyond |ln eta| = 20 or '
+    'beyond |x|, |y| = 1e7 L; the orientation model by the same ranges)',
+    'everywhere',
+    '`SimulationDiverged` naming the beat and the reason (exit 2); the environments truncate the '
+    'episode with `info["reason"]`; never a NaN',
+    section='runs',
+    also=('tests/simulation/test_divergence.py::test_nan_is_reported_not_returned', 'tests/simulation/test_divergence.py::test_a_chain_beyond_the_position_range_is_stopped_before_any_step', 'tests/physics/test_orientation.py::test_a_swimmer_stops_at_the_first_sample_beyond_the_position_range', 'tests/envs/test_divergence.py::test_divergence_truncates_with_a_reason_and_finite_observations'))
 @pytest.mark.filterwarnings("ignore::viscogym.simulation.errors.SubdividedStepWarning")   # implicit: 64 substeps
 @pytest.mark.parametrize("integrator, reason", [
     ("verlet", "bond strain above the limit (25% of b)"),

@@ -97,6 +97,13 @@ def test_a_grid_file_is_read_relative_to_its_scene(tmp_path):
     assert sw.log_viscosity(np.array([[x0 + 3 * 0.25, y0 + 5 * 0.25]]))[0] == pytest.approx(math.log(eta[5, 3]))
 
 
+@pytest.mark.bad_input(
+    'a grid file that is missing, unreadable, a pickle, not 2-D, smaller than 4 or larger than 2048 '
+    'nodes per side, with a value <= 0 or non-finite, or beyond |ln eta| = 15',
+    '`field.grid_file`',
+    '`SceneError` naming `field.grid_file` and what is allowed; a pickled array is never unpickled',
+    section='scenes',
+    also=('tests/simulation/test_grid_fields.py::test_missing_file_and_bad_keys_are_refused',))
 @pytest.mark.parametrize("content, message", [
     (np.array([{"a": 1}], dtype=object), "not a .npy array"),      # a pickle: never loaded
     (np.ones(10), "2-D"),
@@ -112,6 +119,11 @@ def test_bad_grid_files_are_refused_in_one_line(tmp_path, content, message):
     assert "field.grid_file" in str(err.value) and "\n" not in str(err.value)
 
 
+@pytest.mark.bad_input(
+    'a grid too coarse for its features',
+    '`field.correlation_length` < 2 `field.spacing`',
+    '`SceneError` with the smallest allowed length',
+    section='scenes')
 def test_missing_file_and_bad_keys_are_refused(tmp_path):
     (tmp_path / "s.toml").write_text('[field]\nkind = "grid"\ngrid_file = "nope.npy"\n')
     with pytest.raises(SceneError, match="field.grid_file.*cannot be read"):
@@ -120,6 +132,29 @@ def test_missing_file_and_bad_keys_are_refused(tmp_path):
         scene(kind="grid", rotation_rate=0.1)
     with pytest.raises(SceneError, match="field.correlation_length = 0.5.*allowed: >= 2 x spacing"):
         scene(kind="grid", correlation_length=0.5, spacing=0.5)
+
+
+@pytest.mark.bad_input(
+    'a turning uniform or grid field; a landscape per episode without a generated grid; a top region '
+    'without a grid',
+    '`field.rotation_rate`, `env.random_landscape`, `env.top_region`',
+    '`SceneError` naming the key and what it needs',
+    section='scenes',
+    also=('tests/simulation/test_grid_fields.py::test_missing_file_and_bad_keys_are_refused',))
+@pytest.mark.parametrize("override, words", [
+    ({"field.kind": "uniform", "field.rotation_rate": 0.1}, ["field.rotation_rate = 0.1", "uniform field has no gradient"]),
+    ({"env.random_landscape": True}, ["env.random_landscape = true", "field.kind = 'grid' with a generator"]),
+    ({"env.random_landscape": True, "field.kind": "grid", "field.grid_file": "g.npy"}, ["no field.grid_file"]),
+    ({"env.top_region": 0.1}, ["env.top_region = 0.1", "needs field.kind = 'grid'"]),
+])
+def test_keys_that_need_another_field_are_refused_in_one_line(override, words):
+    """A turning field without a gradient, a landscape per episode without a generated grid and a
+    top region without a grid: refused, one line naming the key and what it needs."""
+    with pytest.raises(SceneError) as err:
+        load_scene("viscotaxis", override)
+    assert "\n" not in str(err.value)
+    for word in words:
+        assert word in str(err.value)
 
 
 def test_per_swimmer_landscapes_equal_single_swimmers_bit_for_bit():

@@ -19,6 +19,16 @@ def _error(**sections) -> str:
     return str(err.value)
 
 
+@pytest.mark.bad_input(
+    'unknown scene key, value out of range',
+    'scene file, `--set`, `overrides=`',
+    '`SceneError`: key, value, allowed range',
+    section='scenes')
+@pytest.mark.bad_input(
+    'a BDF order other than 2 or 3, or 3 with verlet',
+    '`integrator.order`',
+    '`SceneError` naming `integrator.order` and the allowed values',
+    section='scenes')
 def test_bad_scenes_name_key_and_range(tmp_path):
     msg = _error(flagellum={"beads": 2})
     assert "flagellum.beads" in msg and "2" in msg and ">= 3" in msg
@@ -125,6 +135,11 @@ def test_field_from_scene(kind):
     assert fld.params["dy"] == pytest.approx([math.sin(-2.0)] * 3, abs=1e-15)
 
 
+@pytest.mark.bad_input(
+    'the verlet step above its stability bound',
+    '`integrator.steps_per_beat`',
+    '`SceneError` naming the bound and the smallest allowed steps per beat',
+    section='scenes')
 @pytest.mark.parametrize("n", [12, 30, 50])
 def test_verlet_step_above_stability_bound_is_refused(n):
     """dt <= 1 / omega_max, omega_max^2 = (4 k + 16 kappa / b^3) / m (docs/numerics.md): a

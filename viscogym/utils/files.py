@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import os
 import stat
 from pathlib import Path
@@ -91,16 +92,38 @@ def read_json(path: str | os.PathLike, what: str, limit: int = MAX_BYTES) -> obj
 
 
 def read_npy(path: str | os.PathLike, what: str, limit: int = MAX_BYTES):
-    """The array of the ``.npy`` file ``path``, read without unpickling."""
+    """The array of the ``.npy`` file ``path``, read without unpickling. Its header is parsed first
+    (a damaged one is one line, whatever numpy's parser raises), and an array whose header claims
+    more bytes than the file holds is refused before numpy allocates it."""
     import numpy as np
 
     data = read_bytes(path, what, limit)
+
+    def refused(detail: str) -> UserFileError:
+        return UserFileError(f"{what} {path}: not a .npy array ({detail}); allowed: a numpy .npy file of numbers")
+
+    fh = io.BytesIO(data)
+    header = {(1, 0): np.lib.format.read_array_header_1_0, (2, 0): np.lib.format.read_array_header_2_0}
+    detail = ""
+    try:
+        version = np.lib.format.read_magic(fh)
+        if version not in header:
+            detail = f"format version {version}; allowed: 1.0 or 2.0"
+        else:
+            shape, _, dtype = header[version](fh, max_header_size=10_000)
+    except Exception as err:     # ValueError, SyntaxError, tokenize.TokenError, ...: a damaged header
+        detail = (str(err).splitlines() or [""])[0] or type(err).__name__
+    if detail:
+        raise refused(detail)
+    if dtype.hasobject:
+        raise refused("an array of Python objects, which would need unpickling")
+    claimed = math.prod(shape) * dtype.itemsize
+    if claimed > len(data):
+        raise refused(f"its header claims {claimed:,} bytes of data, the file holds {len(data):,}")
     try:
         return np.load(io.BytesIO(data), allow_pickle=False)
     except (ValueError, EOFError, OSError) as err:
-        detail = str(err).splitlines()[0] if str(err) else type(err).__name__
-        raise UserFileError(f"{what} {path}: not a .npy array ({detail}); allowed: a numpy .npy file of "
-                            "numbers") from None
+        raise refused((str(err).splitlines() or [""])[0] or type(err).__name__) from None
 
 
 # ------------------------------------------------------------------------------------------ output
