@@ -73,6 +73,7 @@ ELSEWHERE: dict[str, str] = {
     "python -m pytest -q -m \"not slow\"": "the suite itself",
     "python -m pytest -q tests/physics": "the suite itself",
     "python -m tests.regression.pins --write": "rewrites the pins: only for a change meant to alter results",
+    "python -m tests.bad_input_page --write": "rewrites docs/bad-input.md: test_the_bad_input_page_is_generated_from_the_tests_it_names holds it",
     "python -m baselines.noise_sweep": "trains PPO at several noise levels: tests/baselines/test_noise_sweep.py",
     "viscogym reproduce": "every figure of the paper, minutes: tests/reproduce/test_sweep.py",
     "viscogym bench": "the full benchmark, minutes: `viscogym bench --quick` runs here",
