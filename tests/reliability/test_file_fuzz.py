@@ -185,7 +185,7 @@ def test_a_damaged_hyperparameter_file_is_read_or_refused_in_one_line(tmp_path_f
 @pytest.mark.bad_input(
     "a hyperparameter file damaged anywhere, a section that is not a mapping or lacks `n_envs` or "
     "`n_timesteps`, any hostile value at any key",
-    "`python -m baselines.train --config`",
+    "the file of `--config` (`baselines.train`)",
     "one line naming the file and section, before a run directory exists",
     section="training", also=("tests/reliability/test_file_fuzz.py::test_a_damaged_hyperparameter_file_is_read_or_refused_in_one_line",))
 @FUZZ
