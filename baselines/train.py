@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 import math
 import os
@@ -62,6 +63,8 @@ from .algorithms import ALGOS, META_KEYS, POLICIES, UNSUPPORTED, _policy_kwargs,
 from .cli import OneLineParser
 from .stopping import plateaued, stop_config
 
+CURVE_LIMIT = 64 << 20
+"""Bytes of a learning curve read at most (a row is about 60 bytes: a million rows)."""
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 """``<algo>.yml`` per algorithm, one section per env id (RL Zoo's layout); shipped with the package."""
 HYPERPARAMS_LIMIT = 1 << 20
@@ -317,12 +320,38 @@ def _atomic_json(path: Path, data: dict) -> None:
 
 
 def read_curve(path: Path, upto: int | None = None) -> list[dict]:
-    """The rows of a learning curve ``progress.csv`` (none if it is missing), up to ``upto`` timesteps."""
+    """The rows of a learning curve ``progress.csv`` (none if it is missing), up to ``upto``
+    timesteps; ValueError with one line if the file is damaged (not UTF-8, other columns, a row
+    whose timesteps is not a whole number)."""
+    from viscogym.utils import files
+
     if not path.exists():
         return []
-    with open(path, newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    return [r for r in rows if upto is None or int(r["timesteps"]) <= upto]
+    try:
+        rows = list(csv.DictReader(io.StringIO(files.read_text(path, "learning curve", CURVE_LIMIT), newline="")))
+        if rows and set(rows[0]) != set(CSV_FIELDS):
+            raise ValueError(f"columns {sorted(map(str, rows[0]))}, expected {', '.join(CSV_FIELDS)}")
+        steps = [int(r["timesteps"]) for r in rows]
+    except files.UserFileError as exc:
+        raise ValueError(str(exc)) from None
+    except (ValueError, TypeError, csv.Error) as exc:
+        raise ValueError(f"{path}: a damaged learning curve ({(str(exc).splitlines() or [''])[0]})") from None
+    return [r for r, t in zip(rows, steps) if upto is None or t <= upto]
+
+
+def _run_record(path: Path) -> dict:
+    """A run's ``run.json`` or ``model.json`` (env id, seed, config); SystemExit with one line if damaged."""
+    from viscogym.utils import files
+
+    try:
+        data = files.read_json(path, "run record")
+    except files.UserFileError as exc:
+        raise SystemExit(f"{exc}; --fresh to start over") from None
+    if not (isinstance(data, dict) and isinstance(data.get("config"), dict) and isinstance(data.get("seed"), int)
+            and isinstance(data.get("env_id"), str)):
+        raise SystemExit(f"{path}: a damaged run record (expected an object with env_id, seed and config); "
+                         "--fresh to start over")
+    return data
 
 
 def _write_curve(path: Path, rows: list[dict]) -> None:
@@ -471,6 +500,9 @@ def train(env_id: str, seed: int, cfg: dict, run_dir: Path, progress: bool = Tru
         lock = FolderLock(run_dir, LOCK_NAME, what="training").acquire()
     except LockHeld as exc:
         raise SystemExit(str(exc)) from None
+    except OSError as exc:          # a folder that cannot be made, a lock that is a directory, ...
+        raise SystemExit(f"{run_dir}: cannot take its training lock {LOCK_NAME} ({exc.strerror or exc}); "
+                         "allowed: a writable folder (or one to make) whose lock is a file") from None
     with lock:
         if fresh:
             clear_run_dir(run_dir)
@@ -485,7 +517,7 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
 
     final_meta = run_dir / "model.json"
     if final_meta.exists() and (run_dir / "model.zip").exists():
-        meta = json.loads(final_meta.read_text())
+        meta = _run_record(final_meta)
         if meta["config"] == cfg and meta["seed"] == seed:
             log(f"{run_dir}: already trained ({meta['timesteps']} timesteps); --fresh to retrain")
             return meta
@@ -496,7 +528,7 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
 
     run_meta_path = run_dir / "run.json"
     if run_meta_path.exists():
-        old = json.loads(run_meta_path.read_text())
+        old = _run_record(run_meta_path)
         if not _same(old["config"], cfg) or old["seed"] != seed or old["env_id"] != env_id:
             raise SystemExit(f"{run_dir}: its checkpoints belong to another config, seed or env "
                              f"(see {run_meta_path}); use --fresh or another --run-dir")
@@ -519,7 +551,10 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
         info = ckpt["state"]["info"]
         wall0, episodes0 = float(info["wall_s"]), int(info["episodes"])
         pending = [float(r) for r in info.get("pending_returns", [])]
-        curve = read_curve(run_dir / "progress.csv", steps)
+        try:
+            curve = read_curve(run_dir / "progress.csv", steps)
+        except ValueError as exc:
+            raise SystemExit(f"{exc}; --fresh to start over") from None
         _write_curve(run_dir / "progress.csv", curve)
         log(f"{run_dir}: resuming from {path.name} at {model.num_timesteps} timesteps "
             f"({wall0:.0f} s of training so far)")

@@ -364,6 +364,62 @@ def test_more_bad_arguments_exit_2_with_one_line(tmp_path, monkeypatch, capsys, 
     assert [p.name for p in tmp_path.iterdir()] == ["afile"]
 
 
+def _damage(run: Path, case: str) -> None:
+    """The damages of a run directory a user may meet (the review's list)."""
+    if case == "lock-is-a-directory":
+        (run / "train.lock").unlink(missing_ok=True)
+        (run / "train.lock").mkdir()
+    elif case == "run-json-not-json":
+        (run / "run.json").write_text('{"bad')
+    elif case == "run-json-not-utf8":
+        (run / "run.json").write_bytes(b"\xff\xfe")
+    elif case == "run-json-not-a-record":
+        (run / "run.json").write_text("[1]")
+    elif case == "curve-not-utf8":
+        (run / "progress.csv").write_bytes(b"garbage\x00\xff\n1,2\n")
+    elif case == "curve-other-columns":
+        (run / "progress.csv").write_text("a,b\n1,2\n")
+    elif case == "model-json-not-a-record":
+        (run / "model.json").write_text("[1]")
+
+
+@pytest.mark.bad_input(
+    "a run directory that cannot be made (`--run-dir /proc/xx`), a `train.lock` that is a directory, a "
+    "`run.json` or `model.json` that is not JSON, not UTF-8 or not a run record, a damaged `progress.csv`",
+    "resume in `baselines.train`",
+    "one line naming the file, exit 2 (`--fresh` to start over); nothing trained",
+    section="training")
+@pytest.mark.parametrize("case, words", [
+    ("proc", ["/proc/xx", "cannot take its training lock"]),
+    ("lock-is-a-directory", ["train.lock", "Is a directory"]),
+    ("run-json-not-json", ["run.json", "not JSON", "--fresh"]),
+    ("run-json-not-utf8", ["run.json", "not UTF-8", "--fresh"]),
+    ("run-json-not-a-record", ["run.json", "damaged run record", "--fresh"]),
+    ("curve-not-utf8", ["progress.csv", "not UTF-8", "--fresh"]),
+    ("curve-other-columns", ["progress.csv", "damaged learning curve", "--fresh"]),
+    ("model-json-not-a-record", ["model.json", "damaged run record", "--fresh"]),
+])
+def test_a_damaged_run_directory_is_one_line_and_exit_2(finished_run, tmp_path, capsys, restore_signals, case, words):
+    run = Path("/proc/xx") if case == "proc" else tmp_path / "run"
+    if case != "proc":
+        shutil.copytree(finished_run, run)
+        if case != "model-json-not-a-record":
+            _interrupted_copy_in_place(run)
+        _damage(run, case)
+    argv = ["--env", ENV_ID, "--seed", "3", "--run-dir", str(run), "--no-progress"] + [
+        a for item in TINY + [f"n_timesteps={TOTAL}"] for a in ("--set", item)]
+    assert T.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    for word in words:
+        assert word in err, err
+
+
+def _interrupted_copy_in_place(run: Path) -> None:
+    for name in ("model.zip", "model.json"):
+        (run / name).unlink()
+
+
 def _rewrite_entry(path: Path, name: str, change) -> None:
     """Rewrite the zip entry ``name`` of ``path`` as change(bytes)."""
     tmp = path.with_name("rewrite.zip")
