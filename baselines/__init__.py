@@ -1,7 +1,7 @@
 """Baselines for the viscogym environments: passive, heuristic steering, a sensing heuristic and PPO.
 
 - :mod:`baselines.policies`: the hand-made policies, behind one small interface
-  (:class:`~baselines.policies.Policy`), and :class:`~baselines.policies.SB3Agent`, a trained model
+  (:class:`~baselines.steering.Policy`), and :class:`~baselines.policies.SB3Agent`, a trained model
   with the hyperparameters it was trained with;
 - :mod:`baselines.wrappers`: the VecEnv wrapper stack of a hyperparameter section
   (:func:`~baselines.wrappers.make_vec_env`: SB3VecEnv -> VecMonitor -> sensed features ->

@@ -3,7 +3,7 @@
 One call of :func:`rollout` runs ``episodes`` episodes at once, episode i with reset seed
 ``seed + i`` for every policy and agent:
 
-- a hand-made :class:`~baselines.policies.Policy` acts on the native vector env,
+- a hand-made :class:`~baselines.steering.Policy` acts on the native vector env,
   ``gym.make_vec(env_id, num_envs=episodes)`` reset with ``seed`` (sub-environment i: ``seed + i``,
   the vector env's convention), which reproduces ``gym.make(env_id).reset(seed=seed + i)`` with the
   same actions bit for bit;
@@ -24,8 +24,9 @@ import gymnasium as gym
 import numpy as np
 
 import viscogym  # noqa: F401  (registers the environments)
+from viscogym.utils.angles import wrap
 
-from .policies import SB3Agent, wrap
+from .policies import SB3Agent
 
 EVAL_SEED = 1_000_000
 """Reset seed of the first evaluation episode (episode i: EVAL_SEED + i); far from training seeds."""
@@ -121,7 +122,7 @@ class _Recorder:
 
 def rollout(policy, env_id: str, episodes: int = 100, seed: int = EVAL_SEED, beats: int | None = None,
             **env_kwargs) -> Episodes:
-    """Run ``episodes`` seeded episodes of a :class:`~baselines.policies.Policy` in one native vector
+    """Run ``episodes`` seeded episodes of a :class:`~baselines.steering.Policy` in one native vector
     env, or of a :class:`~baselines.policies.SB3Agent` in its training wrapper stack (see the module
     doc)."""
     import time

@@ -10,7 +10,7 @@ observations alone, and escapes from the local maxima it finds, run-and-tumble s
   measured).
 - **Climbing.** A least-squares fit ln eta ~ c + g . p over the last ``window`` beats (a small ridge
   ``ridge`` for the directions the path has not spanned) estimates the local gradient g; the swimmer
-  steers up it with the saturated law of :func:`baselines.policies.steer` (full rate beyond ``gain``
+  steers up it with the saturated law of :func:`baselines.steering.steer` (full rate beyond ``gain``
   rad of error).
 - **Local maxima.** Turning takes ~1.5 L of radius (0.097 rad per beat at 0.146 L per beat), about
   a patch's width, so a climber does not settle on a hill top: it swims over it, turns back and
@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .policies import Policy, heading, steer
+from .steering import Policy, heading, steer
 
 SPEED_FIT = (-1.922, -0.0666, -0.0325)
 """ln v = c0 + c1 ln eta + c2 ln eta^2, v the passive speed in L per beat: fitted to 7,500 beats of

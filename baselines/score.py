@@ -10,7 +10,7 @@ weights (the hidden layers; the frame stack from the input width); its activatio
 without unpickling, so it is ``--activation`` (SB3's default for PPO, tanh, unless given). Agents
 with other observation wrappers (VecNormalize statistics live in a pickle) are not read.
 
-From Python, :func:`score` takes any policy: a :class:`~baselines.policies.Policy`, a trained
+From Python, :func:`score` takes any policy: a :class:`~baselines.steering.Policy`, a trained
 :class:`~baselines.policies.SB3Agent`, or a callable from a batch of observations (n, obs_dim) to
 actions (n,) or (n, 1) in [-1, 1] (a CleanRL or RLlib policy, a hand-written rule).
 
@@ -30,7 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from .evaluation import EVAL_SEED, mean_ci, rollout
-from .policies import Policy, SB3Agent
+from .policies import SB3Agent
+from .steering import Policy
 
 TABLE = Path(__file__).parent / "results" / "comparison.csv"
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")

@@ -1,6 +1,6 @@
 """viscogym: a beating flagellum (bead-spring chain, resistive-force theory) in viscosity gradients."""
 
-__version__ = "0.2.0"
+from viscogym.utils.version import VERSION as __version__  # noqa: E402,F401
 
 import os  # noqa: E402
 import signal  # noqa: E402

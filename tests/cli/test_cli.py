@@ -136,3 +136,19 @@ def test_ctrl_c_at_any_moment_of_start_up_is_one_line(delay):
     assert proc.returncode in (0, 130), err
     if proc.returncode == 130:
         assert err.strip().splitlines() == [err.strip()] and "interrupted" in err
+
+
+def test_the_version_is_the_one_pyproject_declares(capsys):
+    """One version: viscogym.utils.version, which the package, --version and the calibration
+    tables' provenance read, equals pyproject.toml's."""
+    import tomllib
+    from pathlib import Path
+
+    import viscogym
+    from viscogym.utils.version import VERSION
+
+    declared = tomllib.loads((Path(__file__).resolve().parents[2] / "pyproject.toml").read_text())["project"]["version"]
+    assert VERSION == declared == viscogym.__version__
+    with pytest.raises(SystemExit):
+        cli.main(["--version"])
+    assert capsys.readouterr().out.strip() == f"viscogym {declared}"

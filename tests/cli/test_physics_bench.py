@@ -2,7 +2,7 @@
 import pytest
 
 from viscogym.bench import physics as bench
-from viscogym.simulation.model import IMPLICIT_DEFAULT_STEPS
+from viscogym.simulation.chain import IMPLICIT_DEFAULT_STEPS
 
 
 def test_headline_picks_the_fastest_implicit_within_the_budget_against_converged_verlet():

@@ -16,7 +16,7 @@ from viscogym.cli import main
 from viscogym.physics.sampling import (BOND_STRAIN, NEWTON_FAILED, NON_FINITE, OK, POSITION_RANGE, STRAIN_LIMIT,
                                        VISCOSITY_RANGE)
 from viscogym.simulation.errors import STATUS_REASONS, status_reason
-from viscogym.simulation.model import verlet_dt_bound
+from viscogym.simulation.chain import verlet_dt_bound
 from viscogym.simulation.scene import load_scene
 from viscogym.simulation.swimmers import SimulationDiverged, SubdividedStepWarning, Swimmers
 

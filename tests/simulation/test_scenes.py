@@ -8,7 +8,8 @@ import tomllib
 import pytest
 
 from viscogym.physics.params import FIELD_KINDS
-from viscogym.simulation.model import chain_from_scene, field_from_scene, verlet_dt_bound
+from viscogym.simulation.chain import chain_from_scene, verlet_dt_bound
+from viscogym.simulation.model import field_from_scene
 from viscogym.simulation.scene import SceneError, load_scene, scene_path, shipped_scenes, validate_scene
 from viscogym.simulation.swimmers import Swimmers
 

@@ -103,10 +103,10 @@ def calibrate(scene: Scene, c0_nodes=C0_NODES, sigma_nodes=SIGMA_NODES, steps: i
 def provenance(scene_name: str, steps: int, beats: int, transient: int, alpha: float, angles: int,
                wall_s: float) -> dict:
     """Where a table came from: the scene, the chain's resolution, the code, the time and the load."""
-    from viscogym import __version__
+    from viscogym.utils.version import VERSION
 
     return {"scene": scene_name, "integrator": {"kind": "implicit", "steps_per_beat": steps},
             "measurement": {"field": "comoving", "alpha": alpha, "beats": beats, "transient": transient,
                             "start_angles": angles},
-            "code_version": __version__, "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "code_version": VERSION, "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "wall_s": round(wall_s, 1), "load_average": [round(x, 2) for x in os.getloadavg()]}

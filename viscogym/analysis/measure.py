@@ -129,7 +129,7 @@ def resolution_error(scene: Scene, result: dict) -> dict:
         steps = make_swimmers(scene, 1).steps_per_beat
         finer = scene.with_overrides({"integrator.tolerance": None, "integrator.steps_per_beat": 2 * steps})
     else:
-        from viscogym.simulation.model import steps_per_beat
+        from viscogym.simulation.chain import steps_per_beat
 
         finer = scene.with_overrides({"integrator.steps_per_beat": 2 * steps_per_beat(scene)})
     factor = richardson(scene.bdf_order) if scene.model.kind != "spp" else RICHARDSON

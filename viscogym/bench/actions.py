@@ -16,7 +16,7 @@ import json
 
 import numpy as np
 
-from viscogym.simulation.model import IMPLICIT_DEFAULT_STEPS
+from viscogym.simulation.chain import IMPLICIT_DEFAULT_STEPS
 from viscogym.simulation.scene import load_scene
 from viscogym.simulation.swimmers import Swimmers
 

@@ -25,7 +25,7 @@ from viscogym.analysis.measure import measure_angles
 from viscogym.physics.implicit import bdf_coefficient
 from viscogym.physics import profile as pieces
 from viscogym.simulation import SubdividedStepWarning, Swimmers, load_scene
-from viscogym.simulation.model import IMPLICIT_DEFAULT_STEPS, verlet_dt_bound
+from viscogym.simulation.chain import IMPLICIT_DEFAULT_STEPS, verlet_dt_bound
 from viscogym.utils.tables import format_table
 
 SCENE = "paper-symmetric"

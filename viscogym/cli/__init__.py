@@ -23,7 +23,8 @@ import sys
 import threading
 import warnings
 
-from viscogym import __version__
+from viscogym.utils.validation import UsageError
+from viscogym.utils.version import VERSION
 
 INTERRUPTED = 130
 """Exit status after Ctrl-C (128 + SIGINT), as shells report it."""
@@ -34,10 +35,6 @@ COMMANDS = ("measure", "scenes", "passive", "reproduce", "bench", "calibrate")
 """The command modules, in the order ``viscogym --help`` lists them."""
 
 
-class UsageError(ValueError):
-    """A command's arguments do not fit together (one line, exit status 2)."""
-
-
 def command(name: str):
     """The module of command ``name``."""
     return importlib.import_module(f"viscogym.cli.{name}")
@@ -45,7 +42,7 @@ def command(name: str):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="viscogym", description="Beating-flagellum viscotaxis simulator.")
-    parser.add_argument("--version", action="version", version=f"viscogym {__version__}")
+    parser.add_argument("--version", action="version", version=f"viscogym {VERSION}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
         mod = command(name)

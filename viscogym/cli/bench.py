@@ -31,7 +31,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from viscogym.cli import UsageError
+    from viscogym.utils.validation import UsageError
 
     if args.target == "tolerance":
         from viscogym.bench.tolerance import run as run_tolerance

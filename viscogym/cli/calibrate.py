@@ -25,7 +25,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from viscogym.analysis import calibration as cal
-    from viscogym.cli import UsageError
+    from viscogym.utils.validation import UsageError
     from viscogym.simulation import load_scene
     from viscogym.simulation.rates import save_rates
     from viscogym.utils.tables import format_table

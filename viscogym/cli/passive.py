@@ -24,7 +24,7 @@ def run(args: argparse.Namespace) -> int:
     import csv
     import math
 
-    from viscogym.cli import UsageError
+    from viscogym.utils.validation import UsageError
     from viscogym.envs.passive import plot, report, run_passive
     from viscogym.utils.paths import output_folder
 

@@ -2,14 +2,14 @@
 
 One run at a time per output folder (a :class:`~viscogym.utils.locks.FolderLock` on ``OUT/.lock``,
 freed by the kernel if the run dies); bad options, folders and files are one-line
-:class:`~viscogym.cli.UsageError` s (exit status 2 on the command line)."""
+:class:`~viscogym.utils.validation.UsageError` s (exit status 2 on the command line)."""
 from __future__ import annotations
 
 import argparse
 import time
 from pathlib import Path
 
-from viscogym.cli import UsageError
+from viscogym.utils.validation import UsageError
 from viscogym.reproduce.sweep import SweepConfigError, default_workers, run_sweep
 from viscogym.utils.locks import FolderLock, LockHeld
 from viscogym.utils.paths import output_folder

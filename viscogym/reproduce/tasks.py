@@ -17,7 +17,7 @@ import numpy as np
 from viscogym.analysis import fits as analysis
 from viscogym.analysis import theory
 from viscogym.analysis.measure import summarise
-from viscogym.simulation.model import chain_from_scene
+from viscogym.simulation.chain import chain_from_scene
 from viscogym.simulation.scene import load_scene, scene_path
 from viscogym.utils.fingerprint import source_fingerprint
 from viscogym.simulation.swimmers import SubdividedStepWarning, Swimmers

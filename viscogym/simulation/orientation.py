@@ -17,7 +17,8 @@ import numpy as np
 from viscogym.physics.orientation import orientation_advance, orientation_advance_serial
 from viscogym.physics.params import Noise, Orientation, Record, Steps
 from viscogym.simulation.batch import SwimmerBatch, noise_streams
-from viscogym.simulation.model import chain_from_scene, field_from_scene
+from viscogym.simulation.chain import chain_from_scene
+from viscogym.simulation.model import field_from_scene
 from viscogym.simulation.rates import find_table, table_rates
 from viscogym.simulation.scene import Scene, SceneError
 from viscogym.simulation.swimmers import Swimmers

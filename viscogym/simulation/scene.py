@@ -16,6 +16,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from viscogym.physics.params import LOG_ETA_RUN_LIMIT
+from viscogym.simulation.chain import steps_per_beat
 from viscogym.utils import files
 from viscogym.utils.validation import split_override
 
@@ -219,8 +220,6 @@ not run. The verlet default reaches it at N = 150 (N = 50: 3e7, N = 100: 1.9e8).
 def beat_work(scene: Scene) -> float:
     """Bead-steps of one beat of one swimmer: the steps per beat that :class:`Swimmers` will take
     (the integrator's default when unset, rounded up to a multiple of run.samples_per_beat) x beads."""
-    from viscogym.simulation.model import steps_per_beat
-
     return float(steps_per_beat(scene) * scene.flagellum.beads)
 
 

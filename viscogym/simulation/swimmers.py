@@ -20,8 +20,8 @@ from viscogym.physics.sampling import OK
 from viscogym.physics.verlet import verlet_advance, verlet_advance_serial
 from viscogym.simulation.batch import Samples, SwimmerBatch, noise_streams
 from viscogym.simulation.errors import SimulationDiverged, SubdividedStepWarning
-from viscogym.simulation.model import (IMPLICIT_DEFAULT_STEPS, chain_from_scene, field_from_scene, steps_per_beat,
-                                      verlet_dt_bound)
+from viscogym.simulation.chain import IMPLICIT_DEFAULT_STEPS, chain_from_scene, steps_per_beat, verlet_dt_bound
+from viscogym.simulation.model import field_from_scene
 from viscogym.simulation.scene import Scene, SceneError
 from viscogym.simulation.threads import parallel_allowed
 from viscogym.simulation.tolerance import steps_for_tolerance

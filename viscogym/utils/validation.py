@@ -1,5 +1,10 @@
-"""One-line errors: from a pydantic ValidationError, and for a ``key=value`` override."""
+"""One-line errors: a command's usage error, one from a pydantic ValidationError, and one for a
+``key=value`` override."""
 from __future__ import annotations
+
+
+class UsageError(ValueError):
+    """A command's arguments do not fit together (one line, exit status 2)."""
 
 
 def first_error(err) -> str:
