@@ -96,7 +96,7 @@ def check_metadata(data, source) -> dict:
 def checked_env_id(value, source, expected: str | None = None) -> str:
     """``value`` (an env id read from the file ``source``) if it is a registered viscogym id (and
     ``expected``, when given); else a one-line ValueError."""
-    from viscogym.envs.registration import ENVIRONMENTS
+    from viscogym.registration import ENVIRONMENTS
 
     if not isinstance(value, str) or value not in ENVIRONMENTS:
         raise ValueError(f"{source}: env_id = {str(value)[:80]!r} is not a viscogym environment id; allowed: "

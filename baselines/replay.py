@@ -125,7 +125,7 @@ def write(frames: list[np.ndarray], out: Path, fps: int, strip: int = 5) -> Path
 
 
 def main(argv=None) -> int:
-    from viscogym.envs.registration import ENVIRONMENTS
+    from viscogym.registration import ENVIRONMENTS
 
     p = OneLineParser(prog="python -m baselines.replay", description=__doc__.splitlines()[0])
     p.add_argument("--env", required=True, choices=sorted(ENVIRONMENTS), metavar="ID")

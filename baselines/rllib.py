@@ -84,7 +84,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def parse_args(argv):
-    from viscogym.envs.registration import ENVIRONMENTS
+    from viscogym.registration import ENVIRONMENTS
 
     p = _Parser(prog="python -m baselines.rllib", description="PPO with RLlib on the native vector env")
     p.add_argument("--env", required=True, choices=sorted(ENVIRONMENTS), metavar="ID",

@@ -29,8 +29,4 @@ if _started_as_command():
     except ValueError:     # not the main thread
         pass
 
-from viscogym.envs import registration  # noqa: E402,F401  (registers the Gymnasium environments)
-from viscogym.analysis.tolerance import steps_for_tolerance as _tolerance_pilot  # noqa: E402
-from viscogym.simulation.tolerance import use_pilot as _use_pilot  # noqa: E402
-
-_use_pilot(_tolerance_pilot)   # integrator.tolerance: the swimmers' steps come from a measurement (analysis)
+from viscogym import registration  # noqa: E402,F401  (registers the Gymnasium environments; gymnasium only)

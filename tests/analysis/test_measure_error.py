@@ -29,18 +29,19 @@ def test_a_noisy_scene_has_no_resolution_estimate():
 def test_a_tolerance_scene_is_estimated_at_twice_the_steps_it_chose(monkeypatch):
     """integrator.tolerance picks the steps per beat; the estimate's second run takes twice those
     steps (it once set integrator.steps_per_beat beside the tolerance, which the schema refuses)."""
+    from viscogym.analysis import measure as measure_mod
     from viscogym.analysis import tolerance as tol_mod
-    from viscogym.analysis.measure import richardson
+    from viscogym.analysis.tolerance import richardson
 
     monkeypatch.setattr(tol_mod, "LADDER", (32, 64))
     monkeypatch.setattr(tol_mod, "MAX_STEPS", 64)
-    tol_mod._steps.cache_clear()
+    measure_mod._steps.cache_clear()
     over = {"flagellum.beads": 10, "run.beats": 4}
     scene = load_scene("viscotaxis-paper", {**over, "integrator.tolerance": 0.05})
-    steps, _ = tol_mod.steps_for_tolerance(scene)
+    steps, _ = measure_mod.steps_for_tolerance(scene)
     result = measure(scene)
     estimate = resolution_error(scene, result)
     finer = measure(load_scene("viscotaxis-paper", {**over, "integrator.steps_per_beat": 2 * steps}))
     for key in ("omega_tau", "omega1_tau", "speed"):
         assert estimate[key + "_err"] == richardson(scene.bdf_order) * abs(result[key] - finer[key])
-    tol_mod._steps.cache_clear()
+    measure_mod._steps.cache_clear()

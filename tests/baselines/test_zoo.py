@@ -11,7 +11,7 @@ from pathlib import Path
 import yaml
 from stable_baselines3 import PPO
 
-from viscogym.envs.registration import ENVIRONMENTS
+from viscogym.registration import ENVIRONMENTS
 
 ZOO_FILE = Path(__file__).resolve().parents[2] / "baselines" / "zoo" / "ppo.yml"
 ZOO_KEYS = {"n_envs", "n_timesteps", "policy", "normalize", "env_wrapper", "frame_stack", "callback",

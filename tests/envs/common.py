@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from viscogym.envs.registration import ENVIRONMENTS
+from viscogym.registration import ENVIRONMENTS
 
 IDS = list(ENVIRONMENTS)
 FAST = {"max_beats": 6}           # short episodes keep the tests fast

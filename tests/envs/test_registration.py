@@ -9,7 +9,7 @@ import pytest
 
 from tests.envs.common import FAST, IDS
 from viscogym.envs.env import ViscotaxisEnv
-from viscogym.envs.registration import ENVIRONMENTS
+from viscogym.registration import ENVIRONMENTS
 from viscogym.simulation.scene import SceneError, load_scene
 
 
@@ -120,3 +120,25 @@ def test_max_beats_sets_the_episode_length_beyond_the_spec_limit():
     venv = gym.make_vec("Viscotaxis-v0", num_envs=1, max_beats=longer, **CHEAP)
     assert venv.engine.max_beats == longer
     assert beat == longer
+
+
+def test_registration_data_matches_the_scene_files():
+    """The ids are registered from data (no scene file read at import): each id's episode limit is
+    its scene file's env.max_beats."""
+    from viscogym.registration import MAX_EPISODE_STEPS
+
+    assert set(MAX_EPISODE_STEPS) == set(ENVIRONMENTS)
+    for env_id, scene in ENVIRONMENTS.items():
+        assert MAX_EPISODE_STEPS[env_id] == load_scene(scene).env.max_beats == gym.spec(env_id).max_episode_steps
+
+
+def test_importing_a_lower_layer_loads_no_higher_one():
+    """A fresh interpreter importing the physics loads only the package root's registration (gymnasium)
+    and the physics: no simulation, analysis, envs or scene file."""
+    import subprocess
+    import sys
+
+    code = ("import sys, viscogym.physics.forces; "
+            "print(' '.join(sorted(m for m in sys.modules if m.startswith('viscogym'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert {m.split(".")[1] for m in out if "." in m} <= {"physics", "registration", "utils"}, out

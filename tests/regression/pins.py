@@ -72,7 +72,7 @@ def collect_more() -> dict:
     import tempfile
 
     import viscogym  # noqa: F401  (registers the ids)
-    from viscogym.analysis.measure import measure
+    from viscogym.analysis.measure import measure, steps_for_tolerance
     from viscogym.simulation import Swimmers, load_scene
 
     actions = np.random.default_rng(7).uniform(-1, 1, (4, 3, 1)).astype(np.float32)
@@ -81,7 +81,7 @@ def collect_more() -> dict:
     scene = load_scene("viscotaxis", TOLERANCE_OVERRIDES)
     tolerance = measure(scene)
     tolerance.pop("wall_s")
-    out["tolerance_measure"] = {**tolerance, "steps_per_beat": Swimmers(scene, batch=1).steps_per_beat}
+    out["tolerance_measure"] = {**tolerance, "steps_per_beat": Swimmers(scene, batch=1, steps_for_tolerance=steps_for_tolerance).steps_per_beat}
     with tempfile.TemporaryDirectory() as folder:
         scene = _grid_file_scene(Path(folder))
         sw = Swimmers(scene, batch=len(STARTS))

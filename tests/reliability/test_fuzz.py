@@ -29,7 +29,7 @@ import viscogym  # noqa: F401  (registers the ids)
 from viscogym import cli
 from viscogym.envs.engine import RESET_OPTIONS, SHORTCUTS
 from viscogym.envs.env import ViscotaxisEnv
-from viscogym.envs.registration import ENVIRONMENTS
+from viscogym.registration import ENVIRONMENTS
 from viscogym.envs.vector_env import ViscotaxisVectorEnv
 from viscogym.simulation import Scene, SceneError, load_scene, validate_scene
 from viscogym.simulation.scene import BEAT_WORK_LIMIT, beat_work

@@ -8,6 +8,7 @@ import pytest
 
 from viscogym.analysis.measure import measure
 from viscogym.simulation import SceneError, load_scene
+from viscogym.analysis import measure as measure_mod
 from viscogym.analysis import tolerance as tol_mod
 from viscogym.simulation.swimmers import Swimmers
 from viscogym.simulation.scene import SWIM_SPEED_BOUND
@@ -57,21 +58,30 @@ def test_sigma_range_covers_the_fields_reach():
 def test_an_unreachable_tolerance_runs_at_the_finest_step_with_a_warning(monkeypatch):
     monkeypatch.setattr(tol_mod, "LADDER", (32, 64))
     monkeypatch.setattr(tol_mod, "MAX_STEPS", 64)
-    tol_mod._steps.cache_clear()
+    measure_mod._steps.cache_clear()
     scene = load_scene("viscotaxis-paper", {"flagellum.beads": 10, "integrator.tolerance": 1e-4})
     with pytest.warns(tol_mod.ToleranceWarning, match="not met at the most steps allowed"):
-        sw = Swimmers(scene, 1)
+        sw = Swimmers(scene, 1, steps_for_tolerance=measure_mod.steps_for_tolerance)
     assert sw.steps_per_beat == 64 and sw.tolerance_error > 0.5e-4
-    tol_mod._steps.cache_clear()
+    measure_mod._steps.cache_clear()
 
 
 def test_the_same_scene_gets_the_same_steps_without_a_second_pilot(monkeypatch):
     scene = load_scene("viscotaxis-paper", {"flagellum.beads": 10, "integrator.tolerance": 0.02})
-    first = Swimmers(scene, 1).steps_per_beat
+    first = Swimmers(scene, 1, steps_for_tolerance=measure_mod.steps_for_tolerance).steps_per_beat
     monkeypatch.setattr(tol_mod, "pilot_error", lambda *a: pytest.fail("piloted twice"))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert Swimmers(scene, 3).steps_per_beat == first
+        assert Swimmers(scene, 3, steps_for_tolerance=measure_mod.steps_for_tolerance).steps_per_beat == first
+
+
+def test_swimmers_of_a_tolerance_scene_without_the_pilot_say_what_to_pass():
+    """The simulation layer does not reach up to the measurement: a tolerance scene's Swimmers
+    without ``steps_for_tolerance`` are refused in one line that names it."""
+    scene = load_scene("viscotaxis-paper", {"flagellum.beads": 10, "integrator.tolerance": 0.02})
+    with pytest.raises(SceneError) as err:
+        Swimmers(scene, 1)
+    assert "\n" not in str(err.value) and "steps_for_tolerance=viscogym.analysis.measure.steps_for_tolerance" in str(err.value)
 
 
 def test_environments_report_the_tolerance_in_info(monkeypatch):
@@ -83,10 +93,10 @@ def test_environments_report_the_tolerance_in_info(monkeypatch):
     assert info["tolerance_met"] is True and 0 < info["tolerance_error"] <= 0.01
     monkeypatch.setattr(tol_mod, "LADDER", (32,))
     monkeypatch.setattr(tol_mod, "MAX_STEPS", 32)
-    tol_mod._steps.cache_clear()
+    measure_mod._steps.cache_clear()
     with pytest.warns(tol_mod.ToleranceWarning):
         venv = gym.make_vec("Viscotaxis-v0", num_envs=2, beads=10, overrides={"integrator.tolerance": 1e-4})
     _, infos = venv.reset(seed=0)
     _, _, _, _, infos = venv.step(np.zeros((2, 1), np.float32))
     assert not infos["tolerance_met"].any() and infos["_tolerance_met"].all()
-    tol_mod._steps.cache_clear()
+    measure_mod._steps.cache_clear()

@@ -6,15 +6,21 @@ L = 1, tau = 1, angles in radians.
 """
 from __future__ import annotations
 
+import json
 import math
 import time
 import warnings
+from functools import cache, lru_cache
 
 import numpy as np
 
 from viscogym.analysis import fits as analysis
-from viscogym.simulation.scene import Scene
+from viscogym.analysis.calibration import calibration_scene
+from viscogym.analysis.tolerance import (PILOT_ALPHA, PILOT_BEATS, PILOT_TRANSIENT, RICHARDSON, choose_steps, ladder,
+                                         pilot_c0s, pilot_sigmas, richardson)
+from viscogym.simulation.scene import Scene, validate_scene
 from viscogym.simulation import SceneError
+from viscogym.simulation.tolerance import ToleranceWarning, tolerance_met
 from viscogym.simulation.orientation import make_swimmers
 from viscogym.simulation.swimmers import Samples, Swimmers
 
@@ -25,15 +31,7 @@ ERROR_KEYS = ("omega_tau_err", "omega1_tau_err", "speed_err")
 """The error estimates of :func:`resolution_error`, one per key of the motion."""
 
 
-def richardson(order: int) -> float:
-    """The error of an integrator of ``order`` p at n steps is richardson(p) x its difference from
-    the run at 2n (e(n) = 2^p e(2n), so the difference is (2^p - 1) e(2n)): 4/3 for BDF2, 8/7 for
-    BDF3."""
-    return 2.0**order / (2.0**order - 1.0)
 
-
-RICHARDSON = richardson(2)
-"""The factor of the second-order integrators (BDF2, verlet, the orientation model's midpoint)."""
 
 TURN_TOLERANCE = 0.5
 """Largest turn (rad) over the fit window for which Omega1 is reported without a warning. Omega1
@@ -99,7 +97,7 @@ def measure_angles(scene: Scene, thetas, xy=None, series: bool = False) -> list[
         xy = np.tile([scene.initial.x, scene.initial.y], (batch, 1))
     xy = np.asarray(xy, dtype=float).reshape(batch, 2)
     check_memory(scene.run.beats, batch)
-    swimmers = make_swimmers(scene, batch=batch)
+    swimmers = make_swimmers(scene, batch=batch, steps_for_tolerance=steps_for_tolerance)
     swimmers.warm_up()
     swimmers.reset(thetas, xy)
     theta_beats, ends, wall = run_beats(swimmers, scene.run.beats, scene.run.samples_per_beat)
@@ -126,7 +124,7 @@ def resolution_error(scene: Scene, result: dict) -> dict:
 
         finer = scene.with_overrides({"model.steps_per_beat": 2 * spp_steps_per_beat(scene)})
     elif scene.integrator.tolerance is not None:      # the steps the tolerance chose, then twice them
-        steps = make_swimmers(scene, 1).steps_per_beat
+        steps = make_swimmers(scene, 1, steps_for_tolerance).steps_per_beat
         finer = scene.with_overrides({"integrator.tolerance": None, "integrator.steps_per_beat": 2 * steps})
     else:
         from viscogym.simulation.chain import steps_per_beat
@@ -278,3 +276,38 @@ def _warn_if_turned(theta_first, theta_last) -> None:
 def _finite_or_none(x) -> float | None:
     x = float(x)
     return x if math.isfinite(x) else None
+
+
+# ------------------------------------------------------------- the pilot of integrator.tolerance
+def _motion(scene: Scene, sigma: float, c0: float, steps: int) -> np.ndarray:
+    """(Omega tau, Omega1 tau, v tau/L) of ``viscogym measure`` on the chain at Sp^4 = 10^sigma, C0 L =
+    c0 and ``steps`` per beat, in the comoving gradient PILOT_ALPHA from theta = 0."""
+    sc = calibration_scene(scene, sigma, steps, PILOT_BEATS, PILOT_TRANSIENT, PILOT_ALPHA)
+    sc = sc.with_overrides({"flagellum.c0": c0, "initial.theta": 0.0})
+    with warnings.catch_warnings():       # a coarse pilot step may need substeps or turn far: that is its error
+        warnings.simplefilter("ignore")
+        r = measure(sc)
+    return np.array([r[k] if r[k] is not None else math.nan for k in ("omega_tau", "omega1_tau", "speed")])
+
+
+@lru_cache(maxsize=64)
+def _steps(flagellum_json: str, spb: int, sigmas: tuple, c0s: tuple, tolerance: float,
+           order: int = 2) -> tuple[int, float]:
+    scene = validate_scene({"flagellum": json.loads(flagellum_json), "run": {"samples_per_beat": spb},
+                            "integrator": {"order": order}})
+    motion = cache(lambda sigma, c0, steps: _motion(scene, sigma, c0, steps))
+    return choose_steps(motion, ladder(spb), sigmas, c0s, tolerance, order)
+
+
+def steps_for_tolerance(scene: Scene) -> tuple[int, float]:
+    """(steps per beat, the pilot's error estimate at it) for ``scene``'s integrator.tolerance; a
+    ToleranceWarning if even MAX_STEPS does not meet it."""
+    tol = scene.integrator.tolerance
+    flagellum = json.dumps({**scene.flagellum.model_dump(), "c0": 0.0}, sort_keys=True)
+    steps, err = _steps(flagellum, scene.run.samples_per_beat, pilot_sigmas(scene), pilot_c0s(scene), tol,
+                        scene.bdf_order)
+    if not tolerance_met(err, tol):
+        warnings.warn(f"integrator.tolerance = {tol:g}: not met at the most steps allowed ({steps} per beat; "
+                      f"estimated error {err:.2g}); the run goes on at {steps} steps per beat", ToleranceWarning,
+                      stacklevel=4)
+    return steps, err

@@ -10,29 +10,36 @@ BDF3), relative to Omega1 (C0 = 0) or Omega (C0 != 0), and to the speed. The ste
 run.samples_per_beat whose estimated error is below MARGIN x the tolerance at every pilot point,
 confirmed by the pilot at that count (and raised while it is not). A scene that needs more than MAX_STEPS steps per beat runs
 at MAX_STEPS with a ToleranceWarning. Pilots are kept per process (same scene, same answer).
-Swimmers get the steps through :func:`viscogym.simulation.tolerance.steps_for_tolerance`, to
-which the package hands :func:`steps_for_tolerance` of this module when it is imported.
+This module holds the choice (pure functions of the pilot's motion); the pilot that runs the
+measurements is :func:`viscogym.analysis.measure.steps_for_tolerance`, which the swimmers of a
+scene with a tolerance are given (``Swimmers(scene, steps_for_tolerance=...)``).
 """
 from __future__ import annotations
 
-import json
 import math
-import warnings
-from functools import cache, lru_cache
 
 import numpy as np
 
-from viscogym.analysis.calibration import calibration_scene
-from viscogym.analysis.measure import measure, richardson
 from viscogym.simulation.landscapes import scene_grid
-from viscogym.simulation.scene import Scene, validate_scene
-from viscogym.simulation.tolerance import MARGIN, ToleranceWarning, tolerance_met
+from viscogym.simulation.scene import Scene
+from viscogym.simulation.tolerance import MARGIN, ToleranceWarning  # noqa: F401  (ToleranceWarning: for users)
 
 LADDER = (32, 48, 64, 96, 128, 192, 256, 384, 512, 768, 1024, 1536, 2048, 3072, 4096)
 MAX_STEPS = 4096
 PILOT_ALPHA, PILOT_BEATS, PILOT_TRANSIENT = 0.4, 12, 2     # viscogym measure of the paper's scene
 SIGMA_LIMITS = (0.0, 4.0)
 """log10 Sp^4_eff the pilot covers (the supported Sp^4 range 1 .. 1e4); beyond it, its edge."""
+
+
+def richardson(order: int) -> float:
+    """The error of an integrator of ``order`` p at n steps is richardson(p) x its difference from
+    the run at 2n (e(n) = 2^p e(2n), so the difference is (2^p - 1) e(2n)): 4/3 for BDF2, 8/7 for
+    BDF3."""
+    return 2.0**order / (2.0**order - 1.0)
+
+
+RICHARDSON = richardson(2)
+"""The factor of the second-order integrators (BDF2, verlet, the orientation model's midpoint)."""
 
 
 def sigma_range(scene: Scene) -> tuple[float, float]:
@@ -72,17 +79,6 @@ def pilot_c0s(scene: Scene) -> tuple[float, ...]:
     return (0.0, c)
 
 
-def _motion(scene: Scene, sigma: float, c0: float, steps: int) -> np.ndarray:
-    """(Omega tau, Omega1 tau, v tau/L) of ``viscogym measure`` on the chain at Sp^4 = 10^sigma, C0 L =
-    c0 and ``steps`` per beat, in the comoving gradient PILOT_ALPHA from theta = 0."""
-    sc = calibration_scene(scene, sigma, steps, PILOT_BEATS, PILOT_TRANSIENT, PILOT_ALPHA)
-    sc = sc.with_overrides({"flagellum.c0": c0, "initial.theta": 0.0})
-    with warnings.catch_warnings():       # a coarse pilot step may need substeps or turn far: that is its error
-        warnings.simplefilter("ignore")
-        r = measure(sc)
-    return np.array([r[k] if r[k] is not None else math.nan for k in ("omega_tau", "omega1_tau", "speed")])
-
-
 def relative_error(coarse: np.ndarray, fine: np.ndarray, c0: float, order: int = 2) -> float:
     """The largest relative error of the coarse motion, richardson(order) x its change to the fine
     one: of Omega, of Omega1 (C0 = 0: Omega / (alpha cos theta) of a heading that turned differently
@@ -94,22 +90,15 @@ def relative_error(coarse: np.ndarray, fine: np.ndarray, c0: float, order: int =
 
 def pilot_error(motion, sigma: float, c0s, steps: int, order: int = 2) -> float:
     """The relative error of the beat-averaged motion at ``steps`` per beat, at one sigma;
-    ``motion(sigma, c0, steps)`` is :func:`_motion` of the scene (memoised by :func:`_steps`: the
-    runs at 2n of one rung are the runs at n of another)."""
+    ``motion(sigma, c0, steps)`` is the pilot's motion of the scene (memoised by
+    :func:`viscogym.analysis.measure.steps_for_tolerance`: the runs at 2n of one rung are the runs
+    at n of another)."""
     return max(relative_error(motion(sigma, c0, steps), motion(sigma, c0, 2 * steps), c0, order) for c0 in c0s)
 
 
-def _ladder(spb: int) -> list[int]:
+def ladder(spb: int) -> list[int]:
+    """The step counts the pilot tries: LADDER rounded up to multiples of ``spb``, at most MAX_STEPS."""
     return sorted({spb * math.ceil(n / spb) for n in LADDER if spb * math.ceil(n / spb) <= MAX_STEPS})
-
-
-@lru_cache(maxsize=64)
-def _steps(flagellum_json: str, spb: int, sigmas: tuple, c0s: tuple, tolerance: float,
-           order: int = 2) -> tuple[int, float]:
-    scene = validate_scene({"flagellum": json.loads(flagellum_json), "run": {"samples_per_beat": spb},
-                            "integrator": {"order": order}})
-    motion = cache(lambda sigma, c0, steps: _motion(scene, sigma, c0, steps))
-    return choose_steps(motion, _ladder(spb), sigmas, c0s, tolerance, order)
 
 
 def choose_steps(motion, ladder: list[int], sigmas, c0s, tolerance: float, order: int = 2) -> tuple[int, float]:
@@ -139,17 +128,3 @@ def choose_steps(motion, ladder: list[int], sigmas, c0s, tolerance: float, order
             break
         k, worst = k - 1, below
     return ladder[k], worst
-
-
-def steps_for_tolerance(scene: Scene) -> tuple[int, float]:
-    """(steps per beat, the pilot's error estimate at it) for ``scene``'s integrator.tolerance; a
-    ToleranceWarning if even MAX_STEPS does not meet it."""
-    tol = scene.integrator.tolerance
-    flagellum = json.dumps({**scene.flagellum.model_dump(), "c0": 0.0}, sort_keys=True)
-    steps, err = _steps(flagellum, scene.run.samples_per_beat, pilot_sigmas(scene), pilot_c0s(scene), tol,
-                        scene.bdf_order)
-    if not tolerance_met(err, tol):
-        warnings.warn(f"integrator.tolerance = {tol:g}: not met at the most steps allowed ({steps} per beat; "
-                      f"estimated error {err:.2g}); the run goes on at {steps} steps per beat", ToleranceWarning,
-                      stacklevel=4)
-    return steps, err

@@ -42,7 +42,7 @@ def measure(env_id: str, kind: str, num: int, episodes: int = 64, beats: int = 1
     """Beats per second and Python overhead of one configuration (see the module docstring)."""
     import gymnasium as gym
 
-    from viscogym.envs import registration  # noqa: F401
+    from viscogym import registration  # noqa: F401
 
     if episodes % num:
         raise ValueError(f"episodes = {episodes} must be a multiple of num_envs = {num}")
@@ -97,7 +97,7 @@ def _passive_env(env_id: str, num: int, overrides: dict, kernel: str, beats: int
     room for ``beats`` more beats, its zero action and its engine."""
     import gymnasium as gym
 
-    from viscogym.envs import registration  # noqa: F401
+    from viscogym import registration  # noqa: F401
 
     kw = {"overrides": overrides, "max_beats": 10 * beats + 10, **env_kwargs}
     with warnings.catch_warnings():          # the warning about the registered limit: it is raised below
@@ -152,7 +152,7 @@ def run(env_id: str = "Viscotaxis-v0", episodes: int | None = None, beats: int |
     """Print the table (or JSON) of :func:`run_bench`; ``quick``: 16 episodes x 20 beats, two configurations."""
     import numba
 
-    from viscogym.envs.registration import ENVIRONMENTS
+    from viscogym.registration import ENVIRONMENTS
     from viscogym.simulation import load_scene
 
     episodes = episodes or (16 if quick else 64)

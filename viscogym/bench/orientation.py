@@ -78,7 +78,7 @@ def env_throughput(env_ids=ENV_IDS, num: int = ENV_BATCH, steps: int = ENV_STEPS
 
     import gymnasium as gym
 
-    from viscogym.envs import registration  # noqa: F401
+    from viscogym import registration  # noqa: F401
 
     rows = []
     actions = np.random.default_rng(seed).uniform(-1.0, 1.0, (20, num, 1)).astype(np.float32)

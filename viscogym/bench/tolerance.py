@@ -15,7 +15,7 @@ import warnings
 
 import numba
 
-from viscogym.analysis.measure import FitWarning, measure
+from viscogym.analysis.measure import FitWarning, measure, steps_for_tolerance
 from viscogym.bench.physics import timed_rate
 from viscogym.simulation import load_scene
 from viscogym.simulation.swimmers import Swimmers
@@ -45,7 +45,7 @@ def measure_trade(points=POINTS, tolerances=TOLERANCES) -> list[dict]:
             for tol in tolerances:
                 scene = load_scene(SCENE, {**BASE, **over, "integrator.tolerance": tol})
                 t0 = time.perf_counter()
-                sw = Swimmers(scene)
+                sw = Swimmers(scene, steps_for_tolerance=steps_for_tolerance)
                 pilot_s = time.perf_counter() - t0
                 sw.warm_up()
                 rows.append({"point": name, "tolerance": tol, "steps": sw.steps_per_beat,

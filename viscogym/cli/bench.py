@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
 
         return run_physics(quick=args.quick, as_json=args.json)
     from viscogym.bench.envs import run as run_envs
-    from viscogym.envs.registration import ENVIRONMENTS
+    from viscogym.registration import ENVIRONMENTS
 
     if args.env is not None and args.env not in ENVIRONMENTS:
         raise UsageError(f"--env {args.env}: not a viscogym environment; allowed: {', '.join(ENVIRONMENTS)}")

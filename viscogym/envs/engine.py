@@ -20,6 +20,7 @@ from gymnasium.utils import seeding
 
 from viscogym.simulation import Samples, Scene, load_scene
 from viscogym.simulation.landscapes import grid_origin
+from viscogym.analysis.measure import steps_for_tolerance
 from viscogym.simulation.orientation import make_swimmers
 from viscogym.simulation.scene import LOG_ETA_RUN_LIMIT, POSITION_LIMIT, one_line, start_log_eta_error
 from viscogym.simulation.scene import Env as EnvSection
@@ -193,7 +194,7 @@ class EpisodeEngine:
 
     def __init__(self, scene: Scene, num: int, keep_trails: bool = False):
         self.scene, self.num = scene, num
-        self.swimmers = make_swimmers(scene, batch=num)
+        self.swimmers = make_swimmers(scene, batch=num, steps_for_tolerance=steps_for_tolerance)
         env = scene.env
         self.c0_max, self.max_beats, self.noise = env.c0_max, env.max_beats, env.sensing_noise
         self.log_target = None if env.target_eta is None else math.log(env.target_eta)

@@ -43,7 +43,7 @@ def run_passive(angles: int | np.ndarray = 8, alphas=(0.2, 0.4), beats: int = 12
     import gymnasium as gym
 
     from viscogym.analysis import fits as analysis
-    from viscogym.envs import registration  # noqa: F401  (registers env_id)
+    from viscogym import registration  # noqa: F401  (registers env_id)
 
     thetas = start_angles(angles) if np.ndim(angles) == 0 else np.asarray(angles, dtype=float)
     if beats < transient + 2:

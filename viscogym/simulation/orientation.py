@@ -120,9 +120,10 @@ def spp_steps_per_beat(scene: Scene) -> int:
     return min(d for d in range(steps, spb + 1) if spb % d == 0)
 
 
-def make_swimmers(scene: Scene, batch: int = 1):
+def make_swimmers(scene: Scene, batch: int = 1, steps_for_tolerance=None):
     """The batch of ``scene``'s model: :class:`~viscogym.simulation.swimmers.Swimmers` (the bead
-    chain) or :class:`OrientationSwimmers` (``model.kind = "spp"``)."""
+    chain, given ``steps_for_tolerance`` for a scene with integrator.tolerance) or
+    :class:`OrientationSwimmers` (``model.kind = "spp"``)."""
     if scene.model.kind == "spp":
         return OrientationSwimmers(scene, batch)
-    return Swimmers(scene, batch)
+    return Swimmers(scene, batch, steps_for_tolerance=steps_for_tolerance)

@@ -24,7 +24,6 @@ from viscogym.simulation.chain import IMPLICIT_DEFAULT_STEPS, chain_from_scene, 
 from viscogym.simulation.model import field_from_scene
 from viscogym.simulation.scene import Scene, SceneError
 from viscogym.simulation.threads import parallel_allowed
-from viscogym.simulation.tolerance import steps_for_tolerance
 
 
 __all__ = ["Samples", "Swimmers", "SimulationDiverged", "SubdividedStepWarning", "straight_rod",
@@ -48,7 +47,9 @@ class Swimmers(SwimmerBatch):
     ``kernel`` picks the implicit integrator's kernel (the verlet one has a single kernel):
     ``"batched"`` (default, :mod:`viscogym.physics.batched`) integrates the swimmers in chunks of
     LANES SIMD lanes; ``"per-swimmer"`` (:mod:`viscogym.physics.implicit`) one swimmer at a time.
-    Both give the same results bit for bit; they differ in speed only.
+    Both give the same results bit for bit; they differ in speed only. A scene that asks its
+    accuracy as ``integrator.tolerance`` needs ``steps_for_tolerance(scene) -> (steps per beat,
+    estimated error)``, the pilot measurement of :func:`viscogym.analysis.measure.steps_for_tolerance`.
     """
 
     STATE = State._fields
@@ -58,7 +59,7 @@ class Swimmers(SwimmerBatch):
                "per-swimmer": (implicit_advance_serial, implicit_advance)}
     """The implicit integrator's kernels by name: (serial, parallel)."""
 
-    def __init__(self, scene: Scene, batch: int = 1, kernel: str = "batched"):
+    def __init__(self, scene: Scene, batch: int = 1, kernel: str = "batched", steps_for_tolerance=None):
         self.scene, self.batch = scene, int(batch)
         self.chain = chain_from_scene(scene)
         self.field = field_from_scene(scene, self.batch)
@@ -70,6 +71,10 @@ class Swimmers(SwimmerBatch):
         self._check_verlet_step(scene.integrator.steps_per_beat)
         self.steps_per_beat = steps_per_beat(scene, self.chain)
         if scene.integrator.tolerance is not None:
+            if steps_for_tolerance is None:
+                raise SceneError(f"integrator.tolerance = {scene.integrator.tolerance}: Swimmers need the step "
+                                 "pilot, steps_for_tolerance=viscogym.analysis.measure.steps_for_tolerance "
+                                 "(the environments and viscogym measure pass it), or integrator.steps_per_beat")
             self.steps_per_beat, self.tolerance_error = steps_for_tolerance(scene)
         ini = scene.initial
         self.reset(np.full(self.batch, ini.theta), np.tile([ini.x, ini.y], (self.batch, 1)))
