@@ -30,3 +30,10 @@ if "NUMBA_CACHE_DIR" not in os.environ:
 import numba  # noqa: E402  (after NUMBA_CACHE_DIR is set)
 
 assert numba.config.CACHE_DIR == os.environ["NUMBA_CACHE_DIR"], "numba was imported before tests/conftest.py"
+
+
+def pytest_configure(config):
+    """A tolerance that is not met is a failure in every test but those that ask for it
+    (``pytest.warns``). Added here, not in pyproject.toml: the filter imports viscogym, which must
+    come after NUMBA_CACHE_DIR is set above."""
+    config.addinivalue_line("filterwarnings", "error::viscogym.simulation.tolerance.ToleranceWarning")

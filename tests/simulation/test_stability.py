@@ -26,7 +26,9 @@ def order(request):
 
 
 def _run(scene, beats=None):
-    sw = Swimmers(scene)
+    from viscogym.analysis.measure import steps_for_tolerance
+
+    sw = Swimmers(scene, steps_for_tolerance=steps_for_tolerance)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SubdividedStepWarning)
         s = sw.advance(beats or scene.run.beats)
