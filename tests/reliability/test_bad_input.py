@@ -194,6 +194,29 @@ def test_ctrl_c_stops_a_long_measure_within_seconds_with_status_130():
     assert proc.returncode == 130 and err.strip().splitlines()[-1] == "viscogym measure: interrupted"
 
 
+@pytest.mark.slow
+def test_ctrl_c_stops_a_large_calibration_within_seconds_and_writes_no_table(tmp_path):
+    """The review's case, calibrate --c0 201 --sigma 40 (6.2 s to stop then): a Ctrl-C inside the
+    run ends it with status 130 and one line, and leaves no table nor a partial one."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out_file = tmp_path / "t.json"
+    proc = subprocess.Popen([sys.executable, "-m", "viscogym", "calibrate", "viscotaxis", "--out", str(out_file),
+                             "--c0", "201", "--sigma", "40", "--steps", "64"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(10.0)                     # past the imports and the first nodes
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signal.SIGINT)
+    t0 = time.monotonic()
+    out, err = proc.communicate(timeout=60)
+    assert time.monotonic() - t0 < 15.0  # measured 1.5 s beside a training; 15 s allows a loaded machine
+    assert proc.returncode == 130 and err.strip().splitlines()[-1] == "viscogym calibrate: interrupted"
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.bad_input(
     'a measurement whose beat series would exceed 2 GiB',
     '`run.beats` x swimmers',

@@ -174,6 +174,44 @@ def test_a_results_file_that_is_a_directory_is_one_line(tmp_path, capsys):
 
 
 @pytest.mark.bad_input(
+    "an output file's name (`OUT/omega-alpha.png`, `OUT/summary.csv`) taken by a directory; a file-size "
+    "limit (`ulimit -f`) while the figures are written",
+    "`viscogym reproduce`",
+    "exit 2 naming the file: a directory before the sweep, the size limit when it is met (what "
+    "`OUT/sweep.jsonl` holds is reused by the next run)",
+    section="commands",
+    also=("tests/reliability/test_sweep_faults.py::test_a_file_size_limit_while_writing_the_figures_is_one_line_and_keeps_the_sweep",))
+@pytest.mark.parametrize("name", ["smoke.png", "summary.csv"])
+def test_an_output_name_taken_by_a_directory_is_refused_before_the_sweep(tmp_path, capsys, name):
+    (tmp_path / name).mkdir()
+    assert run_here(tmp_path) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{name}: is a directory" in err
+    assert not (tmp_path / "sweep.jsonl").exists()            # refused before any point was computed
+
+
+def test_a_file_size_limit_while_writing_the_figures_is_one_line_and_keeps_the_sweep(tmp_path):
+    """``ulimit -f 4`` (4 KiB): what cannot be written (a line of sweep.jsonl, a figure) is one line
+    and exit 2; a run without the limit then completes from what was kept (a torn last line is
+    computed again)."""
+    import resource
+    import subprocess
+    import sys
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+
+    res = subprocess.run([sys.executable, "-m", "viscogym", "reproduce", "smoke", "--out", str(tmp_path),
+                          "--no-progress"], capture_output=True, text=True, timeout=600, preexec_fn=limit)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.count("\n") == 1 and "File too large" in res.stderr
+    again = subprocess.run([sys.executable, "-m", "viscogym", "reproduce", "smoke", "--out", str(tmp_path),
+                            "--no-progress"], capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    assert (tmp_path / "smoke.png").exists() and (tmp_path / "summary.csv").exists()
+
+
+@pytest.mark.bad_input(
     'an `--out` that is a file, lies under a file or cannot be made',
     '`viscogym passive`, `viscogym reproduce`',
     'exit 2 naming the path, before any work; nothing written',

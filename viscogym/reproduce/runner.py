@@ -63,6 +63,11 @@ def _reproduce(figures, cfg, out, backend, address, workers, fresh, progress, ec
     cache = out / "sweep.jsonl"
     if cache.is_dir():
         raise UsageError(f"{cache}: is a directory; expected the sweep's results file (or none): move it away")
+    outputs = [out / f"{fig.name}.{ext}" for fig in figures for ext in ("png", "csv")]
+    outputs += [out / "summary.csv", out / "summary.md"]
+    taken = next((p for p in outputs if p.is_dir()), None)
+    if taken is not None:                # refused before the sweep, not after it
+        raise UsageError(f"{taken}: is a directory; expected the name of an output file: move it away")
     if fresh and cache.exists():
         cache.unlink()
     spans, flat = [], []
