@@ -129,6 +129,13 @@ def _ret(row: dict, top: bool = False) -> str:
     return text + (f" (top {row['top_reached']}/{row['episodes']})" if top else "")
 
 
+def _constant_c0(env_id: str) -> float:
+    """C0 L of the constant beat chosen for ``env_id`` (baselines/results/constant.csv)."""
+    from baselines import constant
+
+    return next(float(r["c0_L"]) for r in constant.read() if r["env_id"] == env_id and r["chosen"])
+
+
 def task_table(results: dict, trained: Path = TRAINED) -> str:
     """The README's table of every task: passive, the best hand-made rule without privileged
     information, each learned algorithm (pooled over its seeds, with its beats and wall time per seed,
@@ -137,8 +144,9 @@ def task_table(results: dict, trained: Path = TRAINED) -> str:
     from baselines.compare import ALGO_LABELS, ENVS, LANDSCAPES
     from baselines.statistics import RULES
 
-    lines = ["| task | what makes it hard | passive | best hand-made (no privileged information) | learned "
-             "(seeds pooled; beats and wall time per seed, load) | ceiling |", "|---|---|---|---|---|---|"]
+    lines = ["| task | what makes it hard | passive | best constant beat (no steering) | best hand-made (no privileged "
+             "information) | learned (seeds pooled; beats and wall time per seed, load) | ceiling |",
+             "|---|---|---|---|---|---|---|"]
     for env_id in ENVS:
         rows = {p: r for (e, p), r in results.items() if e == env_id}
         if not rows:
@@ -168,7 +176,9 @@ def task_table(results: dict, trained: Path = TRAINED) -> str:
             ceiling += f" +- {float(first['ceiling_ci95']):.3f} (per-episode ln(eta_max / eta_start) + 1)"
         if "oracle" in rows:
             ceiling += f"; oracle {_ret(rows['oracle'])}"
+        const = rows.get("constant")
         lines.append(f"| `{env_id}` | {HARD.get(env_id, '')} | {_ret(rows['passive'], top)} | "
+                     + (f"C0 L = {_constant_c0(env_id):+.2f}: {_ret(const, top)}" if const else "-") + " | "
                      + (f"{RULE_NAMES.get(best['policy'], best['policy'])} {_ret(best, top)}" if best else "-") + " | "
                      + ("; ".join(learned) or "-") + f" | {ceiling} |")
     return "\n".join(lines)

@@ -8,7 +8,9 @@
 
 Per environment, every policy runs the same ``--episodes`` (100) episodes: one native vector env
 reset with seed 1000000, so episode i has reset seed 1000000 + i for every policy. Policies:
-passive (action 0), the +y steering heuristic (Viscotaxis-v0, ViscotaxisNoisy-v0), the sensing
+passive (action 0), the best constant beat of each task (``constant``: the constant C0 of the
+largest mean return in a sweep on training-side seeds, :mod:`baselines.constant`; it never steers),
+the +y steering heuristic (Viscotaxis-v0, ViscotaxisNoisy-v0), the sensing
 heuristic (Viscotaxis-v0, ViscotaxisRandomGradient-v0), the klinotaxis rule (ViscotaxisEgocentric-v0),
 the oracle steering (ViscotaxisRandomGradient-v0, ViscotaxisEgocentric-v0: privileged, it reads the
 true gradient direction, and without a compass the heading, from info) and every seed of every
@@ -68,6 +70,7 @@ import numpy as np
 
 from viscogym.utils import files, tables
 
+from . import constant
 from . import policies as P
 from . import statistics
 from .statistics import write_csv
@@ -77,12 +80,13 @@ ENVS = ("Viscotaxis-v0", "ViscotaxisRandomGradient-v0", "ViscotaxisNoisy-v0", "V
         "ViscotaxisLandscape-v0")
 LANDSCAPES = ("ViscotaxisLandscape-v0",)
 """Envs with a new random landscape per episode: a per-episode ceiling, no gradient direction."""
-HAND_MADE = {"Viscotaxis-v0": ("passive", "heuristic", "sensing"),
-             "ViscotaxisRandomGradient-v0": ("passive", "sensing", "oracle"),
-             "ViscotaxisNoisy-v0": ("passive", "heuristic"),
-             "ViscotaxisEgocentric-v0": ("passive", "klinotaxis", "oracle"),
-             "ViscotaxisLandscape-v0": ("passive", "landscape")}
-REFERENCES = ("passive", "heuristic", "sensing", "klinotaxis", "landscape", "oracle")
+HAND_MADE = {"Viscotaxis-v0": ("passive", "constant", "heuristic", "sensing"),
+             "ViscotaxisRandomGradient-v0": ("passive", "constant", "sensing", "oracle"),
+             "ViscotaxisNoisy-v0": ("passive", "constant", "heuristic"),
+             "ViscotaxisEgocentric-v0": ("passive", "constant", "klinotaxis", "oracle"),
+             "ViscotaxisLandscape-v0": ("passive", "constant", "landscape")}
+"""The hand-made rows of each task (``constant``: the best constant beat of its sweep, baselines/constant.py)."""
+REFERENCES = ("passive", "constant", "heuristic", "sensing", "klinotaxis", "landscape", "oracle")
 """The hand-made policies the learned ones are compared with (``oracle`` privileged)."""
 ALGO_LABELS = {"ppo": "PPO", "ppo_lstm": "PPO-LSTM", "sac": "SAC"}
 """Trained agents per algorithm (:data:`baselines.train.ALGOS`): rows ``<algo> seed<k>`` and
@@ -453,7 +457,8 @@ def compare_env(env_id: str, models: list[tuple[str, Path, Path]], episodes: int
         bound, bound_ci = mean_ci(landscape_ceiling(env_id, episodes, seed, beats))
     eps: list[Episodes] = []
     for name in HAND_MADE[env_id]:
-        eps.append(rollout(P.make(name), env_id, episodes, seed, beats))
+        eps.append(rollout(constant.for_env(env_id) if name == "constant" else P.make(name), env_id, episodes, seed,
+                           beats))
         log(f"  {env_id} {name}: {eps[-1].wall_s:.1f} s")
     ppo_eps = []
     for name, path, _ in models:

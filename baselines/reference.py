@@ -38,7 +38,7 @@ MAX_BRANCHED = 0.2
 SHOWN = 10
 """Branched episodes shown per row (all are counted)."""
 COUNT_FIELDS = ("episodes", "beats", "reached_30deg", "diverged", "top_reached")
-HAND_MADE = ("passive", "heuristic", "sensing", "klinotaxis", "landscape", "oracle")
+HAND_MADE = ("passive", "constant", "heuristic", "sensing", "klinotaxis", "landscape", "oracle")
 
 
 def _lenient(key, r: dict, n: dict, out: Check, how: str, fail_count: bool = True) -> None:

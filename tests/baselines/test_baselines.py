@@ -380,7 +380,7 @@ def test_comparison_writes_its_table_and_plots(tmp_path):
     with open(tmp_path / "comparison.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     names = [r["policy"] for r in rows]
-    assert names[:3] == ["passive", "heuristic", "sensing"]
+    assert names[:4] == ["passive", "constant", "heuristic", "sensing"]
     for f in ("comparison.csv", "episodes.csv", "trajectories_Viscotaxis-v0.png", "actions_Viscotaxis-v0.png"):
         assert (tmp_path / f).stat().st_size > 0
     if any(n.startswith("ppo") for n in names):
@@ -429,7 +429,7 @@ def test_compare_shipped_exits_nonzero_when_the_reference_differs(tmp_path):
     assert compare.main(small + ["--out", str(tmp_path / "first")]) == 0
     table = tmp_path / "first" / "comparison.csv"
     changed = tmp_path / "changed.csv"
-    _change_one_field(table, changed, row=3)           # ppo seed0
+    _change_one_field(table, changed, row=4)           # ppo seed0
     res = subprocess.run([sys.executable, "-m", "baselines.compare", *small, "--out", str(tmp_path / "second"),
                           "--reference", str(changed)], cwd=tmp_path, env=_env_without_pythonpath(),
                          capture_output=True, text=True, timeout=600)
