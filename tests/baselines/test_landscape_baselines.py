@@ -67,7 +67,7 @@ def test_policy_interface_and_reset():
 
 def test_compare_tabulates_the_landscape():
     rows, _, _ = compare.compare_env(ENV, [], 4, SEED, 10, log=lambda *a: None)
-    assert [r["policy"] for r in rows] == ["passive", "landscape"]
+    assert [r["policy"] for r in rows] == ["passive", "constant", "landscape"]
     for r in rows:
         assert math.isfinite(r["ceiling"]) and math.isfinite(r["ceiling_ci95"]) and r["ceiling"] >= 1.0
         assert 0 <= r["top_reached"] <= 4 and math.isnan(r["climb_mean"])
