@@ -249,3 +249,93 @@ def spp_pitch_numeric(omega0, omega1, alpha, speed, theta_init=0.0, dt=None):
         dt = period / 2000.0
     _, x, y, _ = spp_trajectory(omega0, omega1, alpha, speed, theta_init, period, dt)
     return float(x[-1] - x[0]), float(y[-1] - y[0])
+
+
+# ------------------------------------------------------------------ the absolute gradient (y*)
+# In a linear (absolute) gradient eta = eta0 + G y the relative gradient alpha = L G / eta = L / u
+# falls with u = eta / (L G) (L), the distance above the zero of eta. The SPP with constant rates,
+#     dtheta/dt = Omega0 + Omega1 (L / u) cos(theta),    du/dt = v sin(theta),
+# gives d(cos theta)/du + (b / u) cos(theta) = -a / L (a = Omega0 L / v, b = Omega1 L / v), a linear
+# equation whose integral is conserved along every path (u in L):
+#     C = u^b cos(theta) + a u^(b+1) / ((b + 1) L).
+# So there is no attractor: the fixed point theta = pi, u* = L Omega1 / Omega0 (the paper's y*,
+# eta(y*) = L G Omega1 / Omega0) is a centre, and a swimmer swims the closed level curve of its C.
+
+def penetration_ab(omega0, omega1, speed) -> tuple[float, float]:
+    """(a, b) = (Omega0 L / v, Omega1 L / v) of the SPP (rates in rad / tau, speed in L / tau; Omega0 and
+    Omega1 of the same sign for the fixed point to exist: the signs are the caller's)."""
+    return abs(omega0) / speed, abs(omega1) / speed
+
+
+def penetration_invariant(theta, u, a: float, b: float):
+    """C(theta, u) = u^b cos(theta) + a u^(b+1) / (b + 1), conserved by the SPP in an absolute
+    gradient (u in L above the zero of eta; theta from the direction across the gradient, so that
+    theta = pi/2 heads up it and the fixed point is at theta = pi)."""
+    u = np.asarray(u, dtype=float)
+    return u ** b * np.cos(theta) + a * u ** (b + 1.0) / (b + 1.0)
+
+
+def penetration_depth(u0: float, theta0: float, a: float, b: float) -> float:
+    """The highest u (L) on the level curve of C through (theta0, u0): the largest root of
+    a u^(b+1) / (b + 1) - u^b = C (where cos theta = -1), by bisection above max(u0, u*). A negative
+    a (Omega0 of the other sign) is the mirror image, theta -> pi - theta."""
+    if a < 0.0:
+        return penetration_depth(u0, math.pi - theta0, -a, b)
+    c = float(penetration_invariant(theta0, u0, a, b))
+
+    def f(u):
+        return a * u ** (b + 1.0) / (b + 1.0) - u ** b - c
+
+    lo = max(u0, b / a)
+    hi = 2.0 * lo + 2.0 * (b + 1.0) / a
+    while f(hi) < 0.0:
+        hi *= 2.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if f(mid) < 0.0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def spp_absolute_gradient(a: float, b: float, u0: float, theta0: float, t_end: float, dt: float) -> np.ndarray:
+    """(t, theta, u) of the constant-rate SPP in an absolute gradient, in units of L / v for time (RK4 at
+    step dt, stopped where u falls below 1e-6 L): the independent check of the invariant."""
+    def rhs(s):
+        return np.array([a + b * math.cos(s[0]) / s[1], math.sin(s[0])])
+
+    n = int(round(t_end / dt))
+    out = np.empty((n + 1, 3))
+    s = np.array([theta0, u0], dtype=float)
+    out[0] = (0.0, *s)
+    for i in range(n):
+        k1 = rhs(s)
+        k2 = rhs(s + 0.5 * dt * k1)
+        k3 = rhs(s + 0.5 * dt * k2)
+        k4 = rhs(s + dt * k3)
+        s = s + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        out[i + 1] = ((i + 1) * dt, *s)
+        if s[1] < 1e-6:
+            return out[: i + 2]
+    return out
+
+
+def penetration_depth_local(u0: float, theta0: float, rates, du: float = 0.01) -> float:
+    """The highest u (L) of a swimmer whose rates follow the local viscosity, ``rates(u) -> (Omega0,
+    Omega1, v)``: the same linear equation d(cos theta)/du = -(Omega0 + Omega1 cos(theta) / u) / v, now
+    with u-dependent coefficients, integrated (RK4 in u, step ``du`` L) from (theta0, u0) up to where
+    |cos theta| reaches 1 (the swimmer heads across the gradient and turns back). theta0 must head up
+    (sin theta0 > 0); the drift angle is neglected."""
+    def slope(u, c):
+        w0, w1, v = rates(u)
+        return -(w0 + w1 * c / u) / v
+
+    u, c = float(u0), math.cos(theta0)
+    while abs(c) < 1.0 and u < 1e6:
+        k1 = slope(u, c)
+        k2 = slope(u + 0.5 * du, c + 0.5 * du * k1)
+        k3 = slope(u + 0.5 * du, c + 0.5 * du * k2)
+        k4 = slope(u + du, c + du * k3)
+        c_new = c + du / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if abs(c_new) >= 1.0:                       # the crossing, by linear interpolation
+            return u + du * (math.copysign(1.0, c_new) - c) / (c_new - c)
+        u, c = u + du, c_new
+    return u

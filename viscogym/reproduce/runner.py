@@ -14,12 +14,12 @@ from viscogym.reproduce.sweep import SweepConfigError, default_workers, run_swee
 from viscogym.utils.locks import FolderLock, LockHeld
 from viscogym.utils.paths import output_folder
 from viscogym.utils.tables import format_table
-from . import asymmetric, elasticity, smoke, symmetric
+from . import asymmetric, elasticity, penetration, smoke, symmetric
 from .common import Check, Config, Figure
 from .tasks import code_version, run_point
 
 FIGURES: dict[str, Figure] = {f.name: f for f in symmetric.FIGURES + asymmetric.FIGURES + elasticity.FIGURES}
-EXTRA: dict[str, Figure] = {smoke.FIGURE.name: smoke.FIGURE}
+EXTRA: dict[str, Figure] = {f.name: f for f in (smoke.FIGURE, penetration.FIGURE)}
 """Runnable by name, not part of the default set (not results of the paper)."""
 SUMMARY_COLUMNS = ("figure", "quantity", "paper", "this project", "tolerance", "agree", "note")
 

@@ -23,6 +23,9 @@ from viscogym.utils.fingerprint import source_fingerprint
 from viscogym.simulation.swimmers import SubdividedStepWarning, Swimmers
 
 SCENE = "paper-symmetric"
+PATH_SCENE = "viscotaxis"
+"""The scene of the ``path`` task (the environments' flagellum, N = 30, whose calibration table is
+shipped for the orientation model)."""
 SHAPES_PER_BEAT = 64
 
 
@@ -30,7 +33,7 @@ def code_version() -> str:
     """Fingerprint of the code a point's result depends on: the simulation and measurement modules,
     this file and the scene file. ``viscogym reproduce`` puts it into every point, so stored results
     of older code are never reused (their keys differ)."""
-    return source_fingerprint(extra=(__file__, scene_path(SCENE)))
+    return source_fingerprint(extra=(__file__, scene_path(SCENE), scene_path(PATH_SCENE)))
 
 
 def scene_for(point: dict, beats: int | None = None, transient: int | None = None):
@@ -216,7 +219,29 @@ def task_length(point: dict) -> dict:
             "l_eff": u["l_eff"][0], "substeps": g["substeps"] + u["substeps"]}
 
 
-TASKS = {"angles": task_angles, "rescaled": task_rescaled, "long": task_long, "length": task_length}
+def task_path(point: dict) -> dict:
+    """Passive swimmers of the scene :data:`PATH_SCENE` with the overrides ``over`` (its model: the
+    bead chain, or ``model.kind = "spp"``), one per heading of ``thetas``, from the origin for
+    ``beats`` beats: the centre's x and y (L) after every ``every`` beats (from beat 0)."""
+    from viscogym.simulation.orientation import make_swimmers
+
+    every = int(point.get("every", 10))
+    scene = load_scene(PATH_SCENE, {**point.get("over", {}), "run.samples_per_beat": 4})
+    thetas = np.asarray(point["thetas"], dtype=float)
+    sw = make_swimmers(scene, len(thetas))
+    sw.reset(thetas, np.zeros((len(thetas), 2)))
+    xs, ys = [np.zeros(len(thetas))], [np.zeros(len(thetas))]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SubdividedStepWarning)
+        for _ in range(int(point["beats"]) // every):
+            s = sw.advance(every, 4)
+            xs.append(s.com[:, -1, 0].copy())
+            ys.append(s.com[:, -1, 1].copy())
+    return {"x": np.stack(xs, axis=1).tolist(), "y": np.stack(ys, axis=1).tolist(), "every": every}
+
+
+TASKS = {"angles": task_angles, "rescaled": task_rescaled, "long": task_long, "length": task_length,
+         "path": task_path}
 
 
 def run_point(point: dict) -> dict:
