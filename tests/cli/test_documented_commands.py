@@ -76,6 +76,7 @@ ELSEWHERE: dict[str, str] = {
     "python -m tests.bad_input_page --write": "rewrites docs/bad-input.md: test_the_bad_input_page_is_generated_from_the_tests_it_names holds it",
     "python -m baselines.noise_sweep": "trains PPO at several noise levels: tests/baselines/test_noise_sweep.py",
     "viscogym reproduce": "every figure of the paper, minutes: tests/reproduce/test_sweep.py",
+    "python -m baselines.constant": "the sweep of every task, 3 min: tests/baselines/test_constant.py (a point recomputed)",
     "viscogym reproduce penetration": "15 s: tests/analysis/test_penetration.py::test_reproduce_penetration_writes_its_figure_and_its_checks_hold",
     "viscogym bench": "the full benchmark, minutes: `viscogym bench --quick` runs here",
     "python -m baselines.replay": NAME_ONLY,
