@@ -73,9 +73,23 @@ def load_model(path: str | Path, env_id: str, cfg: dict, device: str = "cpu"):
         model = build_model(cfg, venv, device=device)
     finally:
         venv.close()
-    model.policy.load_state_dict(params)
+    try:
+        model.policy.load_state_dict(params)
+    except RuntimeError as exc:            # torch lists every mismatch on lines of their own
+        detail = next((line.strip() for line in str(exc).splitlines()[1:] if line.strip()), str(exc))
+        raise ValueError(f"{path}: its policy.pth does not fit the network its metadata describes ({detail})") from None
+    check_finite_weights(model.policy, path)
     model.env = None                       # as PPO.load(path) without an env
     return model
+
+
+def check_finite_weights(policy, where) -> None:
+    """ValueError naming the first tensor of ``policy`` (a torch module) holding NaN or infinity."""
+    import torch
+
+    bad = [n for n, t in policy.state_dict().items() if t.is_floating_point() and not torch.isfinite(t).all()]
+    if bad:
+        raise ValueError(f"{where}: non-finite weights in {bad[0]}")
 
 
 # -------------------------------------------------------------------------------- env state
@@ -305,9 +319,7 @@ def restore(model, ckpt: dict) -> None:
     expected = (venv.num_envs, *venv.observation_space.shape)
     if model._last_obs.shape != expected:
         raise ValueError(f"last observations of shape {model._last_obs.shape}, expected {expected}")
-    bad = [n for n, t in model.policy.state_dict().items() if t.is_floating_point() and not torch.isfinite(t).all()]
-    if bad:
-        raise ValueError(f"non-finite weights in {bad[0]}")
+    check_finite_weights(model.policy, "checkpoint")
     set_env_state(venv, state["env"], {k[4:]: v for k, v in arrays.items() if k.startswith("env.")})
     version, internal, gauss = state["python_random"]
     random.setstate((version, tuple(internal), gauss))

@@ -448,6 +448,34 @@ def _nan_weights(data: bytes) -> bytes:
     return buf.getvalue()
 
 
+def _wrong_shape_weights(data: bytes) -> bytes:
+    weights = torch.load(io.BytesIO(data), weights_only=True)
+    name = next(k for k, v in weights.items() if v.is_floating_point() and v.ndim == 2)
+    weights[name] = torch.zeros(weights[name].shape[0] + 1, weights[name].shape[1])
+    buf = io.BytesIO()
+    torch.save(weights, buf)
+    return buf.getvalue()
+
+
+@pytest.mark.bad_input(
+    "a shipped-format agent whose `policy.pth` holds NaN weights, or tensors of another shape than its "
+    "metadata's network",
+    "`SB3Agent.load`, `compare`, `replay`",
+    "`ValueError` naming the file and the tensor (it used to act with NaN actions, or print torch's "
+    "multi-line size mismatch)",
+    section="training")
+@pytest.mark.parametrize("change, words", [(_nan_weights, "non-finite weights in"),
+                                           (_wrong_shape_weights, "does not fit the network")])
+def test_an_agent_with_unusable_weights_is_refused_in_one_line(tmp_path, change, words):
+    src = compare.SHIPPED_DIR / "Viscotaxis-v0"
+    for suffix in (".zip", ".json"):
+        shutil.copy(src / f"seed0{suffix}", tmp_path / f"seed0{suffix}")
+    _rewrite_entry(tmp_path / "seed0.zip", "policy.pth", change)
+    with pytest.raises(ValueError) as err:
+        SB3Agent.load(tmp_path / "seed0.zip")
+    assert "\n" not in str(err.value) and words in str(err.value) and "seed0.zip" in str(err.value)
+
+
 @pytest.mark.bad_input(
     "a newest checkpoint that reads but does not restore (a generator named other than numpy's bit "
     'generators, last observations of another shape, NaN weights)',
