@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 import sys
 from pathlib import Path
@@ -36,10 +37,16 @@ def _agents(folder: Path) -> list[tuple[str, str, dict]]:
 
 
 def _results(path: Path) -> dict[tuple[str, str], dict]:
+    """The rows of a comparison table by (env id, policy), read with the bounded reader ({} if it is
+    missing); ValueError with one line if it is not a comparison table."""
+    from viscogym.utils import files
+
     if not path.exists():
         return {}
-    with open(path, newline="") as fh:
-        return {(row["env_id"], row["policy"]): row for row in csv.DictReader(fh)}
+    rows = list(csv.DictReader(io.StringIO(files.read_text(path, "--results", 64 << 20), newline="")))
+    if rows and not {"env_id", "policy"} <= set(rows[0]):
+        raise ValueError(f"--results {path}: not a comparison table (columns {', '.join(map(str, rows[0]))[:80]})")
+    return {(row["env_id"], row["policy"]): row for row in rows}
 
 
 def _stopped_by(path: Path, meta: dict) -> str:
@@ -200,7 +207,17 @@ def main(argv=None) -> int:
     p.add_argument("--videos", action="store_true", help="also write <agent>.mp4 (one evaluation episode)")
     p.add_argument("--env", action="append", help="only these env ids")
     args = p.parse_args(argv)
-    results = _results(args.results)
+    from viscogym.utils import files
+
+    try:
+        results = _results(args.results)
+    except (files.UserFileError, ValueError) as err:
+        print(f"python -m baselines.cards: {err}", file=sys.stderr)
+        return 2
+    if not args.trained.is_dir():
+        print(f"python -m baselines.cards: --trained {args.trained}: no such folder; expected the folder of the "
+              "agents (baselines/trained)", file=sys.stderr)
+        return 2
     for folder in sorted(d for d in args.trained.iterdir() if d.is_dir()):
         env_id = folder.name
         if args.env and env_id not in args.env:
@@ -220,4 +237,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from .cli import run_command
+
+    sys.exit(run_command("python -m baselines.cards", main))

@@ -46,11 +46,24 @@ REPLAY_ARRAYS = ("observations", "next_observations", "actions", "rewards", "don
 
 
 # ------------------------------------------------------------------------------------ tensors
+TENSOR_LIMIT = 1 << 30
+"""Largest unpacked ``<name>.pth`` entry read (bytes): the widest network the metadata allows (8 layers
+of 4096) holds about 0.5 GB of float32 weights."""
+
+
 def read_tensors(path: str | Path, names=("policy",), device: str = "cpu") -> dict:
-    """The state dicts ``<name>.pth`` of the SB3 zip ``path``, read with ``weights_only=True``."""
+    """The state dicts ``<name>.pth`` of the SB3 zip ``path``, read with ``weights_only=True``; a
+    path that is not a regular zip, or an entry that would unpack beyond TENSOR_LIMIT, is a
+    one-line UserFileError / ValueError before anything is unpacked."""
     import torch
 
-    with zipfile.ZipFile(path) as zf:
+    from viscogym.utils import files
+
+    with files.open_zip(path, "model zip") as zf:
+        for name in names:
+            size = zf.getinfo(f"{name}.pth").file_size
+            if size > TENSOR_LIMIT:
+                raise ValueError(f"{path}: {name}.pth unpacks to {size:,} bytes; allowed: at most {TENSOR_LIMIT:,}")
         return {name: torch.load(io.BytesIO(zf.read(f"{name}.pth")), map_location=device, weights_only=True)
                 for name in names}
 
@@ -268,7 +281,9 @@ def _save_checkpoint(model, path: Path, info: dict) -> None:
 def read_checkpoint(path: Path, device: str = "cpu") -> dict:
     """Everything a resume needs from checkpoint ``path``, read without unpickling (``state``,
     ``arrays``, ``tensors``); raises if the file is damaged or not a checkpoint of this format."""
-    with zipfile.ZipFile(path) as zf:
+    from viscogym.utils import files
+
+    with files.open_zip(path, "checkpoint") as zf:
         for name, limit in ((STATE_JSON, STATE_JSON_LIMIT), (STATE_ARRAYS, STATE_ARRAYS_LIMIT)):
             size = zf.getinfo(name).file_size          # what it unpacks to, before it is unpacked
             if size > limit:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from viscogym.utils.validation import first_error
 
@@ -22,6 +22,10 @@ MAX_WIDTH = 4096
 MAX_LAYERS = 8
 MAX_FRAMES = 64
 MAX_ENVS = 4096
+MAX_ROLLOUT = 1 << 22
+"""Most transitions of one rollout (n_steps x n_envs) or of a replay buffer: 4,194,304."""
+MAX_EPOCHS = 1000
+MAX_THREADS = 64
 
 
 class _Open(BaseModel):
@@ -72,6 +76,25 @@ class AgentConfig(_Open):
     policy_kwargs: PolicyKwargs = Field(default_factory=PolicyKwargs)
     eta_rate: float | None = None
     egocentric: bool = False
+
+
+class TrainingConfig(AgentConfig):
+    """What ``baselines.train`` accepts beyond an agent's config: the sizes that grow its run, bounded."""
+    n_timesteps: int = Field(ge=1, le=10 ** 10)
+    n_steps: int | None = Field(default=None, ge=1, le=MAX_ROLLOUT)
+    n_epochs: int | None = Field(default=None, ge=1, le=MAX_EPOCHS)
+    batch_size: int | None = Field(default=None, ge=1, le=MAX_ROLLOUT)
+    buffer_size: int | None = Field(default=None, ge=1, le=MAX_ROLLOUT)
+    gradient_steps: int | None = Field(default=None, ge=-1, le=MAX_EPOCHS)
+    torch_threads: int = Field(default=1, ge=1, le=MAX_THREADS)
+    checkpoint_every: int = Field(default=20_000, ge=1, le=10 ** 10)
+
+    @model_validator(mode="after")
+    def _rollout(self):
+        if self.n_steps is not None and self.n_steps * self.n_envs > min(MAX_ROLLOUT, self.n_timesteps):
+            raise ValueError(f"n_steps x n_envs = {self.n_steps} x {self.n_envs}; allowed: at most n_timesteps "
+                             f"({self.n_timesteps:,}) and {MAX_ROLLOUT:,} transitions per rollout")
+        return self
 
 
 class AgentMeta(_Open):

@@ -191,4 +191,6 @@ class _Counted:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from .cli import run_command
+
+    sys.exit(run_command("python -m baselines.replay", main))

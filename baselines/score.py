@@ -86,8 +86,16 @@ def load_sb3_ppo(path: str | Path, obs_dim: int, activation: str = "tanh") -> Ca
     if activation not in ACTIVATIONS:
         raise ValueError(f"activation = {activation!r}: one of {', '.join(ACTIVATIONS)}")
     path = Path(path)
+    from viscogym.utils import files
+
+    from .checkpoint import TENSOR_LIMIT
+
     try:
-        with zipfile.ZipFile(path) as zf:
+        with files.open_zip(path, "--agent") as zf:
+            size = zf.getinfo("policy.pth").file_size
+            if size > TENSOR_LIMIT:
+                raise ValueError(f"--agent {path}: policy.pth unpacks to {size:,} bytes; allowed: at most "
+                                 f"{TENSOR_LIMIT:,}")
             raw = zf.read("policy.pth")
     except (OSError, KeyError, zipfile.BadZipFile) as err:
         raise ValueError(f"--agent {path}: not a stable-baselines3 zip with a policy.pth ({err})") from None
@@ -179,4 +187,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from .cli import run_command
+
+    sys.exit(run_command("python -m baselines.score", main))

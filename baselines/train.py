@@ -126,7 +126,7 @@ def load_config(env_id: str, path: str | Path | None = None, budget: bool = Fals
         if isinstance(split, str):
             raise SystemExit(split)
         key, value = split
-        cfg[key] = yaml.safe_load(value)
+        cfg[key] = safe_yaml(value, f"--set {key}")
     unsupported = [k for k in UNSUPPORTED if cfg.get(k)]
     if unsupported:
         raise SystemExit(f"{path} [{env_id}]: {', '.join(unsupported)}: not supported by baselines.train")
@@ -143,12 +143,21 @@ def load_config(env_id: str, path: str | Path | None = None, budget: bool = Fals
     return cfg
 
 
+def safe_yaml(text: str, where: str):
+    """``yaml.safe_load(text)``, refusing aliases (``*name``): a few lines of them expand to billions
+    of values, which a config is then copied, compared and written with; SystemExit with one line."""
+    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        if isinstance(event, yaml.AliasEvent):
+            raise SystemExit(f"{where}: uses a YAML alias (*{event.anchor}); allowed: plain values, each written out")
+    return yaml.safe_load(text)
+
+
 def read_sections(path: Path) -> dict:
     """The sections of a hyperparameter file (a mapping); SystemExit with one line if it cannot be read."""
     from viscogym.utils import files
 
     try:
-        data = yaml.safe_load(files.read_text(path, "hyperparameter file", HYPERPARAMS_LIMIT)) or {}
+        data = safe_yaml(files.read_text(path, "hyperparameter file", HYPERPARAMS_LIMIT), str(path)) or {}
     except files.UserFileError as exc:
         raise SystemExit(str(exc)) from None
     except (yaml.YAMLError, RecursionError, ValueError) as exc:
@@ -181,8 +190,15 @@ RANGES = {"learning_rate": (0.0, 1.0, False), "gamma": (0.0, 1.0, False), "gae_l
 def validate_config(cfg: dict, where: str) -> None:
     """The whole config checked before anything is written: every key a known one (the
     algorithm's constructor's or :data:`META_KEYS`), every number finite and within :data:`RANGES`,
-    schedules and activations that parse, a policy of the algorithm; SystemExit with one line."""
+    schedules and activations that parse, a policy of the algorithm, the sizes of
+    :class:`~baselines.metadata.TrainingConfig`; SystemExit with one line."""
     import inspect
+
+    from pydantic import ValidationError
+
+    from viscogym.utils.validation import first_error
+
+    from .metadata import TrainingConfig
 
     Algo = algo_class(cfg)
     known = {k for k in inspect.signature(Algo.__init__).parameters if not k.startswith("_")} - {
@@ -211,7 +227,10 @@ def validate_config(cfg: dict, where: str) -> None:
         raise SystemExit(f"{where} policy_kwargs.activation_fn = {exc.args[0]!r}: allowed: tanh, relu, elu") from None
     except (TypeError, ValueError) as exc:
         raise SystemExit(f"{where} policy_kwargs: {exc}") from None
-
+    try:                                 # the sizes that grow a run (network, frames, rollouts, threads)
+        TrainingConfig.model_validate(cfg)
+    except ValidationError as exc:
+        raise SystemExit(f"{where} {first_error(exc)}") from None
 
 def check_buildable(env_id: str, cfg: dict, where: str) -> None:
     """:func:`validate_config`, then the env and the model built once and dropped: what the env or

@@ -352,6 +352,13 @@ def test_bad_arguments_exit_2_with_one_line_before_writing_anything(tmp_path, ar
     (["--set", "bogus_key=1"], ["bogus_key: not a key of PPO", "n_steps"]),
     (["--set", "batch_size=1"], ["AssertionError", "batch_size` must be greater than 1"]),
     (["--set", "gamma=0.9\nn_envs=2"], ["--set 'gamma=0.9\\nn_envs=2'", "control character '\\n'", "one line"]),
+    (["--set", "n_epochs=1000000000"], ["n_epochs = 1000000000", "less than or equal to 1000"]),
+    (["--set", "frame_stack=1000000"], ["frame_stack = 1000000", "less than or equal to 64"]),
+    (["--set", "torch_threads=5000"], ["torch_threads = 5000", "less than or equal to 64"]),
+    (["--set", "n_steps=1000000"], ["n_steps x n_envs = 1000000 x 64", "4,194,304 transitions per rollout"]),
+    (["--set", "n_timesteps=64"], ["n_steps x n_envs = 64 x 64", "at most n_timesteps (64)"]),
+    (["--set", "policy_kwargs={net_arch: [100000, 100000]}"], ["net_arch", "layer width 100000", "1 to 4096"]),
+    (["--set", "policy_kwargs={net_arch: &a [64], extra: *a}"], ["--set policy_kwargs", "YAML alias (*a)"]),
 ])
 def test_more_bad_arguments_exit_2_with_one_line(tmp_path, monkeypatch, capsys, restore_signals, argv, words):
     monkeypatch.chdir(tmp_path)

@@ -232,3 +232,28 @@ def test_a_measurement_beyond_the_memory_limit_is_refused_with_the_estimate():
     else:
         with pytest.raises(SceneError, match="run.beats"):
             load_scene("viscotaxis", {"run.beats": int(beats)})
+
+
+@pytest.mark.bad_input(
+    "`Swimmers(scene, batch=...)` of 0, -2, 2.7, `'3'`, `True` or 10**8 swimmers; `reset` with another "
+    "number of angles or centres than swimmers reset, or non-finite ones",
+    "`viscogym.simulation.Swimmers`, `OrientationSwimmers`",
+    "`SceneError` / `ValueError` naming `batch`, `theta` or `xy` and what is expected (one rod for four "
+    "swimmers used to give NaN samples and then a segmentation fault)",
+    section="scenes")
+@pytest.mark.parametrize("model", ["bead-chain", "spp"])
+def test_swimmers_refuse_a_bad_batch_and_a_reset_of_the_wrong_shape(model):
+    from viscogym.simulation.orientation import make_swimmers
+
+    scene = load_scene("viscotaxis", {"model.kind": model})
+    for batch in (0, -2, 2.7, "3", True, 10 ** 8):
+        with pytest.raises(SceneError, match="batch = .*: expected a whole number of swimmers"):
+            make_swimmers(scene, batch)
+    sw = make_swimmers(scene, 4)
+    for theta, xy, words in ((np.zeros(1), np.zeros((1, 2)), "theta of shape (1,); expected (4,)"),
+                             (np.zeros(4), np.zeros((3, 2)), "xy of shape (3, 2); expected (4, 2)"),
+                             (np.zeros(4), np.full((4, 2), np.nan), "must be finite")):
+        with pytest.raises(ValueError) as err:
+            sw.reset(theta, xy)
+        assert words in str(err.value) and "\n" not in str(err.value)
+    sw.reset(np.zeros(2), np.zeros((2, 2)), which=np.array([True, False, True, False]))   # a mask: 2 of 4

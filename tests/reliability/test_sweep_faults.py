@@ -190,6 +190,40 @@ def test_an_output_name_taken_by_a_directory_is_refused_before_the_sweep(tmp_pat
     assert not (tmp_path / "sweep.jsonl").exists()            # refused before any point was computed
 
 
+@pytest.mark.bad_input(
+    "a results file `OUT/sweep.jsonl` or a lock (`OUT/.lock`, a run's `train.lock`) that is a symbolic "
+    "link, e.g. to a file of the user's",
+    "`viscogym reproduce`, `python -m baselines.train`",
+    "one line naming the link, exit 2; the link's target is neither written nor truncated (they used to be)",
+    section="files",
+    also=("tests/reliability/test_sweep_faults.py::test_a_symlinked_training_lock_is_refused_and_its_target_kept",))
+@pytest.mark.parametrize("name", ["sweep.jsonl", ".lock"])
+def test_a_symlinked_results_file_or_lock_is_refused_and_its_target_kept(tmp_path, capsys, name):
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep me\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / name).symlink_to(victim)
+    assert run_here(out) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "symbolic link" in err
+    assert victim.read_text() == "keep me\n"
+
+
+def test_a_symlinked_training_lock_is_refused_and_its_target_kept(tmp_path):
+    from baselines import train as T
+
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep me\n")
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "train.lock").symlink_to(victim)
+    with pytest.raises(SystemExit) as err:
+        T.train("Viscotaxis-v0", 0, {}, run, progress=False)
+    assert "symbolic link" in str(err.value.code) and "\n" not in str(err.value.code)
+    assert victim.read_text() == "keep me\n"
+
+
 def test_a_file_size_limit_while_writing_the_figures_is_one_line_and_keeps_the_sweep(tmp_path):
     """``ulimit -f 4`` (4 KiB): what cannot be written (a line of sweep.jsonl, a figure) is one line
     and exit 2; a run without the limit then completes from what was kept (a torn last line is

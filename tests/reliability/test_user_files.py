@@ -4,6 +4,7 @@ an unbounded read or a traceback."""
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -149,7 +150,7 @@ def test_a_results_file_that_is_a_device_is_refused_not_read(tmp_path):
     link.symlink_to("/dev/zero")
     with pytest.raises(SweepConfigError) as err:
         ResultsFile(link, "m:f").load()
-    assert "is a character device" in _one_line(err)
+    assert "is a symbolic link" in _one_line(err)          # refused before its target is even looked at
     deep = tmp_path / "deep.jsonl"
     deep.write_text("[" * 100_000 + "\n")
     with pytest.warns(RuntimeWarning, match="1 unreadable line"):
@@ -170,3 +171,70 @@ def test_landscape_grids_beyond_the_memory_limit_are_refused_before_allocation()
     with pytest.raises(SceneError) as err:
         env.reset(seed=0)
     assert "31.2 GiB" in _one_line(err) and "field.nodes = 2048" in _one_line(err)
+
+
+@pytest.mark.bad_input(
+    "a model zip or a newest checkpoint that is a FIFO; a `policy.pth` that unpacks to 1.5 GiB (a "
+    "1.6 MB zip of zeros)",
+    "`SB3Agent.load`, `baselines.score`, `replay`, resume in `baselines.train`",
+    "one line naming the file before anything is read or unpacked (a FIFO used to hang, the bomb to take "
+    "4.6 GB); on resume the damaged-checkpoint warning",
+    section="files")
+def test_a_fifo_zip_and_a_decompression_bomb_are_refused_before_reading(tmp_path):
+    import io
+    import os
+    import zipfile
+
+    pytest.importorskip("stable_baselines3")
+    from baselines.checkpoint import TENSOR_LIMIT, read_tensors
+    from baselines.score import load_sb3_ppo
+
+    fifo = tmp_path / "agent.zip"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError) as err:       # UserFileError is a ValueError
+        read_tensors(fifo)
+    assert "is a FIFO" in _one_line(err)
+    with pytest.raises(ValueError, match="is a FIFO"):
+        load_sb3_ppo(fifo, 3)
+    bomb = tmp_path / "bomb.zip"
+    with zipfile.ZipFile(bomb, "w", zipfile.ZIP_DEFLATED) as zf, zf.open("policy.pth", "w", force_zip64=True) as fh:
+        block = bytes(1 << 24)
+        for _ in range(TENSOR_LIMIT // len(block) + 1):
+            fh.write(block)
+    assert bomb.stat().st_size < 4 << 20
+    with pytest.raises(ValueError) as err:
+        read_tensors(bomb)
+    assert "policy.pth unpacks to" in _one_line(err) and "allowed: at most" in str(err.value)
+    with pytest.raises(ValueError, match="policy.pth unpacks to"):
+        load_sb3_ppo(bomb, 3)
+
+
+@pytest.mark.bad_input(
+    "`baselines.score`, `cards`, `replay`, `compare`, `constant` with standard output closed (`>&-`) or "
+    "full (`> /dev/full`); `cards --results` a FIFO or `/dev/zero`, `--trained` a missing folder",
+    "the baselines' commands",
+    "one line and exit 2 (a closed stdout used to lose the scores with exit 0; the FIFO to hang)",
+    section="commands")
+def test_the_baselines_commands_report_a_closed_or_full_stdout_and_bad_cards_inputs(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    agent = ["--agent", "baselines/trained/Viscotaxis-v0/seed0.zip", "--env", "Viscotaxis-v0", "--episodes", "2",
+             "--beats", "3"]
+    root = Path(__file__).resolve().parents[2]
+    closed = subprocess.run([sys.executable, "-m", "baselines.score", *agent], cwd=root, stdout=None, stdin=None,
+                            stderr=subprocess.PIPE, text=True, timeout=300, close_fds=True,
+                            preexec_fn=lambda: os.close(1))
+    assert closed.returncode == 2 and closed.stderr.strip() == "python -m baselines.score: error: standard output is closed"
+    with open("/dev/full", "w") as full:
+        res = subprocess.run([sys.executable, "-m", "baselines.score", *agent], cwd=root, stdout=full,
+                             stderr=subprocess.PIPE, text=True, timeout=300)
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "No space left" in res.stderr
+    fifo = tmp_path / "r.csv"
+    os.mkfifo(fifo)
+    for args, words in ((["--results", str(fifo)], "is a FIFO"), (["--results", "/dev/zero"], "character device"),
+                        (["--trained", str(tmp_path / "nope")], "no such folder")):
+        res = subprocess.run([sys.executable, "-m", "baselines.cards", *args], cwd=root, capture_output=True,
+                             text=True, timeout=60)
+        assert res.returncode == 2 and res.stderr.count("\n") == 1 and words in res.stderr

@@ -159,6 +159,8 @@ class ResultsFile:
         unreadable = wrong = 0
         if not os.path.lexists(self.path):
             return out
+        if os.path.islink(self.path):      # appending would write through it, to wherever it points
+            raise SweepConfigError(f"{self.path}: is a symbolic link; expected the sweep's results file (or none)")
         try:   # bounded, a regular file only (a symlink to /dev/zero or a FIFO is refused, never read)
             data = files.read_bytes(self.path, "results file", RESULTS_FILE_LIMIT)
         except files.UserFileError as err:
@@ -188,7 +190,8 @@ class ResultsFile:
         rec = roundtrip({"key": key, "fn": self.fn_name, "point": point, "result": result,
                          "wall_s": round(float(wall_s), 6)})
         line = _dumps({**rec, "sum": line_checksum(rec)})
-        with open(self.path, "a+b") as fh:
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_APPEND | os.O_NOFOLLOW, 0o644)
+        with os.fdopen(fd, "a+b") as fh:
             fh.seek(0, os.SEEK_END)
             if fh.tell():
                 fh.seek(-1, os.SEEK_END)

@@ -48,6 +48,45 @@ def noise_streams(scene: Scene, indices: np.ndarray, seeds=None) -> np.ndarray:
     return np.array([np.random.SeedSequence(s).generate_state(1, np.uint64)[0] for s in seeds], dtype=np.uint64)
 
 
+MAX_BATCH = 1 << 20
+"""Most swimmers of one batch (the bead-step work limit of the scene applies as well)."""
+
+
+def checked_batch(scene: Scene, batch) -> int:
+    """``batch`` as the number of swimmers of ``scene``: a whole number from 1 to MAX_BATCH whose
+    beat stays within the scene's work limit (the implicit chain: beads x steps per beat x swimmers);
+    SceneError with one line otherwise."""
+    if isinstance(batch, bool) or not isinstance(batch, (int, np.integer)) or not 1 <= batch <= MAX_BATCH:
+        raise SceneError(f"batch = {batch!r}: expected a whole number of swimmers from 1 to {MAX_BATCH:,}")
+    if scene.model.kind == "bead-chain":
+        from viscogym.simulation.scene import beat_work_error
+
+        error = beat_work_error(scene, swimmers=int(batch))
+        if error:
+            raise SceneError(error)
+    return int(batch)
+
+
+def start_arrays(theta, xy, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """(theta (count,), xy (count, 2)) as float arrays: one angle (rad) and one centre (L) per swimmer
+    reset, all finite; ValueError with one line naming theta or xy and the shape expected."""
+    try:
+        theta = np.asarray(theta, dtype=float).reshape(-1)
+        xy = np.asarray(xy, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"reset: theta and xy must be real numbers (theta ({count},) in rad, xy ({count}, 2) "
+                         "in L)") from None
+    if theta.shape != (count,):
+        raise ValueError(f"reset: theta of shape {theta.shape}; expected ({count},), one angle per swimmer reset")
+    if xy.shape != (count, 2):
+        xy = xy.reshape(-1, 2) if xy.size == 2 * count else xy
+        if xy.shape != (count, 2):
+            raise ValueError(f"reset: xy of shape {np.shape(xy)}; expected ({count}, 2), one centre per swimmer reset")
+    if not (np.isfinite(theta).all() and np.isfinite(xy).all()):
+        raise ValueError("reset: theta and xy must be finite")
+    return theta, xy
+
+
 class SwimmerBatch:
     """The field, health counters and beat-by-beat stepping of a batch of ``batch`` swimmers of one
     scene. Attributes: ``scene``, ``batch``, ``field`` (the kernels' bundle), ``t``, ``c0``,

@@ -16,7 +16,7 @@ import numpy as np
 
 from viscogym.physics.orientation import orientation_advance, orientation_advance_serial
 from viscogym.physics.params import Noise, Orientation, Record, Steps
-from viscogym.simulation.batch import SwimmerBatch, noise_streams
+from viscogym.simulation.batch import SwimmerBatch, checked_batch, noise_streams, start_arrays
 from viscogym.simulation.chain import chain_from_scene
 from viscogym.simulation.model import field_from_scene
 from viscogym.simulation.rates import find_table, table_rates
@@ -38,7 +38,7 @@ class OrientationSwimmers(SwimmerBatch):
     COUNTERS = ("max_strain", "status", "newton_iters", "substeps")
 
     def __init__(self, scene: Scene, batch: int = 1):
-        self.scene, self.batch = scene, int(batch)
+        self.scene, self.batch = scene, checked_batch(scene, batch)
         self.chain = chain_from_scene(scene)            # the drawn rod's beads
         self.field = field_from_scene(scene, self.batch)
         self.noise = Noise(scene.noise.rotational_diffusion)
@@ -51,8 +51,7 @@ class OrientationSwimmers(SwimmerBatch):
     def reset(self, theta, xy, which=None, seeds=None):
         """Swimmers at angles theta (B,) and centres xy (B, 2), at t = 0; ``which`` a mask or indices
         (C0 is left as it is); ``seeds`` start their noise streams (as :meth:`Swimmers.reset`)."""
-        theta = np.asarray(theta, dtype=float)
-        xy = np.atleast_2d(np.asarray(xy, dtype=float))
+        theta, xy = start_arrays(theta, xy, self.batch if which is None else len(np.arange(self.batch)[which]))
         if which is None:
             self.xy = xy.copy()
             self.theta = theta.copy()

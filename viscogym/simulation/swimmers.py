@@ -18,7 +18,7 @@ from viscogym.physics.implicit import START_STEPS, implicit_advance, implicit_ad
 from viscogym.physics.params import Noise, Record, State, Steps
 from viscogym.physics.sampling import OK
 from viscogym.physics.verlet import verlet_advance, verlet_advance_serial
-from viscogym.simulation.batch import Samples, SwimmerBatch, noise_streams
+from viscogym.simulation.batch import Samples, SwimmerBatch, checked_batch, noise_streams, start_arrays
 from viscogym.simulation.errors import SimulationDiverged, SubdividedStepWarning
 from viscogym.simulation.chain import IMPLICIT_DEFAULT_STEPS, chain_from_scene, steps_per_beat, verlet_dt_bound
 from viscogym.simulation.model import field_from_scene
@@ -60,7 +60,7 @@ class Swimmers(SwimmerBatch):
     """The implicit integrator's kernels by name: (serial, parallel)."""
 
     def __init__(self, scene: Scene, batch: int = 1, kernel: str = "batched", steps_for_tolerance=None):
-        self.scene, self.batch = scene, int(batch)
+        self.scene, self.batch = scene, checked_batch(scene, batch)
         self.chain = chain_from_scene(scene)
         self.field = field_from_scene(scene, self.batch)
         self.integrator = scene.integrator.kind
@@ -105,7 +105,8 @@ class Swimmers(SwimmerBatch):
         indices (C0 is left as it is). ``seeds`` (one int per swimmer reset) start their noise
         streams; by default swimmer i's stream is drawn from (noise.seed, i)."""
         c = self.chain
-        rods = np.stack([straight_rod(c.n, c.b, th, x, y) for th, (x, y) in zip(np.atleast_1d(theta), np.atleast_2d(xy))])
+        theta, xy = start_arrays(theta, xy, self.batch if which is None else len(np.arange(self.batch)[which]))
+        rods = np.stack([straight_rod(c.n, c.b, th, x, y) for th, (x, y) in zip(theta, xy)])
         if which is None:
             self.pos = rods
             self.vel = np.zeros_like(rods)

@@ -64,6 +64,29 @@ def read_bytes(path: str | os.PathLike, what: str, limit: int = MAX_BYTES) -> by
     return b"".join(chunks)
 
 
+def open_zip(path: str | os.PathLike, what: str):
+    """A ``zipfile.ZipFile`` over the regular file ``path`` (a FIFO, a device or a directory refused
+    before anything is read, so it cannot hang); UserFileError otherwise. The caller checks each
+    entry's unpacked size (``ZipFile.getinfo(name).file_size``) before reading it."""
+    import zipfile
+
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as err:
+        raise UserFileError(f"{what} {path}: cannot be read ({err.strerror})") from None
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
+        raise UserFileError(f"{what} {path}: is {_kind(mode)}; allowed: a regular file")
+    fh = os.fdopen(fd, "rb")
+    try:
+        return zipfile.ZipFile(fh)
+    except (zipfile.BadZipFile, OSError, ValueError) as err:
+        fh.close()
+        raise UserFileError(f"{what} {path}: not a zip file ({(str(err).splitlines() or [''])[0]})") from None
+
+
 def read_text(path: str | os.PathLike, what: str, limit: int = MAX_BYTES) -> str:
     """:func:`read_bytes` decoded as UTF-8 (strict)."""
     data = read_bytes(path, what, limit)

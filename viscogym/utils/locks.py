@@ -13,10 +13,12 @@ Processes forked by the owner share its lock until they exit (the lock belongs t
 from __future__ import annotations
 
 import atexit
+import errno
 import fcntl
 import json
 import os
 import socket
+import stat
 from pathlib import Path
 
 
@@ -52,9 +54,14 @@ class FolderLock:
         return self._fd is not None
 
     def owner(self) -> dict:
-        """What the lock file says of its owner ({} if empty or unreadable)."""
+        """What the lock file says of its owner ({} if empty, unreadable or not a regular file)."""
         try:
-            owner = json.loads(self.path.read_text(encoding="utf-8") or "{}")
+            fd = os.open(self.path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+            try:
+                data = os.read(fd, 4096) if stat.S_ISREG(os.fstat(fd).st_mode) else b""
+            finally:
+                os.close(fd)
+            owner = json.loads(data.decode("utf-8") or "{}")
         except (OSError, ValueError):
             return {}
         return owner if isinstance(owner, dict) else {}
@@ -64,7 +71,7 @@ class FolderLock:
             return self
         self.path.parent.mkdir(parents=True, exist_ok=True)
         while True:
-            fd = os.open(self.path, os.O_CREAT | os.O_RDWR, 0o644)
+            fd = self._open()
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
@@ -85,6 +92,20 @@ class FolderLock:
         self._fd = fd
         atexit.register(self.release)
         return self
+
+    def _open(self) -> int:
+        """The lock file, opened without following a symbolic link and refused unless it is a regular
+        file (a link in a folder a user received must not make the lock overwrite its target)."""
+        try:
+            fd = os.open(self.path, os.O_CREAT | os.O_RDWR | os.O_NOFOLLOW | os.O_NONBLOCK, 0o644)
+        except OSError as err:
+            if err.errno == errno.ELOOP:
+                raise OSError(errno.ELOOP, f"{self.path} is a symbolic link; the lock must be a regular file") from None
+            raise
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            os.close(fd)
+            raise OSError(errno.EINVAL, f"{self.path} is not a regular file; the lock must be one")
+        return fd
 
     def release(self) -> None:
         """Remove the lock file and free the lock (only ever this process's own)."""

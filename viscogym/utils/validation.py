@@ -10,7 +10,9 @@ class UsageError(ValueError):
 def first_error(err) -> str:
     """``key.path = value: message`` of the first error of the pydantic ValidationError ``err``."""
     e = err.errors()[0]
-    key = ".".join(str(p) for p in e["loc"]) or "(top)"
+    if not e["loc"]:                     # a rule of the whole document: its message names the keys
+        return e["msg"].removeprefix("Value error, ")
+    key = ".".join(str(p) for p in e["loc"])
     return f"{key} = {repr(e.get('input'))[:60]}: {e['msg']}"
 
 
