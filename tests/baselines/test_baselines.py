@@ -23,6 +23,7 @@ from baselines import compare  # noqa: E402
 from baselines import policies as P  # noqa: E402
 from baselines import train as T  # noqa: E402
 from baselines.evaluation import EVAL_SEED, mean_ci, rollout  # noqa: E402
+from viscogym.utils.angles import wrap  # noqa: E402
 
 SHIPPED = compare.SHIPPED_DIR
 RESULTS = compare.RESULTS_DIR
@@ -108,7 +109,7 @@ def test_sensing_heuristic_finds_the_gradient_direction():
     pol = P.SensingSteering()
     ep = rollout(pol, env_id, episodes=n, seed=EVAL_SEED, beats=40)
     est = np.arctan2(pol.gradient[:, 1], pol.gradient[:, 0])
-    err = np.degrees(np.abs(P.wrap(est - ep.direction)))
+    err = np.degrees(np.abs(wrap(est - ep.direction)))
     mean, se = err.mean(), err.std(ddof=1) / np.sqrt(n)
     assert mean + 4 * se < 10.0, (mean, se)
     assert np.sum(err < 3.0) >= 66, np.sort(err)

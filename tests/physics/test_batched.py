@@ -131,7 +131,8 @@ def test_a_failed_first_guess_is_retaken_in_its_lane_only():
 
 def test_one_swimmer_fails_while_the_others_continue():
     def poison(sw):
-        sw.pos[1, 3] = np.nan         # every step and substep of swimmer 1 fails
+        sw.c0[1] = np.nan             # every step and substep of swimmer 1 fails (a NaN position is refused
+                                      # before any step: sampling.may_advance)
     (sw, rec), _ = _both(FIELDS["comoving"], beats=3, setup=poison)
     assert sw.status[1] == NEWTON_FAILED and sw.t[1] == 0.0 and sw.substeps[1] == 64
     assert np.all(sw.status[[0, 2]] == OK) and np.all(sw.t[[0, 2]] == pytest.approx(3.0))

@@ -65,10 +65,10 @@ def test_numpy_scalars_are_numbers_and_a_string_override_is_one_override():
     'one line naming the override: set each key with its own `--set`, exit 2',
     section='scenes')
 @pytest.mark.parametrize("item, words", [
-    ("run.beats=2\nrun.transient=1", ["control character '\\n'", "its own --set"]),   # used to set both keys
+    ("run.beats=2\nrun.transient=1", ["control character '\\n'", "its own override"]),   # used to set both keys
     ("run.beats=2\rx", ["control character '\\r'"]),
     ("run.beats=2\x00", ["control character '\\x00'"]),
-    ("=3", ["'=3'", "expected key=value"]),
+    ("=3", ["override '=3'", "expected key=value"]),
     ("run.beats", ["expected key=value"]),
 ])
 def test_an_override_is_one_line_of_one_key(item, words):

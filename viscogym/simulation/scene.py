@@ -399,7 +399,7 @@ def _parse_overrides(overrides) -> dict[str, Any]:
         raise SceneError(f"overrides = {one_line(overrides)}: expected a dict or 'section.key=value' strings")
     parsed = {}
     for item in overrides:
-        split = split_override(item)
+        split = split_override(item, "override")
         if isinstance(split, str):
             raise SceneError(split)
         key, raw = split
