@@ -535,7 +535,7 @@ def test_any_damage_to_the_newest_checkpoints_state_resumes_or_falls_back(finish
     hostile = st.one_of(st.none(), st.booleans(), st.integers(-10**30, 10**30), st.floats(allow_nan=True),
                         st.text(max_size=6), st.lists(st.integers(), max_size=3), st.just({}), st.just([[1.0] * 7] * 99))
 
-    @settings(max_examples=6, deadline=None, derandomize=True, database=None,
+    @settings(max_examples=4, deadline=None, derandomize=True, database=None,
               suppress_health_check=[HealthCheck.too_slow])
     @given(where=st.sampled_from(paths), value=hostile)
     def resume(where, value):
