@@ -100,6 +100,14 @@ def entry(argv: list[str] | None = None) -> None:
     ignoring Ctrl-C while the interpreter shuts down (the command is done by then)."""
     status = main(argv)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if status == INTERRUPTED:          # stop now: an import that the interrupt cut short can make the
+        for stream in (sys.stdout, sys.stderr):   # teardown re-raise it (exit by SIGINT, not 130)
+            try:
+                if stream is not None:
+                    stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(status)
     sys.exit(status)
 
 
