@@ -11,7 +11,6 @@ card is typed by hand: rerun this command after training or evaluating again.
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import json
@@ -19,6 +18,8 @@ import sys
 from pathlib import Path
 
 import yaml
+
+from viscogym.utils.shell import OneLineParser
 
 HERE = Path(__file__).parent
 TRAINED = HERE / "trained"
@@ -201,7 +202,7 @@ def readme_with_table(text: str, table: str) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m baselines.cards", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m baselines.cards", description=__doc__.splitlines()[0])
     p.add_argument("--trained", type=Path, default=TRAINED)
     p.add_argument("--results", type=Path, default=RESULTS)
     p.add_argument("--videos", action="store_true", help="also write <agent>.mp4 (one evaluation episode)")
@@ -237,6 +238,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    from .cli import run_command
+    from .cli import exit_with, run_command
 
-    sys.exit(run_command("python -m baselines.cards", main))
+    exit_with(run_command("python -m baselines.cards", main))

@@ -135,6 +135,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    from .cli import run_command
+    from .cli import exit_with, run_command
 
-    sys.exit(run_command("python -m baselines.constant", main))
+    exit_with(run_command("python -m baselines.constant", main))

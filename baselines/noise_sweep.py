@@ -11,13 +11,13 @@ interrupted sweep keeps its rows; a rerun skips the Pe values already there). At
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import math
 import sys
 from pathlib import Path
 
 from viscogym.utils import files
+from viscogym.utils.shell import OneLineParser
 
 OMEGA1_ALPHA = 0.02235 * 0.4
 """Omega1 alpha of Viscotaxis-v0 at the start, 1 / tau (docs/environments.md)."""
@@ -73,7 +73,7 @@ def plot(rows: list[dict], path: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m baselines.noise_sweep", description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="python -m baselines.noise_sweep", description=__doc__.splitlines()[0])
     ap.add_argument("--pe", type=float, nargs="+", default=[0.5, 1.0, 2.0, 4.0, 8.0, math.inf])
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--out", default="out/noise-sweep")
@@ -119,4 +119,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from .cli import exit_with, run_command
+
+    exit_with(run_command("python -m baselines.noise_sweep", main))

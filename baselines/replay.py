@@ -191,6 +191,6 @@ class _Counted:
 
 
 if __name__ == "__main__":
-    from .cli import run_command
+    from .cli import exit_with, run_command
 
-    sys.exit(run_command("python -m baselines.replay", main))
+    exit_with(run_command("python -m baselines.replay", main))

@@ -27,6 +27,8 @@ import sys
 import time
 from pathlib import Path
 
+from viscogym.utils.shell import OneLineParser
+
 RUNS_DIR = Path("runs") / "rllib"
 DEFAULTS = {"iterations": 25, "num_envs": 64, "rollout": 64, "env_runners": 0}
 """Command-line defaults: 64 swimmers x 64 beats = 4096 beats per iteration, as SB3's PPO rollout."""
@@ -78,15 +80,10 @@ def _whole(name: str, low: int):
     return parse
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):      # one line, exit status 2
-        self.exit(2, f"baselines.rllib: {message}\n")
-
-
 def parse_args(argv):
     from viscogym.registration import ENVIRONMENTS
 
-    p = _Parser(prog="python -m baselines.rllib", description="PPO with RLlib on the native vector env")
+    p = OneLineParser(prog="python -m baselines.rllib", description="PPO with RLlib on the native vector env")
     p.add_argument("--env", required=True, choices=sorted(ENVIRONMENTS), metavar="ID",
                    help=f"env id ({', '.join(sorted(ENVIRONMENTS))})")
     p.add_argument("--address", default=None, help="Ray cluster address (default: start a local Ray)")
@@ -175,4 +172,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from .cli import exit_with, run_command
+
+    exit_with(run_command("python -m baselines.rllib", main))

@@ -20,7 +20,6 @@ table ``baselines/results/comparison.csv`` (0: no better than not steering; 1: t
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import sys
@@ -28,6 +27,8 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+
+from viscogym.utils.shell import OneLineParser
 
 from .evaluation import EVAL_SEED, mean_ci, rollout
 from .policies import SB3Agent
@@ -156,7 +157,7 @@ def main(argv=None) -> int:
 
     from .compare import ENVS
 
-    ap = argparse.ArgumentParser(prog="python -m baselines.score", description=__doc__.split("\n\n")[0])
+    ap = OneLineParser(prog="python -m baselines.score", description=__doc__.split("\n\n")[0])
     ap.add_argument("--env", required=True, choices=ENVS)
     ap.add_argument("--agent", required=True, metavar="ZIP", help="a stable-baselines3 PPO MlpPolicy zip")
     ap.add_argument("--activation", default="tanh", choices=ACTIVATIONS, help="its hidden layers' activation")
@@ -187,6 +188,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    from .cli import run_command
+    from .cli import exit_with, run_command
 
-    sys.exit(run_command("python -m baselines.score", main))
+    exit_with(run_command("python -m baselines.score", main))

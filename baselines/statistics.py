@@ -26,7 +26,6 @@ An algorithm without runs on every task (e.g. RecurrentPPO on the egocentric tas
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import sys
 from pathlib import Path
@@ -34,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from viscogym.utils import files
+from viscogym.utils.shell import OneLineParser
 
 REPS = 10_000
 """Bootstrap replications of each interval."""
@@ -284,7 +284,7 @@ def plot(rows: list[dict], path: Path) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m baselines.statistics", description=__doc__.split("\n\n")[0])
+    ap = OneLineParser(prog="python -m baselines.statistics", description=__doc__.split("\n\n")[0])
     ap.add_argument("--table", default=str(Path(__file__).parent / "results" / "comparison.csv"),
                     help="a comparison.csv")
     ap.add_argument("--out", help="write aggregate.csv and aggregate.png into this folder")
@@ -302,4 +302,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from .cli import exit_with, run_command
+
+    exit_with(run_command("python -m baselines.statistics", main))

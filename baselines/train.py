@@ -786,12 +786,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    status = main()
-    # done: a Ctrl-C during the interpreter's teardown of torch and numba (over a second) changes nothing
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    if status == 130:     # interrupted: stop now, without that teardown
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(status)
-    sys.exit(status)
+    from .cli import exit_with, run_command
+
+    exit_with(run_command("python -m baselines.train", main))

@@ -13,7 +13,6 @@ table prints at the end, with each agent's training beats and wall time.
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import os
@@ -26,6 +25,7 @@ import numpy as np
 from baselines.compare import load_ppo
 from baselines.evaluation import EVAL_SEED, mean_ci, rollout
 from baselines.train import RUNS_DIR, load_config, train
+from viscogym.utils.shell import OneLineParser
 
 MODELS = ("spp", "bead-chain")
 FIELDS = ("trained_on", "seed", "evaluated_on", "mean", "ci95", "episodes", "train_beats", "train_wall_s",
@@ -100,7 +100,7 @@ def table(rows: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m baselines.transfer", description=__doc__.split("\n\n")[0])
+    ap = OneLineParser(prog="python -m baselines.transfer", description=__doc__.split("\n\n")[0])
     ap.add_argument("--env", default="Viscotaxis-v0", help="environment id (default Viscotaxis-v0)")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="agent seeds (default 0 1 2)")
     ap.add_argument("--episodes", type=int, default=100, help="seeded evaluation episodes (default 100)")
@@ -125,4 +125,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from .cli import exit_with, run_command
+
+    exit_with(run_command("python -m baselines.transfer", main))

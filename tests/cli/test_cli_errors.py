@@ -20,3 +20,25 @@ def test_a_bad_argument_is_one_line_and_exit_2(argv, words, capsys):
     assert cli.main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and words in err
+
+
+@pytest.mark.bad_input(
+    'an option argparse cannot read (`passive --angles 2.5`, `passive --alphas` without values, '
+    '`measure viscotaxis --bogus`, `viscogym nope`, a missing scene or `--out`, `bench nope`)',
+    '`viscogym`',
+    'one line `viscogym COMMAND: error: ...`, exit 2 (no usage block)',
+    section='commands')
+@pytest.mark.parametrize("argv, words", [
+    (["passive", "--angles", "2.5"], "viscogym passive: error: argument --angles: invalid int value: '2.5'"),
+    (["passive", "--alphas"], "viscogym passive: error: argument --alphas: expected at least one argument"),
+    (["measure", "viscotaxis", "--bogus"], "viscogym: error: unrecognized arguments: --bogus"),
+    (["nope"], "viscogym: error: argument COMMAND: invalid choice: 'nope'"),
+    (["measure"], "viscogym measure: error: the following arguments are required: scene"),
+    (["calibrate", "viscotaxis"], "viscogym calibrate: error: the following arguments are required: --out"),
+    (["bench", "nope"], "viscogym bench: error: argument target: invalid choice: 'nope'"),
+])
+def test_an_argument_argparse_cannot_read_is_one_line_without_the_usage(argv, words, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(argv)
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err.count("\n") == 1 and err.startswith(words), err

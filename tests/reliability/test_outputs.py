@@ -23,7 +23,7 @@ def test_a_full_standard_output_is_one_line_and_exit_2():
         out = subprocess.run([sys.executable, "-m", "viscogym", "scenes"], stdout=full, stderr=subprocess.PIPE,
                              text=True, timeout=300)
     assert out.returncode == 2
-    assert out.stderr.strip().splitlines() == ["viscogym scenes: error: No space left on device"]
+    assert out.stderr.strip().splitlines() == ["viscogym scenes: error: standard output: No space left on device"]
 
 
 def test_a_closed_standard_output_is_an_error_not_lost_output():

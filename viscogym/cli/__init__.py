@@ -17,19 +17,16 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import signal
 import sys
 import threading
 import warnings
 
+from viscogym.utils.shell import BROKEN_PIPE, INTERRUPTED, OneLineParser, exit_with, one_line, run_command
 from viscogym.utils.validation import UsageError
 from viscogym.utils.version import VERSION
 
-INTERRUPTED = 130
-"""Exit status after Ctrl-C (128 + SIGINT), as shells report it."""
-BROKEN_PIPE = 141
-"""Exit status when the reader of standard output went away (128 + SIGPIPE, as a shell reports it)."""
+__all__ = ["BROKEN_PIPE", "COMMANDS", "INTERRUPTED", "build_parser", "command", "entry", "main"]
 
 COMMANDS = ("measure", "scenes", "passive", "reproduce", "bench", "calibrate")
 """The command modules, in the order ``viscogym --help`` lists them."""
@@ -41,7 +38,8 @@ def command(name: str):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="viscogym", description="Beating-flagellum viscotaxis simulator.")
+    """The parser of every command; a bad argument is one line and exit status 2."""
+    parser = OneLineParser(prog="viscogym", description="Beating-flagellum viscotaxis simulator.")
     parser.add_argument("--version", action="version", version=f"viscogym {VERSION}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
@@ -65,50 +63,20 @@ def main(argv: list[str] | None = None) -> int:
         print("viscogym: interrupted", file=sys.stderr)
         return INTERRUPTED
 
-    def one_line(message, category, *rest, **kw):
-        print(f"viscogym {args.command}: warning: {' '.join(str(message).split())}", file=sys.stderr)
+    def warning_line(message, category, *rest, **kw):
+        print(f"viscogym {args.command}: warning: {one_line(message)}", file=sys.stderr)
 
-    shown, warnings.showwarning = warnings.showwarning, one_line
-    if sys.stdout is None:             # started with its standard output closed (>&-): say so, as Unix tools do
-        print(f"viscogym {args.command}: error: standard output is closed", file=sys.stderr)
-        return 2
+    refusals = (SceneError, SimulationDiverged, UsageError, OutputPathError, files.UserFileError, files.OutputError)
+    shown, warnings.showwarning = warnings.showwarning, warning_line
     try:
-        status = command(args.command).run(args)
-        sys.stdout.flush()             # a full disk or a closed pipe behind stdout shows here, not at exit
-        return status
-    except BrokenPipeError:            # the reader went away (| head): stop quietly, as Unix tools do
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        return BROKEN_PIPE
-    except (SceneError, SimulationDiverged, UsageError, OutputPathError, files.UserFileError, files.OutputError) as err:
-        message = " ".join(str(err).split())
-        print(f"viscogym {args.command}: error: {message}", file=sys.stderr)
-        return 2
-    except OSError as err:             # a full disk, a file-size limit, a file that went away: one line
-        where = f"{err.filename}: " if err.filename else ""
-        print(f"viscogym {args.command}: error: {where}{err.strerror or err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"viscogym {args.command}: interrupted", file=sys.stderr)
-        return INTERRUPTED
+        return run_command(f"viscogym {args.command}", lambda: command(args.command).run(args), refusals)
     finally:
         warnings.showwarning = shown
 
 
 def entry(argv: list[str] | None = None) -> None:
-    """The console script and ``python -m viscogym``: :func:`main`, then exit with its status,
-    ignoring Ctrl-C while the interpreter shuts down (the command is done by then)."""
-    status = main(argv)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if status == INTERRUPTED:          # stop now: an import that the interrupt cut short can make the
-        for stream in (sys.stdout, sys.stderr):   # teardown re-raise it (exit by SIGINT, not 130)
-            try:
-                if stream is not None:
-                    stream.flush()
-            except (OSError, ValueError):
-                pass
-        os._exit(status)
-    sys.exit(status)
+    """The console script and ``python -m viscogym``: :func:`main`, then exit with its status."""
+    exit_with(main(argv))
 
 
 if __name__ == "__main__":
