@@ -87,3 +87,24 @@ def test_cli_measure_table(capsys):
     out = capsys.readouterr().out
     assert "N = 20" in out and "field uniform" in out and "integrator verlet" in out
     assert any(line.split()[:3] == ["Omega1", "tau", "-"] for line in out.splitlines())   # undefined: "-"
+
+
+@pytest.mark.bad_input(
+    'a grid field measured with a `field.alpha` it does not use',
+    '`viscogym measure`',
+    'no Omega1 (it has no gradient direction), as for a uniform field; Omega and speed as always',
+    section='runs')
+def test_a_grid_field_has_no_omega1_whatever_its_alpha():
+    """Omega1 = Omega / (alpha cos theta_mid) needs the field's alpha and direction: a grid has neither
+    (its alpha, left from the scene it was set on, is not used); the same beats in a gradient give it."""
+    from viscogym.analysis.measure import summarise_beats
+
+    beats = 8
+    theta = np.array([[0.3 + 0.01 * k for k in range(beats)]])          # Omega = 0.01 rad per beat
+    ends = np.stack([np.arange(beats) * 0.1, np.zeros(beats)], axis=-1)[None]
+    grid = summarise_beats(_scene(**{"field.kind": "grid", "field.alpha": 0.4}), theta, ends, None, 0.0)[0]
+    assert grid["omega_tau"] == pytest.approx(0.01) and grid["omega1_tau"] is None
+    assert grid["speed"] == pytest.approx(0.1)
+    slope = summarise_beats(_scene(**{"field.alpha": 0.4}), theta, ends, None, 0.0)[0]
+    theta_mid = 0.3 + 0.01 * (2 + beats - 1) / 2
+    assert slope["omega1_tau"] == pytest.approx(0.01 / (0.4 * math.cos(theta_mid)), rel=1e-9)

@@ -157,7 +157,7 @@ def test_numpy_integer_seeds_work_in_the_single_env_as_in_the_vector_env():
 
 
 @pytest.mark.bad_input(
-    '`passive --angles 0`, `--beats` below `--transient + 2`, a zero gradient',
+    '`passive --angles 0`, `--beats` below `--transient + 2` (also `measure` with `run.beats` below `run.transient + 2`), a zero gradient',
     'CLI',
     'exit 2 with the allowed values',
     section='commands')
@@ -166,6 +166,8 @@ def test_numpy_integer_seeds_work_in_the_single_env_as_in_the_vector_env():
     (["passive", "--beats", "0", "--transient", "50"], ["--beats = 0", "transient + 2"]),  # was ValueError
     (["passive", "--alphas", "0"], ["--alphas", "non-zero"]),
     (["bench", "--beats", "5"], ["--beats", "bench env"]),
+    (["measure", "viscotaxis", "--no-error", "--set", "run.beats=3", "--set", "run.transient=2"],
+     ["run.beats = 3, run.transient = 2", "run.beats >= run.transient + 2 = 4"]),              # was all null, exit 0
 ])
 def test_bad_command_options_are_one_line_errors_with_status_2(argv, words, capsys):
     assert cli.main(argv) == 2

@@ -58,7 +58,8 @@ def test_a_truncated_table_is_refused_in_one_line(tmp_path_factory, cut):
 
 
 @pytest.mark.bad_input(
-    'a rate table with a count of 21.7, a step `true`, beads `"30"`, a speed of 1e300, axes that do '
+    'a rate table with a count of 21.7, a step `true`, beads `"30"`, a speed of 1e300, rates written as '
+    'strings or `true`, negative speeds, axes that do '
     'not cover the scene (C0 min 1e308, a log10 Sp^4 step of 1e-300), truncated, or any of '
     "hypothesis' mutations of the shipped table",
     '`model.rates`',
@@ -70,6 +71,9 @@ def test_a_truncated_table_is_refused_in_one_line(tmp_path_factory, cut):
     (("c0", "step"), True, "c0.step"),
     (("flagellum", "beads"), "30", "flagellum.beads"),
     (("speed",), [[1e300] * 21] * 17, "speed reaches 1e+300"),
+    (("omega0",), [["0.001"] * 21] * 17, "omega0: expected 17 rows of 21 JSON numbers"),
+    (("speed",), [[True] * 21] * 17, "speed: expected 17 rows of 21 JSON numbers"),
+    (("speed",), [[-0.1] * 21] * 17, "speed reaches -0.1 L per beat; allowed: >= 0"),
     (("c0", "min"), 1e308, "c0.min"),
     (("log10_sp4", "step"), 1e-300, None),
 ])

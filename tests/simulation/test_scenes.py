@@ -69,6 +69,51 @@ def test_bad_scenes_name_key_and_range(tmp_path):
         load_scene("no-such-scene")
 
 
+
+@pytest.mark.bad_input(
+    'an unknown key that looks like a known one (`flagellum.b\u0435ads` with a Cyrillic e, `env.extra`)',
+    'scene file, `--set`, `overrides=`',
+    '`SceneError`: the key with non-ASCII letters escaped, the nearest allowed name and every allowed key '
+    'of its section',
+    section='scenes')
+def test_an_unknown_key_names_the_allowed_keys_and_shows_a_look_alike():
+    msg = _error(flagellum={"b\u0435ads": 30})
+    assert "unknown key 'flagellum.b\\u0435ads'" in msg and "non-ASCII" in msg and "did you mean 'beads'" in msg
+    assert "allowed in [flagellum]: beads, amplitude, wavelength" in msg
+    msg = _error(env={"extra": 1})
+    assert "unknown key 'env.extra' = 1" in msg and "allowed in [env]: c0_max, max_beats" in msg
+    msg = _error(colour={"red": 1})
+    assert "allowed in a scene: description, flagellum, field" in msg
+    msg = _error(**{f"section{i}": {} for i in range(60000)})
+    assert len(msg) < 1000 and msg.endswith("; and 59997 more errors")
+
+
+@pytest.mark.bad_input(
+    'a key read only by another kind: `field.grid_file` with a field that is not a grid, `model.rates` with '
+    'the bead chain',
+    'scene file, `--set`, `overrides=`',
+    '`SceneError` naming the key and the kind it needs (the file used to be ignored without a word)',
+    section='scenes')
+def test_a_file_key_that_the_scene_would_never_read_is_refused():
+    msg = _error(field={"kind": "exponential", "alpha": 0.4, "grid_file": "g.npy"})
+    assert "field.grid_file = 'g.npy': read only by a grid field" in msg and "'exponential'" in msg
+    msg = _error(model={"rates": "r.json"})
+    assert "model.rates = 'r.json': read only by the orientation model" in msg and "'bead-chain'" in msg
+    validate_scene({"model": {"kind": "spp", "rates": "r.json"}})       # read later, when the swimmers are built
+
+
+@pytest.mark.bad_input(
+    'a scene file that starts with a UTF-8 byte-order mark',
+    '`load_scene`, `viscogym measure SCENE`',
+    'read as without it',
+    section='scenes')
+def test_a_byte_order_mark_is_read_as_nothing(tmp_path):
+    plain = scene_path("viscotaxis").read_bytes()
+    marked = tmp_path / "bom.toml"
+    marked.write_bytes(b"\xef\xbb\xbf" + plain)
+    assert load_scene(marked) == load_scene("viscotaxis")
+
+
 def test_overrides_are_toml_values():
     scene = load_scene("paper-symmetric", ["flagellum.beads=21", "field.kind=\"linear\"", "run.beats=5",
                                            "flagellum.c0=-0.25"])

@@ -78,8 +78,8 @@ def measure_angles(scene: Scene, thetas, xy=None, series: bool = False) -> list[
     - ``omega_tau``: rotation rate Omega tau, slope of the beat-averaged theta after
       ``run.transient`` beats (None if fewer than two beats are left to fit);
     - ``omega1_tau``: Omega / (alpha cos(theta_mid - direction + pi/2)) tau, theta_mid the
-      beat-averaged angle at the middle of the fit window; None for a uniform field, alpha = 0,
-      or P exactly along the gradient;
+      beat-averaged angle at the middle of the fit window; None for a uniform or grid field,
+      alpha = 0, or P exactly along the gradient;
     - ``speed``: centre-of-mass displacement per beat after the transient, L / tau (None if fewer
       than two beat ends are left);
     - ``amplitude``: A_b / L, half the peak-to-peak lateral excursion in the swimming frame;
@@ -210,7 +210,7 @@ def summarise_beats(scene: Scene, theta_beats: np.ndarray, ends: np.ndarray, sha
         theta_mid = theta_beats[:, transient:].mean(axis=-1)
         speed = np.full(batch, np.nan)
     fld = scene.field
-    if fld.kind == "uniform" or fld.alpha == 0.0:
+    if fld.kind in ("uniform", "grid") or fld.alpha == 0.0:     # no gradient direction: no Omega1
         denom = np.zeros(batch)
     else:
         denom = fld.alpha * gradient_cosine(theta_mid, fld.direction)

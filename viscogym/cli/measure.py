@@ -22,8 +22,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from viscogym.analysis.measure import ERROR_KEYS, KEYS, measure, resolution_error, rotational_diffusion_error
     from viscogym.simulation import load_scene
+    from viscogym.utils.validation import UsageError
 
     scene = load_scene(args.scene, args.overrides)
+    run_ = scene.run
+    if run_.beats < run_.transient + 2:
+        raise UsageError(f"run.beats = {run_.beats}, run.transient = {run_.transient}: a fit needs "
+                         f"run.beats >= run.transient + 2 = {run_.transient + 2} (two beats after the transient)")
     result = measure(scene)
     errors = {} if args.no_error else resolution_error(scene, result)
     if args.json:
@@ -31,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps({k: {**result, **errors}[k] for k in keys if k in {**result, **errors}}))
         return 0
     f, fld = scene.flagellum, scene.field
-    field = "uniform" if fld.kind == "uniform" else f"{fld.kind}, alpha = {fld.alpha:g}"
+    field = fld.kind if fld.kind in ("uniform", "grid") else f"{fld.kind}, alpha = {fld.alpha:g}"
     print(f"scene {args.scene}: N = {f.beads}, C0 L = {f.c0:g}, Sp^4 = {f.sp4:g}, field {field}, "
           f"integrator {scene.integrator.kind}")
     def err(key):

@@ -69,21 +69,33 @@ def read_table(path: str | Path) -> dict:
         raise SceneError(f"{where}: malformed table: {first_error(err)}") from None
     shape = (data["log10_sp4"]["count"], data["c0"]["count"])
     for name in RATE_NAMES:
-        try:
-            arr = np.asarray(data.get(name), dtype=float)
-        except (TypeError, ValueError):
-            arr = np.full((), np.nan)
-        if arr.shape != shape or not np.all(np.isfinite(arr)):
+        if not _numbers_of_shape(data.get(name), shape):
+            raise SceneError(f"{where}: malformed table: {name}: expected {shape[0]} rows of {shape[1]} JSON numbers "
+                             "(log10_sp4 count x c0 count; no strings, booleans or nulls)")
+        arr = np.asarray(data[name], dtype=float)
+        if not np.all(np.isfinite(arr)):
             raise SceneError(f"{where}: malformed table: {name}: expected finite values of shape {shape} (log10_sp4 "
                              "count x c0 count)")
         if np.abs(arr).max() > RATE_LIMIT:
             raise SceneError(f"{where}: {name} reaches {np.abs(arr).max():.3g}; allowed: |value| <= {RATE_LIMIT:g} "
                              "(rad or L per beat: a flagellum swims about 0.15 L per beat)")
+    lowest = min(min(row) for row in data["speed"])
+    if lowest < 0.0:
+        raise SceneError(f"{where}: speed reaches {lowest:.4g} L per beat; allowed: >= 0 (the speed along the "
+                         "polarity P; a swimmer that backs up is not a calibration of this flagellum)")
     for axis in ("c0", "log10_sp4"):
         end = data[axis]["min"] + data[axis]["step"] * (data[axis]["count"] - 1)
         if not math.isfinite(end):
             raise SceneError(f"{where}: {axis}: its last node min + step (count - 1) = {end} is not finite")
     return data
+
+
+def _numbers_of_shape(rows, shape: tuple[int, int]) -> bool:
+    """``rows`` is a list of ``shape[0]`` lists of ``shape[1]`` JSON numbers (int or float, not bool)."""
+    if not isinstance(rows, list) or len(rows) != shape[0]:
+        return False
+    return all(isinstance(row, list) and len(row) == shape[1] and all(type(v) in (int, float) for v in row)
+               for row in rows)
 
 
 class _Axis(BaseModel):

@@ -307,6 +307,17 @@ class Scene(_Section):
         return self
 
     @model_validator(mode="after")
+    def _file_keys_of_another_kind(self):
+        """A file that would never be read is a mistake, not a default: refuse it."""
+        if self.field.grid_file and self.field.kind != "grid":
+            raise ValueError(f"field.grid_file = {one_line(self.field.grid_file, 200)}: read only by a grid field; "
+                             f"allowed: field.kind = 'grid' (this scene's is {self.field.kind!r}), or no field.grid_file")
+        if self.model.rates and self.model.kind != "spp":
+            raise ValueError(f"model.rates = {one_line(self.model.rates, 200)}: read only by the orientation model; "
+                             f"allowed: model.kind = 'spp' (this scene's is {self.model.kind!r}), or no model.rates")
+        return self
+
+    @model_validator(mode="after")
     def _bdf3_where_it_is_accurate(self):
         low = self.lowest_sp4()
         if self.integrator.kind == "implicit" and self.integrator.order == 3 and low is not None and low < BDF3_MIN_SP4:
@@ -411,13 +422,18 @@ def _parse_overrides(overrides) -> dict[str, Any]:
     return parsed
 
 
+SHOWN_ERRORS = 3
+"""Most errors one SceneError lists (the rest are counted): a scene of 60000 unknown keys is one line."""
+
+
 def _format_error(err: ValidationError) -> str:
     lines = []
-    for e in err.errors():
+    errors = err.errors()
+    for e in errors[:SHOWN_ERRORS]:
         loc = ".".join(str(p) for p in e["loc"])
         ctx = e.get("ctx", {})
         if e["type"] == "extra_forbidden":
-            lines.append(f"unknown key {loc!r} = {one_line(e['input'])}")
+            lines.append(_unknown_key(e["loc"], e["input"]))
             continue
         bounds = {"ge": ">=", "gt": ">", "le": "<=", "lt": "<"}
         allowed = " and ".join(f"{op} {ctx[name]}" for name, op in bounds.items() if name in ctx)
@@ -427,7 +443,27 @@ def _format_error(err: ValidationError) -> str:
         else:
             where = f"{loc} = {one_line(e['input'])}" if loc else ""
         lines.append((f"{where}: {msg}" if where else msg) + (f" (allowed: {allowed})" if allowed and allowed not in msg else ""))
-    return "invalid scene: " + "; ".join(lines)
+    more = f"; and {len(errors) - SHOWN_ERRORS} more errors" if len(errors) > SHOWN_ERRORS else ""
+    return "invalid scene: " + "; ".join(lines) + more
+
+
+def _unknown_key(loc: tuple, value) -> str:
+    """The error for an unknown key: the key (non-ASCII letters escaped, so that a look-alike shows),
+    the nearest allowed name and every allowed one."""
+    import difflib
+
+    section = Scene.model_fields.get(loc[0]) if len(loc) == 2 else None
+    allowed = list((section.annotation if section else Scene).model_fields)
+    name = str(loc[-1])
+    shown = ".".join(ascii(str(p))[1:-1] for p in loc)
+    text = f"unknown key '{shown}' = {one_line(value)}"
+    if not name.isascii():
+        text += " (it holds non-ASCII letters)"
+    close = difflib.get_close_matches(name, allowed, n=1, cutoff=0.6)
+    if close:
+        text += f"; did you mean {close[0]!r}?"
+    where = f"[{loc[0]}]" if section else "a scene"
+    return text + f"; allowed in {where}: {', '.join(allowed)}"
 
 
 def _plain(value):
@@ -491,7 +527,7 @@ def load_scene(name: str | Path, overrides=None) -> Scene:
     path = scene_path(name)
     where = f"scene {one_line(str(path), 300)}"
     try:
-        data = tomllib.loads(files.read_text(path, "scene", SCENE_FILE_LIMIT))
+        data = tomllib.loads(files.read_text(path, "scene", SCENE_FILE_LIMIT).removeprefix("\ufeff"))  # a BOM: fine
     except files.UserFileError as err:
         raise SceneError(f"{err}; expected a scene TOML file") from None
     except tomllib.TOMLDecodeError as err:
