@@ -259,3 +259,32 @@ def test_swimmers_refuse_a_bad_batch_and_a_reset_of_the_wrong_shape(model):
             sw.reset(theta, xy)
         assert words in str(err.value) and "\n" not in str(err.value)
     sw.reset(np.zeros(2), np.zeros((2, 2)), which=np.array([True, False, True, False]))   # a mask: 2 of 4
+
+
+@pytest.mark.bad_input(
+    "`target_eta` at or below eta at the start (0.5 where the start has eta0) or at or below `min_eta`",
+    "`gym.make(id, target_eta=...)`, `env.target_eta`",
+    "`SceneError` naming `env.target_eta` and the allowed range (every episode used to end after one beat)",
+    section="scenes")
+def test_a_target_that_every_episode_starts_at_is_refused():
+    with pytest.raises(SceneError) as err:
+        gym.make("Viscotaxis-v0", target_eta=0.5, **SMALL)
+    assert "env.target_eta = 0.5: at or below eta / eta0 = 1 at the start (0, 0)" in str(err.value)
+    with pytest.raises(SceneError) as err:
+        gym.make("Viscotaxis-v0", target_eta=0.01, min_eta=0.05, **SMALL)
+    assert "env.target_eta = 0.01: at or below env.min_eta = 0.05" in str(err.value)
+    with pytest.raises(SceneError, match="env.target_eta = 1.2: at or below eta / eta0 = 1.492"):
+        gym.make("Viscotaxis-v0", target_eta=1.2, overrides={"initial.y": 1.0}, **SMALL)     # exp(0.4 x 1) = 1.49
+    gym.make("Viscotaxis-v0", target_eta=1.2, **SMALL).reset(seed=0)
+
+
+@pytest.mark.bad_input(
+    "`max_episode_steps` and `max_beats` with different numbers",
+    "`gym.make_vec(id, ...)`",
+    "`ValueError` naming both (one of them used to be dropped without a word)",
+    section="scenes")
+def test_two_different_episode_lengths_are_refused():
+    with pytest.raises(ValueError, match="max_episode_steps = 5 and max_beats = 7: two names"):
+        gym.make_vec("Viscotaxis-v0", num_envs=1, max_episode_steps=5, max_beats=7, beads=10)
+    venv = gym.make_vec("Viscotaxis-v0", num_envs=1, max_episode_steps=5, max_beats=5, beads=10)
+    assert venv.unwrapped.scene.env.max_beats == 5

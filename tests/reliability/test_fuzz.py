@@ -271,9 +271,9 @@ def run_scene(over: dict, actions: list[float]) -> None:
     assert_finite_scene(scene)
     try:
         env = gym.make("Viscotaxis-v0", scene=scene)
-    except SceneError as err:     # the verlet step above its stability bound (known at construction)
+    except SceneError as err:     # the verlet step above its stability bound, a target at or below the start
         event("refused")
-        assert_one_line(err, "integrator.steps_per_beat")
+        assert_one_line(err, "integrator.steps_per_beat", "env.target_eta")
         return
     if beat_work(scene) > RUN_BUDGET[scene.integrator.kind]:
         event("built, too long to run here")

@@ -18,7 +18,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
 
-from viscogym.simulation import Samples, Scene, load_scene
+from viscogym.simulation import Samples, Scene, SceneError, load_scene
 from viscogym.simulation.landscapes import grid_origin
 from viscogym.analysis.measure import steps_for_tolerance
 from viscogym.simulation.orientation import make_swimmers
@@ -199,6 +199,7 @@ class EpisodeEngine:
         self.c0_max, self.max_beats, self.noise = env.c0_max, env.max_beats, env.sensing_noise
         self.log_target = None if env.target_eta is None else math.log(env.target_eta)
         self.log_bottom = -math.inf if env.min_eta is None else math.log(env.min_eta)
+        self._check_target_above_the_start()
         self.rngs: list[np.random.Generator | None] = [None] * num
         self._seeded = False        # every env has a generator (checked once, not at every step)
         self.egocentric = env.observation == "egocentric"
@@ -237,6 +238,20 @@ class EpisodeEngine:
             raise gym.error.ResetNeeded(f"{who}: call reset() (of every sub-environment) before step()")
 
     # -- the two operations -------------------------------------------------------------------
+    def _check_target_above_the_start(self) -> None:
+        """An env.target_eta at or below eta at the start would end every episode after its first
+        beat: refused where the start's eta is known (every field but a grid; a fixed gradient
+        direction, or a start at the origin)."""
+        scene = self.scene
+        x, y = scene.initial.x, scene.initial.y
+        if self.log_target is None or scene.field.kind == "grid" or (scene.env.random_direction and (x or y)):
+            return
+        start = float(self.swimmers.log_viscosity(np.array([[x, y]]), [0])[0])
+        if start >= self.log_target:
+            raise SceneError(f"env.target_eta = {scene.env.target_eta:g}: at or below eta / eta0 = {math.exp(start):.4g} "
+                             f"at the start ({x:g}, {y:g}), so every episode would end after its first beat; allowed: "
+                             f"> {math.exp(start):.4g}")
+
     def reset(self, idx: np.ndarray, options: list[dict] | None = None) -> None:
         """New episodes in the envs idx (options[j] for idx[j]), warm-up beat included; the other
         envs keep their state. Observations in ``obs``, infos from :meth:`info`."""

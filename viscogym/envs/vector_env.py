@@ -50,6 +50,12 @@ class ViscotaxisVectorEnv(VectorEnv):
         num_envs = check_count(num_envs, "num_envs", 1, MAX_NUM_ENVS)
         check_render(render_mode, render_size, self.metadata["render_modes"])
         if max_episode_steps is not None:
+            # gym.make_vec passes the spec's number (the scene's env.max_beats) unasked: max_beats wins over
+            # that one; a different max_episode_steps the user gave beside a different max_beats is refused
+            given = kwargs.get("max_beats", max_episode_steps)
+            if given != max_episode_steps and max_episode_steps != build_scene(scene, overrides).env.max_beats:
+                raise ValueError(f"max_episode_steps = {max_episode_steps!r} and max_beats = {given!r}: "
+                                 "two names of the episode length; give one of them (or the same number)")
             kwargs.setdefault("max_beats", max_episode_steps)
         self.scene = build_scene(scene, overrides, **kwargs)
         error = beat_work_error(self.scene, num_envs)

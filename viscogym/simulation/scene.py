@@ -284,6 +284,13 @@ class Env(_Section):
                                                  "fraction of the landscape's ln eta range below its highest node")
     top_bonus: float = Field(1.0, ge=0.0, le=100.0, description="reward on reaching the top region")
 
+    @model_validator(mode="after")
+    def _target_above_the_bottom(self):
+        if self.target_eta is not None and self.min_eta is not None and self.target_eta <= self.min_eta:
+            raise ValueError(f"env.target_eta = {self.target_eta:g}: at or below env.min_eta = {self.min_eta:g}, "
+                             f"so every episode would end at once; allowed: env.target_eta > env.min_eta")
+        return self
+
 
 class Scene(_Section):
     description: str = ""
