@@ -51,21 +51,34 @@ TENSOR_LIMIT = 1 << 30
 of 4096) holds about 0.5 GB of float32 weights."""
 
 
-def read_tensors(path: str | Path, names=("policy",), device: str = "cpu") -> dict:
-    """The state dicts ``<name>.pth`` of the SB3 zip ``path``, read with ``weights_only=True``; a
-    path that is not a regular zip, or an entry that would unpack beyond TENSOR_LIMIT, is a
-    one-line UserFileError / ValueError before anything is unpacked."""
+def read_tensors(path: str | Path, names=("policy",), device: str = "cpu", what: str = "model zip") -> dict:
+    """The state dicts ``<name>.pth`` of the SB3 zip ``path``, read with ``weights_only=True``. A path
+    that is not a regular zip, a missing entry, an entry that would unpack beyond TENSOR_LIMIT
+    (checked before it is unpacked), or one that is not a dict of weights is one ValueError line
+    starting with ``what`` and the path."""
     import torch
 
     from viscogym.utils import files
 
-    with files.open_zip(path, "model zip") as zf:
+    out = {}
+    with files.open_zip(path, what) as zf:
         for name in names:
-            size = zf.getinfo(f"{name}.pth").file_size
+            entry = f"{name}.pth"
+            if entry not in zf.namelist():
+                raise ValueError(f"{what} {path}: not a stable-baselines3 zip with a {entry} (it holds "
+                                 f"{', '.join(zf.namelist()[:6]) or 'nothing'})")
+            size = zf.getinfo(entry).file_size
             if size > TENSOR_LIMIT:
-                raise ValueError(f"{path}: {name}.pth unpacks to {size:,} bytes; allowed: at most {TENSOR_LIMIT:,}")
-        return {name: torch.load(io.BytesIO(zf.read(f"{name}.pth")), map_location=device, weights_only=True)
-                for name in names}
+                raise ValueError(f"{what} {path}: {entry} unpacks to {size:,} bytes; allowed: at most {TENSOR_LIMIT:,}")
+            try:
+                value = torch.load(io.BytesIO(zf.read(entry)), map_location=device, weights_only=True)
+            except Exception as err:    # weights-only refuses anything else (a pickle of objects, a torn file)
+                first = (str(err).splitlines() or [""])[0][:120]
+                raise ValueError(f"{what} {path}: {entry} is not a file of weights ({type(err).__name__}: {first})") from None
+            if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
+                raise ValueError(f"{what} {path}: {entry} holds a {type(value).__name__}; expected a state dict")
+            out[name] = value
+    return out
 
 
 def build_model(cfg: dict, venv, seed: int | None = None, device: str = "cpu"):
@@ -96,11 +109,13 @@ def load_model(path: str | Path, env_id: str, cfg: dict, device: str = "cpu"):
     return model
 
 
-def check_finite_weights(policy, where) -> None:
-    """ValueError naming the first tensor of ``policy`` (a torch module) holding NaN or infinity."""
+def check_finite_weights(weights, where) -> None:
+    """ValueError naming the first tensor of ``weights`` (a torch module or a state dict) holding NaN or
+    infinity."""
     import torch
 
-    bad = [n for n, t in policy.state_dict().items() if t.is_floating_point() and not torch.isfinite(t).all()]
+    tensors = weights.state_dict() if hasattr(weights, "state_dict") else weights
+    bad = [n for n, t in tensors.items() if t.is_floating_point() and not torch.isfinite(t).all()]
     if bad:
         raise ValueError(f"{where}: non-finite weights in {bad[0]}")
 

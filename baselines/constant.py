@@ -37,6 +37,7 @@ class ConstantBeat(Policy):
     """The same action at every beat: C0 L = c0_max x ``action`` (action in [-1, 1])."""
 
     name = "constant"
+    observations = None
 
     def __init__(self, action: float = 0.0):
         super().__init__()

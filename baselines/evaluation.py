@@ -132,6 +132,11 @@ def rollout(policy, env_id: str, episodes: int = 100, seed: int = EVAL_SEED, bea
     if isinstance(policy, SB3Agent):
         return _rollout_agent(policy, env_id, episodes, seed, **env_kwargs)
     env = gym.make_vec(env_id, num_envs=episodes, vectorization_mode="vector_entry_point", **env_kwargs)
+    try:
+        policy.check_observation(env_id, env.unwrapped.scene.env.observation)
+    except ValueError:
+        env.close()
+        raise
     T = env.unwrapped.engine.max_beats
     obs, info = env.reset(seed=seed)
     rec = _Recorder(episodes, T, info["com"], info["theta"], info["direction"])

@@ -74,7 +74,7 @@ class AgentConfig(_Open):
     n_envs: int = Field(default=1, ge=1, le=MAX_ENVS)
     frame_stack: int = Field(default=1, ge=1, le=MAX_FRAMES)
     policy_kwargs: PolicyKwargs = Field(default_factory=PolicyKwargs)
-    eta_rate: float | None = None
+    eta_rate: float | None = Field(default=None, ge=0.0, le=1e6, allow_inf_nan=False)
     egocentric: bool = False
 
 

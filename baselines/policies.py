@@ -30,6 +30,7 @@ class Passive(Policy):
     """Action 0 always: C0 = 0, pure viscotaxis."""
 
     name = "passive"
+    observations = None
 
     def _act(self, obs, info):
         return np.zeros(obs.shape[0])
@@ -68,6 +69,7 @@ class OracleSteering(HeadingSteering):
     """
 
     name = "oracle"
+    observations = None
 
     def _target(self, obs, info):
         if info is None or "direction" not in info:
@@ -206,6 +208,7 @@ class Klinotaxis(Policy):
     """
 
     name = "klinotaxis"
+    observations = ("egocentric",)
 
     def __init__(self, keep: float = 0.9, fade: float = 0.99):
         super().__init__()
@@ -281,7 +284,7 @@ class SB3Agent:
                 meta_path = path.parent / "model.json"
         meta_path = Path(meta_path)
         meta = files.read_json(meta_path, "agent metadata") if meta_path.exists() else {}
-        if meta and not trust_pickle:
+        if meta_path.exists() and not trust_pickle:
             check_metadata(meta, meta_path)       # types, sizes and the env id, before a model is built
         cfg = meta.get("config") or {} if isinstance(meta, dict) else {}
         if trust_pickle:
@@ -297,10 +300,12 @@ class SB3Agent:
 
     def make_env(self, env_id: str, num_envs: int, seed: int | None = None, **env_kwargs):
         """The agent's VecEnv: the training wrapper stack of its config with ``num_envs``
-        sub-environments (sub-environment i reset with ``seed + i``)."""
+        sub-environments (sub-environment i reset with ``seed + i``) on the task ``env_id`` itself
+        with ``env_kwargs``: the ``env_kwargs`` the agent was trained with (another model, another
+        gradient) are not applied, so every agent is evaluated on the same environment."""
         from .wrappers import make_vec_env
 
-        return make_vec_env(env_id, self.config, n_envs=num_envs, seed=seed, **env_kwargs)
+        return make_vec_env(env_id, {**self.config, "env_kwargs": None}, n_envs=num_envs, seed=seed, **env_kwargs)
 
     def reset(self) -> None:
         """Forget the recurrent state (new episodes everywhere)."""

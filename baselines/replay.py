@@ -19,9 +19,12 @@ import numpy as np
 from baselines.cli import OneLineParser
 from baselines.evaluation import EVAL_SEED
 from viscogym.utils import files
+from viscogym.utils.shell import one_line
 
 MAX_SIZE = 2048
 MAX_BEATS = 100_000
+MAX_FPS = 120
+"""Highest frame rate of a video (frames per second)."""
 FRAME_MEMORY_LIMIT = 2 * 2**30
 """Most bytes of frames a .gif or .png strip may hold at once (a .mp4 is streamed to its encoder)."""
 
@@ -41,14 +44,24 @@ def agent_frames(env_id: str, path: Path, episodes: int, seed: int, beats: int |
 
 
 def iter_policy_frames(env_id: str, name: str, episodes: int, seed: int, beats: int | None, size: int):
-    """:func:`policy_frames` one frame at a time (a video is streamed to its encoder, never held)."""
+    """:func:`policy_frames` one frame at a time (a video is streamed to its encoder, never held); an
+    unknown policy, or one that cannot read the env's observation, is a ValueError at once."""
     import gymnasium as gym
 
     import viscogym  # noqa: F401  (registers the ids)
     from baselines import policies
 
-    env = gym.make_vec(env_id, num_envs=episodes, render_mode="rgb_array", render_size=size)
     policy = policies.make(name)
+    env = gym.make_vec(env_id, num_envs=episodes, render_mode="rgb_array", render_size=size)
+    try:
+        policy.check_observation(env_id, env.unwrapped.scene.env.observation)
+    except ValueError:
+        env.close()
+        raise
+    return _policy_frames(env, policy, episodes, seed, beats)
+
+
+def _policy_frames(env, policy, episodes: int, seed: int, beats: int | None):
     policy.reset(episodes)
     obs, info = env.reset(seed=seed)
     last = list(env.render())
@@ -94,7 +107,17 @@ def write(frames: list[np.ndarray], out: Path, fps: int, strip: int = 5) -> Path
     """Write ``frames`` to ``out`` (.mp4 through imageio's ffmpeg plugin, imageio-ffmpeg; .gif and
     the .png strip of ``strip`` frames through Pillow), via a temporary name."""
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.stem + ".part" + out.suffix)
+    tmp = files.temporary_name(out, ".part" + out.suffix)
+    try:
+        _write(frames, out, tmp, fps, strip)
+    except BaseException:              # an error, Ctrl-C, SIGTERM: no partial file is left
+        tmp.unlink(missing_ok=True)
+        raise
+    tmp.replace(out)
+    return out
+
+
+def _write(frames, out: Path, tmp: Path, fps: int, strip: int) -> None:
     if out.suffix != ".mp4":
         frames = list(frames)
     if out.suffix == ".png":
@@ -116,16 +139,30 @@ def write(frames: list[np.ndarray], out: Path, fps: int, strip: int = 5) -> Path
         # H.264 in yuv420p (what common players read), libx264's own defaults (preset medium, crf 23:
         # quality=None, as moviepy wrote it); macro_block_size=2: yuv420p needs even sides, any even
         # size is kept as it is
-        with imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264", pixelformat="yuv420p",
-                                quality=None, macro_block_size=2, ffmpeg_log_level="error") as writer:
+        writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264", pixelformat="yuv420p",
+                                    quality=None, macro_block_size=2, ffmpeg_log_level="error")
+        try:
             for f in frames:
                 writer.append_data(np.asarray(f, dtype=np.uint8))
-    tmp.replace(out)
-    return out
+        except BaseException:          # imageio's `with` leaves ffmpeg running on an error: stop it first
+            try:
+                writer.close()
+            except Exception:
+                pass
+            raise
+        writer.close()
+
+
+def _sigterm(signum, frame):
+    raise KeyboardInterrupt
 
 
 def main(argv=None) -> int:
+    import signal
+
     from viscogym.registration import ENVIRONMENTS
+
+    signal.signal(signal.SIGTERM, _sigterm)   # as Ctrl-C: the encoder stopped, no partial file left
 
     p = OneLineParser(prog="python -m baselines.replay", description=__doc__.splitlines()[0])
     p.add_argument("--env", required=True, choices=sorted(ENVIRONMENTS), metavar="ID")
@@ -136,13 +173,17 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=EVAL_SEED)
     p.add_argument("--beats", type=int, default=None, help="at most this many beats (default: the episode length)")
     p.add_argument("--size", type=int, default=320, help="pixels per episode (even)")
-    p.add_argument("--fps", type=int, default=10)
-    p.add_argument("--strip", type=int, default=5, choices=range(2, 13), metavar="2..12",
-                   help="frames of a .png strip")
+    p.add_argument("--fps", type=int, default=10, help=f"frames per second of a .mp4 or .gif, 1 to {MAX_FPS} (default 10)")
+    p.add_argument("--strip", type=int, default=None, choices=range(2, 13), metavar="2..12",
+                   help="frames of a .png strip (default 5)")
     p.add_argument("--out", type=Path, required=True, help=".mp4, .gif or .png (a frame strip)")
     args = p.parse_args(argv)
     if args.out.suffix not in (".mp4", ".gif", ".png"):
         p.error(f"--out {args.out}: expected a .mp4, .gif or .png file name")
+    if not 1 <= args.fps <= MAX_FPS:
+        p.error(f"--fps {args.fps}: expected a whole number from 1 to {MAX_FPS}")
+    if args.strip is not None and args.out.suffix != ".png":
+        p.error(f"--strip {args.strip}: only for a .png strip, not a {args.out.suffix}")
     if args.beats is not None and args.beats < 1:
         p.error(f"--beats {args.beats}: expected a whole number >= 1")
     if not (16 <= args.size <= MAX_SIZE and args.size % 2 == 0):
@@ -167,13 +208,10 @@ def main(argv=None) -> int:
         else:
             frames = iter_policy_frames(args.env, args.policy, args.episodes, args.seed, args.beats, args.size)
         counted = _Counted(frames)
-        write(counted, args.out, args.fps, args.strip)
-    except (ValueError, OSError) as exc:
-        print(f"baselines.replay: {exc}", file=sys.stderr)
+        write(counted, args.out, args.fps, args.strip or 5)
+    except (ValueError, files.OutputError) as exc:     # files.UserFileError too
+        print(f"{p.prog}: error: {one_line(exc)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("baselines.replay: interrupted", file=sys.stderr)
-        return 130
     print(f"{args.out}: {counted.n} frames")
     return 0
 

@@ -21,9 +21,7 @@ table ``baselines/results/comparison.csv`` (0: no better than not steering; 1: t
 from __future__ import annotations
 
 import csv
-import io
 import sys
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +38,8 @@ ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
 
 class CallablePolicy(Policy):
     """A :class:`Policy` around ``act(obs) -> actions`` for a batch of observations."""
+
+    observations = None            # its input width is checked against the env's when it is loaded
 
     def __init__(self, act, name: str = "agent"):
         super().__init__()
@@ -87,24 +87,12 @@ def load_sb3_ppo(path: str | Path, obs_dim: int, activation: str = "tanh") -> Ca
     if activation not in ACTIVATIONS:
         raise ValueError(f"activation = {activation!r}: one of {', '.join(ACTIVATIONS)}")
     path = Path(path)
-    from viscogym.utils import files
+    from .checkpoint import check_finite_weights, read_tensors
 
-    from .checkpoint import TENSOR_LIMIT
-
-    try:
-        with files.open_zip(path, "--agent") as zf:
-            size = zf.getinfo("policy.pth").file_size
-            if size > TENSOR_LIMIT:
-                raise ValueError(f"--agent {path}: policy.pth unpacks to {size:,} bytes; allowed: at most "
-                                 f"{TENSOR_LIMIT:,}")
-            raw = zf.read("policy.pth")
-    except (OSError, KeyError, zipfile.BadZipFile) as err:
-        raise ValueError(f"--agent {path}: not a stable-baselines3 zip with a policy.pth ({err})") from None
-    try:
-        weights = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
-    except Exception as err:    # weights-only refuses anything else (a pickle of objects, a torn file)
-        raise ValueError(f"--agent {path}: policy.pth is not a file of weights ({type(err).__name__}: "
-                         f"{str(err).splitlines()[0][:120] if str(err) else ''})") from None
+    weights = read_tensors(path, what="--agent")["policy"]
+    if not all(isinstance(t, torch.Tensor) for t in weights.values()):
+        raise ValueError(f"--agent {path}: policy.pth holds values that are not tensors")
+    check_finite_weights(weights, f"--agent {path}")
     hidden = _layers(weights, "mlp_extractor.policy_net.")
     if "action_net.weight" not in weights:
         raise ValueError(f"--agent {path}: no action_net in policy.pth (not an SB3 actor-critic MlpPolicy)")

@@ -49,9 +49,17 @@ class Policy:
 
     name = "policy"
     deterministic = True
+    observations: tuple[str, ...] | None = ("compass",)
+    """The observation modes (env.observation) the policy reads; None: any."""
 
     def __init__(self):
         self.num_envs = 0
+
+    def check_observation(self, env_id: str, mode: str) -> None:
+        """ValueError when the env ``env_id`` observes ``mode``, which this policy cannot read."""
+        if self.observations is not None and mode not in self.observations:
+            raise ValueError(f"policy {self.name}: reads the {' or '.join(self.observations)} observation; "
+                             f"{env_id} gives the {mode} one")
 
     def reset(self, num_envs: int = 1) -> None:
         self.num_envs = int(num_envs)

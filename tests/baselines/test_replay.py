@@ -40,13 +40,62 @@ def test_agent_replay_writes_gif_strip_and_mp4(tmp_path):
     assert max(err) < 6, err            # lossy (about 3 grey levels off at 64 px; frame 0 and 8 differ by ~35)
 
 
-@pytest.mark.parametrize("argv, message", [(["--env", "Viscotaxis-v0", "--policy", "passive", "--out", "x.avi"],
-                                            "expected a .mp4, .gif or .png"),
-                                           (["--env", "Viscotaxis-v0", "--out", "x.gif"], "one of the arguments")])
+BASE = ["--env", "Viscotaxis-v0", "--policy", "passive", "--beats", "2", "--size", "64"]
+
+
+@pytest.mark.bad_input(
+    '`replay --fps 0` (or negative), `--strip` for a `.gif`, an output name of over 255 bytes, a hand-made '
+    'policy on an env whose observation it cannot read (`--policy klinotaxis --env Viscotaxis-v0`)',
+    '`python -m baselines.replay`',
+    'one line naming the option, exit 2, before anything is rendered (a ZeroDivisionError, an IndexError '
+    'traceback, an ignored option before)',
+    section='commands')
+@pytest.mark.parametrize("argv, message", [
+    (["--env", "Viscotaxis-v0", "--policy", "passive", "--out", "x.avi"], "expected a .mp4, .gif or .png"),
+    (["--env", "Viscotaxis-v0", "--out", "x.gif"], "one of the arguments"),
+    ([*BASE, "--fps", "0", "--out", "x.gif"], "--fps 0: expected a whole number from 1 to 120"),
+    ([*BASE, "--fps", "-5", "--out", "x.mp4"], "--fps -5: expected a whole number from 1 to 120"),
+    ([*BASE, "--strip", "5", "--out", "x.gif"], "--strip 5: only for a .png strip, not a .gif"),
+])
 def test_bad_arguments_exit_2(argv, message, capsys):
     with pytest.raises(SystemExit) as err:
         replay.main(argv)
-    assert err.value.code == 2 and message in capsys.readouterr().err
+    err_text = capsys.readouterr().err
+    assert err.value.code == 2 and message in err_text and err_text.count("\n") == 1
+
+
+def test_a_policy_that_cannot_read_the_env_and_a_long_name_are_one_line(tmp_path, capsys):
+    status = replay.main(["--env", "Viscotaxis-v0", "--policy", "klinotaxis", "--beats", "2", "--size", "64",
+                          "--out", str(tmp_path / "k.gif")])
+    err = capsys.readouterr().err
+    assert status == 2 and err.count("\n") == 1
+    assert "policy klinotaxis: reads the egocentric observation; Viscotaxis-v0 gives the compass one" in err
+    from baselines.evaluation import rollout
+    from baselines.policies import make
+
+    with pytest.raises(ValueError, match="policy klinotaxis: reads the egocentric observation"):
+        rollout(make("klinotaxis"), "Viscotaxis-v0", episodes=1, beats=1)      # compare and score too
+    status = replay.main([*BASE, "--out", str(tmp_path / ("a" * 252 + ".gif"))])
+    err = capsys.readouterr().err
+    assert status == 2 and "a file name of 256 bytes; allowed: at most 255" in err
+    assert replay.main([*BASE, "--out", str(tmp_path / ("a" * 245 + ".gif"))]) == 0     # a legal long name
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a" * 245 + ".gif"]
+
+
+@pytest.mark.bad_input(
+    'Ctrl-C or SIGTERM while a `.mp4` is written',
+    '`python -m baselines.replay`',
+    'one line `interrupted`, exit 130; the encoder stopped and no partial file left',
+    section='commands')
+def test_an_interrupted_video_leaves_no_partial_file(tmp_path):
+    def frames():
+        for k in range(4):
+            yield np.full((32, 32, 3), 40 * k, dtype=np.uint8)
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        replay.write(frames(), tmp_path / "v.mp4", fps=5)
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.bad_input(

@@ -158,6 +158,9 @@ def output_file(path: str | os.PathLike, option: str = "--out") -> Path:
     """``path`` checked before any work: not a directory, in a folder that exists (made if missing)
     and can be written; OutputError otherwise."""
     path = Path(path)
+    if len(os.fsencode(path.name)) > NAME_MAX:
+        raise OutputError(f"{option} {path.name[:40]}...: a file name of {len(os.fsencode(path.name))} bytes; "
+                          f"allowed: at most {NAME_MAX}")
     if path.is_dir():
         raise OutputError(f"{option} {path}: is a directory; allowed: a file name")
     folder = path.parent
@@ -167,13 +170,22 @@ def output_file(path: str | os.PathLike, option: str = "--out") -> Path:
         raise OutputError(f"{option} {path}: its folder cannot be made ({err.strerror})") from None
     if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
         raise OutputError(f"{option} {path}: its folder {folder} cannot be written; allowed: a writable folder")
-    probe = folder / f".{path.name}.{os.getpid()}.probe"   # /proc and read-only mounts pass os.access
+    probe = folder / f".viscogym-{os.getpid()}.probe"   # /proc and read-only mounts pass os.access
     try:
         os.close(os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
         os.unlink(probe)
     except OSError as err:
         raise OutputError(f"{option} {path}: its folder {folder} cannot be written ({err.strerror})") from None
     return path
+
+
+NAME_MAX = 255
+"""Longest file name (bytes) the usual file systems take."""
+
+
+def temporary_name(path: Path, suffix: str = ".tmp") -> Path:
+    """A hidden name beside ``path`` for writing it whole, short enough for any legal name of ``path``."""
+    return path.with_name(f".{path.name[:100]}.{os.getpid()}{suffix}")
 
 
 def write_atomic(path: str | os.PathLike, data: bytes | str, what: str = "output") -> None:
@@ -184,7 +196,7 @@ def write_atomic(path: str | os.PathLike, data: bytes | str, what: str = "output
     path = Path(path)
     raw = data.encode("utf-8") if isinstance(data, str) else data
     special = path.exists() and not path.is_file()
-    tmp = path if special else path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp = path if special else temporary_name(path)
     try:
         with open(tmp, "wb") as fh:
             fh.write(raw)
