@@ -88,7 +88,7 @@ def build_model(cfg: dict, venv, seed: int | None = None, device: str = "cpu"):
     return algo_class(cfg)(cfg["policy"], venv, seed=seed, device=device, verbose=0, **algo_kwargs(cfg))
 
 
-def load_model(path: str | Path, env_id: str, cfg: dict, device: str = "cpu"):
+def load_model(path: str | Path, env_id: str, cfg: dict, device: str = "cpu", described_by: str = "its metadata"):
     """The trained model of ``path`` (.zip) rebuilt from its training config: a new model on the
     config's wrapper stack of ``env_id`` with the zip's ``policy.pth`` loaded; nothing unpickled."""
     from .wrappers import make_vec_env
@@ -103,7 +103,7 @@ def load_model(path: str | Path, env_id: str, cfg: dict, device: str = "cpu"):
         model.policy.load_state_dict(params)
     except RuntimeError as exc:            # torch lists every mismatch on lines of their own
         detail = next((line.strip() for line in str(exc).splitlines()[1:] if line.strip()), str(exc))
-        raise ValueError(f"{path}: its policy.pth does not fit the network its metadata describes ({detail})") from None
+        raise ValueError(f"{path}: its policy.pth does not fit the network {described_by} describes ({detail})") from None
     check_finite_weights(model.policy, path)
     model.env = None                       # as PPO.load(path) without an env
     return model

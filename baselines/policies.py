@@ -290,7 +290,7 @@ class SB3Agent:
         if trust_pickle:
             model = algo_class(cfg.get("algo", "ppo")).load(str(path), device=device)
         elif meta.get("env_id") and cfg:
-            model = load_model(path, checked_env_id(meta["env_id"], meta_path, env_id), cfg, device)
+            model = load_model(path, checked_env_id(meta["env_id"], meta_path, env_id), cfg, device, meta_path.name)
         else:
             raise ValueError(f"{path}: no training metadata of baselines.train ({meta_path.name} with env_id and "
                              f"config) to rebuild it from; loading it as stable-baselines3 does unpickles it, "

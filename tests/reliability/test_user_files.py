@@ -111,7 +111,8 @@ def test_the_scene_and_model_readers_report_a_fifo_a_device_and_a_deep_file_as_s
 
 @pytest.mark.bad_input(
     'an agent\'s `seed<k>.json` with `net_arch: [100000, 100000]` (40 GB), `frame_stack: "8"`, '
-    '`n_envs: 21.7`, an unknown algorithm or `env_id: "evilmod:Viscotaxis-v0"`',
+    '`n_envs: 21.7`, an unknown algorithm or `env_id: "evilmod:Viscotaxis-v0"`, `eta_rate: NaN`, a network or '
+    'frame stack its weights do not fit, or JSON that is not an object (`[]`, `null`, `0`)',
     '`SB3Agent.load`, `replay`, `compare`, `score`',
     '`ValueError` naming the file and the key, before a model is built or anything imported',
     section='files')
@@ -122,6 +123,10 @@ def test_the_scene_and_model_readers_report_a_fifo_a_device_and_a_deep_file_as_s
     (lambda m: m["config"].update(algo="evil"), "config.algo"),
     (lambda m: m.update(env_id="evilmod:Viscotaxis-v0"), "is not a viscogym environment id"),
     (lambda m: m.update(config=None), "config"),
+    (lambda m: m["config"].update(eta_rate=float("nan")), "config.eta_rate"),
+    (lambda m: m["config"]["policy_kwargs"].update(net_arch=[32, 32]), "does not fit the network"),
+    (lambda m: m["config"].update(frame_stack=4), "does not fit the network"),
+    (lambda m: m.clear() or m.update(x=[]), "env_id"),
 ])
 def test_agent_metadata_is_checked_before_a_model_is_built(tmp_path, change, words):
     """A seed<k>.json whose network would take 40 GB, whose types are coerced or whose env id names a
@@ -238,3 +243,101 @@ def test_the_baselines_commands_report_a_closed_or_full_stdout_and_bad_cards_inp
         res = subprocess.run([sys.executable, "-m", "baselines.cards", *args], cwd=root, capture_output=True,
                              text=True, timeout=60)
         assert res.returncode == 2 and res.stderr.count("\n") == 1 and words in res.stderr
+
+
+@pytest.mark.parametrize("document", ["[]", "null", "0"])
+def test_agent_metadata_that_is_not_an_object_is_one_line(tmp_path, document):
+    import shutil
+
+    pytest.importorskip("stable_baselines3")
+    from baselines.compare import SHIPPED_DIR
+    from baselines.policies import SB3Agent
+
+    shutil.copyfile(SHIPPED_DIR / "Viscotaxis-v0" / "seed0.zip", tmp_path / "seed0.zip")
+    (tmp_path / "seed0.json").write_text(document)
+    with pytest.raises(ValueError) as err:
+        SB3Agent.load(tmp_path / "seed0.zip")
+    assert "seed0.json: expected a JSON object of training metadata" in _one_line(err)
+
+
+def _zip_with(path, entries: dict) -> None:
+    import zipfile
+
+    with zipfile.ZipFile(path, "w") as zf:
+        for name, data in entries.items():
+            zf.writestr(name, data)
+
+
+@pytest.mark.bad_input(
+    "a damaged agent zip: no `policy.pth`, a `policy.pth` of text or of a saved list, an extra tensor, "
+    "NaN weights, a file that is not a zip",
+    "`SB3Agent.load`, `replay`, `compare`, `score`",
+    "`ValueError` in one line naming the zip and what is wrong (tracebacks of KeyError, BadZipFile, "
+    "RuntimeError before)",
+    section="files")
+def test_a_damaged_agent_zip_is_one_line_wherever_it_is_loaded(tmp_path):
+    import io
+    import zipfile
+
+    torch = pytest.importorskip("torch")
+    from baselines.checkpoint import read_tensors
+    from baselines.compare import SHIPPED_DIR
+    from baselines.policies import SB3Agent
+    from baselines.score import load_sb3_ppo
+
+    src = SHIPPED_DIR / "Viscotaxis-v0" / "seed0"
+    meta = src.with_suffix(".json").read_text()
+    with zipfile.ZipFile(src.with_suffix(".zip")) as zf:
+        good = read_tensors(src.with_suffix(".zip"))["policy"]
+        others = {n: zf.read(n) for n in zf.namelist() if n != "policy.pth"}
+
+    def saved(value) -> bytes:
+        buf = io.BytesIO()
+        torch.save(value, buf)
+        return buf.getvalue()
+
+    cases = {
+        "nopolicy": ({**others}, "not a stable-baselines3 zip with a policy.pth"),
+        "text": ({**others, "policy.pth": b"hello"}, "policy.pth is not a file of weights"),
+        "list": ({**others, "policy.pth": saved([1, 2, 3])}, "policy.pth holds a list; expected a state dict"),
+        "extra": ({**others, "policy.pth": saved({**good, "extra.weight": torch.zeros(2)})}, "does not fit"),
+        "nan": ({**others, "policy.pth": saved({k: v * float("nan") for k, v in good.items()})},
+                "non-finite weights in"),
+    }
+    for name, (entries, words) in cases.items():
+        path = tmp_path / f"{name}.zip"
+        _zip_with(path, entries)
+        (tmp_path / f"{name}.json").write_text(meta)
+        with pytest.raises(ValueError) as err:
+            SB3Agent.load(path)
+        assert words in _one_line(err) and f"{name}.zip" in _one_line(err), _one_line(err)
+        if name != "extra":            # the weights-only reader of score checks what it reads the same way
+            with pytest.raises(ValueError) as err:
+                load_sb3_ppo(path, 3)
+            assert "--agent" in _one_line(err) and f"{name}.zip" in _one_line(err), _one_line(err)
+    (tmp_path / "notzip.zip").write_bytes(b"PK not really")
+    (tmp_path / "notzip.json").write_text(meta)
+    with pytest.raises(ValueError) as err:
+        SB3Agent.load(tmp_path / "notzip.zip")
+    assert "not a zip file" in _one_line(err)
+
+
+def test_an_agent_is_evaluated_on_the_task_not_on_its_metadata_env_kwargs(tmp_path):
+    """A seed<k>.json whose config asks for another gradient and C0 range: the agent's rows are still
+    those of the task itself (the same returns as the untouched agent)."""
+    import json
+    import shutil
+
+    pytest.importorskip("stable_baselines3")
+    from baselines.compare import SHIPPED_DIR
+    from baselines.evaluation import rollout
+    from baselines.policies import SB3Agent
+
+    src = SHIPPED_DIR / "Viscotaxis-v0" / "seed0"
+    shutil.copyfile(src.with_suffix(".zip"), tmp_path / "seed0.zip")
+    meta = json.loads(src.with_suffix(".json").read_text())
+    meta["config"]["env_kwargs"] = {"alpha": 4.0, "c0_max": 5.0}
+    (tmp_path / "seed0.json").write_text(json.dumps(meta))
+    changed = rollout(SB3Agent.load(tmp_path / "seed0.zip"), "Viscotaxis-v0", episodes=2, beats=3).returns()
+    plain = rollout(SB3Agent.load(src.with_suffix(".zip")), "Viscotaxis-v0", episodes=2, beats=3).returns()
+    assert np.array_equal(changed, plain)
