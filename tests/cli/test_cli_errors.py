@@ -5,7 +5,9 @@ from viscogym import cli
 
 
 @pytest.mark.bad_input(
-    '`passive --angles 100000000`, `bench env --episodes 10`, `bench env --env Nope-v0`',
+    '`passive --angles 100000000`, `passive --beats 100000000`, `bench env --episodes 10`, `bench env --env Nope-v0`, '
+    'an option of another bench target (`bench tolerance --episodes 64`, `bench spp --beads 30`), '
+    '`bench tolerance --plot x.txt`',
     '`viscogym`',
     'one line, exit 2',
     section='commands')
@@ -15,6 +17,12 @@ from viscogym import cli
     (["bench", "env", "--env", "Nope-v0", "--quick"], "--env Nope-v0: not a viscogym environment"),
     (["bench", "env", "--beads", "1", "--quick"], "--beads 1: expected a whole number from 3"),
     (["calibrate", "viscotaxis", "--out", "/proc/t.json"], "its folder /proc cannot be written"),
+    (["bench", "tolerance", "--episodes", "64", "--quick"], "--episodes: an option of `viscogym bench env`, not of bench tolerance"),
+    (["bench", "spp", "--beads", "30"], "--beads: an option of `viscogym bench env / peer`, not of bench spp"),
+    (["bench", "--plot", "x.png", "--quick"], "--plot: an option of `viscogym bench tolerance`, not of bench physics"),
+    (["bench", "env", "--accuracy", "--quick"], "--accuracy: an option of `viscogym bench spp`, not of bench env"),
+    (["bench", "tolerance", "--plot", "tol.txt", "--quick"], "--plot tol.txt: expected a figure file ending in"),
+    (["passive", "--beats", "100000000", "--angles", "2"], "--beats = 100000000: allowed 2 to 1000000"),
 ])
 def test_a_bad_argument_is_one_line_and_exit_2(argv, words, capsys):
     assert cli.main(argv) == 2

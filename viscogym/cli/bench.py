@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 
 HELP = "benchmark: integrators side by side (default), or the environments (bench env)"
-ENV_ONLY = ("env", "episodes", "beats", "beads")   # --beads: bench peer too
+OPTIONS = {"physics": (), "env": ("env", "episodes", "beats", "beads"), "spp": ("accuracy",),
+           "tolerance": ("plot",), "actions": (), "peer": ("beads",), "ppo": ()}
+"""The options of each target beyond --quick and --json; any other is refused."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -30,9 +32,33 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     env.add_argument("--beads", type=int, default=None, help="override N")
 
 
+def _check_options(args: argparse.Namespace) -> None:
+    """A --option of another target is refused (it would be ignored); a --plot name is checked before the run."""
+    from viscogym.utils import files
+    from viscogym.utils.validation import UsageError
+
+    given = [k for k in sorted({k for keys in OPTIONS.values() for k in keys})
+             if getattr(args, k) not in (None, False) and k not in OPTIONS[args.target]]
+    if given:
+        owners = [t for t, keys in OPTIONS.items() if given[0] in keys]
+        raise UsageError(f"--{given[0]}: an option of `viscogym bench {' / '.join(owners)}`, not of bench {args.target}")
+    if args.plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from matplotlib.figure import Figure
+
+        kinds = Figure().canvas.get_supported_filetypes()
+        suffix = args.plot.rsplit(".", 1)[-1].lower() if "." in args.plot else ""
+        if suffix not in kinds:
+            raise UsageError(f"--plot {args.plot}: expected a figure file ending in {', '.join('.' + k for k in sorted(kinds))}")
+        files.output_file(args.plot, "--plot")
+
+
 def run(args: argparse.Namespace) -> int:
     from viscogym.utils.validation import UsageError
 
+    _check_options(args)
     if args.target == "tolerance":
         from viscogym.bench.tolerance import run as run_tolerance
 
@@ -58,9 +84,6 @@ def run(args: argparse.Namespace) -> int:
 
         return run_spp(quick=args.quick, as_json=args.json)
     if args.target == "physics":
-        given = [f"--{k}" for k in ENV_ONLY if getattr(args, k) is not None]
-        if given:
-            raise UsageError(f"{', '.join(given)}: options of `viscogym bench env`, not of the physics bench")
         from viscogym.bench.physics import run as run_physics
 
         return run_physics(quick=args.quick, as_json=args.json)

@@ -5,6 +5,8 @@ import argparse
 
 MAX_ANGLES = 4096
 """Most start angles (one swimmer each) of the passive benchmark."""
+MAX_BEATS = 1_000_000
+"""Most beats of an episode (the environments' env.max_beats)."""
 
 HELP = ("the passive benchmark through ViscotaxisPaper-v0: Omega(theta) and Omega1 from observations, "
         "against the paper's value (exit status 1 outside 3 %%)")
@@ -30,6 +32,8 @@ def run(args: argparse.Namespace) -> int:
 
     if not 1 <= args.angles <= MAX_ANGLES:
         raise UsageError(f"--angles = {args.angles}: allowed 1 to {MAX_ANGLES}")
+    if args.beats > MAX_BEATS:
+        raise UsageError(f"--beats = {args.beats}: allowed 2 to {MAX_BEATS}")
     if args.transient < 0 or args.beats < args.transient + 2:
         raise UsageError(f"--beats = {args.beats}, --transient = {args.transient}: allowed transient >= 0 and "
                          f"beats >= transient + 2 (a slope needs two beats after the transient)")
