@@ -615,7 +615,8 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--seed", type=int, default=EVAL_SEED, help="reset seed of the first episode")
     ap.add_argument("--beats", type=int, help="episode length (default: the env's, 200)")
-    ap.add_argument("--train-seeds", type=int, nargs="+", default=list(BUDGET_SEEDS), help="--budget: PPO seeds")
+    ap.add_argument("--train-seeds", type=int, nargs="+", default=None,
+                    help=f"--budget: PPO seeds (default {' '.join(map(str, BUDGET_SEEDS))})")
     ap.add_argument("--out", help="output directory (default out/compare-<mode>)")
     ap.add_argument("--reference", metavar="CSV", help="check the table against this one, field by field "
                                                         "(default with --shipped in the reference setting: "
@@ -631,6 +632,11 @@ def main(argv=None) -> int:
         ap.error(f"--beats {args.beats}: expected a whole number from 1 to {MAX_BEATS}")
     if not 0 <= args.seed < 2 ** 32:
         ap.error(f"--seed {args.seed}: expected a whole number from 0 to {2 ** 32 - 1}")
+    if args.train_seeds is not None and not args.budget:
+        ap.error("--train-seeds: only with --budget (the seeds PPO is trained with)")
+    bad = [k for k in args.train_seeds or () if not 0 <= k < 2 ** 32]
+    if bad:
+        ap.error(f"--train-seeds {bad[0]}: expected whole numbers from 0 to {2 ** 32 - 1}")
     if args.runs and not Path(args.runs).is_dir():
         ap.error(f"--runs {args.runs}: no such folder; expected the parent of <env-id>/seed<k> run directories")
     kind = "budget" if args.budget else "runs" if args.runs else "shipped"
@@ -645,8 +651,9 @@ def main(argv=None) -> int:
     except (files.UserFileError, OutputPathError) as exc:
         ap.error(str(exc))
     try:
-        return run(kind, args.env or list(ENVS), args.episodes, args.seed, args.beats, out, root,
-                   tuple(args.train_seeds), progress=not args.no_progress, reference=args.reference,
+        envs = list(dict.fromkeys(args.env)) if args.env else list(ENVS)     # each task once, in the order given
+        return run(kind, envs, args.episodes, args.seed, args.beats, out, root,
+                   tuple(args.train_seeds or BUDGET_SEEDS), progress=not args.no_progress, reference=args.reference,
                    trust_pickle=args.trust_pickle)
     except (OSError, ValueError) as exc:       # a full disk, an agent's file: one line
         print(f"python -m baselines.compare: {(str(exc).splitlines() or [type(exc).__name__])[0]}", file=sys.stderr)

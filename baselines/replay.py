@@ -153,16 +153,11 @@ def _write(frames, out: Path, tmp: Path, fps: int, strip: int) -> None:
         writer.close()
 
 
-def _sigterm(signum, frame):
-    raise KeyboardInterrupt
-
-
 def main(argv=None) -> int:
-    import signal
-
     from viscogym.registration import ENVIRONMENTS
+    from viscogym.utils.shell import stop_on_sigterm
 
-    signal.signal(signal.SIGTERM, _sigterm)   # as Ctrl-C: the encoder stopped, no partial file left
+    stop_on_sigterm()                  # as Ctrl-C: the encoder stopped, no partial file left
 
     p = OneLineParser(prog="python -m baselines.replay", description=__doc__.splitlines()[0])
     p.add_argument("--env", required=True, choices=sorted(ENVIRONMENTS), metavar="ID")

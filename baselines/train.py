@@ -59,6 +59,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from viscogym.utils.shell import stop_on_sigterm
+
 from .algorithms import ALGOS, META_KEYS, POLICIES, UNSUPPORTED, _policy_kwargs, algo_class, algo_kwargs
 from .cli import OneLineParser
 from .stopping import plateaued, stop_config
@@ -682,10 +684,6 @@ def ship(run_dir: Path, dest_dir: Path, seed: int, algo: str = "ppo") -> Path:
     return stem
 
 
-def _sigterm(signum, frame):
-    raise KeyboardInterrupt
-
-
 _Parser = OneLineParser
 
 
@@ -733,7 +731,7 @@ def _interrupted(run_dir: Path | None) -> str:
 
 
 def main(argv=None) -> int:
-    signal.signal(signal.SIGTERM, _sigterm)
+    stop_on_sigterm()                  # SIGTERM stops as Ctrl-C does: at the next beat, resumable
     signal.signal(signal.SIGINT, signal.default_int_handler)   # also when started in the background
     ap = _Parser(prog="python -m baselines.train", description=__doc__.split("\n\n")[0])
     ap.add_argument("--algo", default="ppo", choices=ALGOS, help="algorithm (default ppo): its hyperparameters "

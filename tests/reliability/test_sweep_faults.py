@@ -277,6 +277,23 @@ def test_workers_below_one_are_refused(tmp_path, capsys, workers):
     assert not out.exists()                      # refused before anything was made
 
 
+@pytest.mark.bad_input(
+    '`--workers 1000` on the local pool, `--address` without `--backend ray`',
+    '`viscogym reproduce`',
+    'exit 2 naming the allowed range (the CPUs here) or the backend the option needs, before any work',
+    section='commands')
+def test_more_workers_than_cpus_and_an_address_without_ray_are_refused(tmp_path, capsys):
+    from viscogym.reproduce.sweep import default_workers
+
+    out = tmp_path / "out"
+    assert run_here(out, "--workers", "1000") == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"--workers 1000: allowed 1 to {default_workers()} (the CPUs here" in err
+    assert run_here(out, "--address", "auto") == 2
+    assert "--address auto: only with --backend ray" in capsys.readouterr().err
+    assert not out.exists()
+
+
 # ------------------------------------------------------------------------------- found on the way: cold cache
 def test_a_worker_set_to_one_thread_may_still_compile():
     """A pool worker imports numba (all CPUs) before its set-up asks for one thread; with a cold
@@ -365,21 +382,21 @@ def test_an_address_where_something_silent_listens_fails_within_seconds(tmp_path
 
 # ------------------------------------------------------------------------------- finding 7: fault injection
 @pytest.mark.bad_input(
-    'Ctrl-C or SIGKILL during a sweep',
+    'Ctrl-C, SIGTERM or SIGKILL during a sweep',
     'CLI',
-    'Ctrl-C: workers stopped, exit 130; SIGKILL: the workers exit with their parent; a rerun resumes '
-    'and stores each point once',
+    'Ctrl-C: workers stopped, exit 130; SIGTERM the same, exit 143 (it used to leave leaked semaphores and '
+    'the lock); SIGKILL: the workers exit with their parent; a rerun resumes and stores each point once',
     section='commands',
     also=('tests/reliability/test_sweep_faults.py::test_a_second_run_on_the_folder_is_refused_and_the_killed_first_leaves_no_workers',))
 @pytest.mark.slow
 def test_random_kills_and_resumes_lose_duplicate_and_change_nothing(reference, tmp_path):
-    """Kill a run at random points (SIGINT or SIGKILL once a random number of results is stored,
+    """Kill a run at random points (SIGINT, SIGTERM or SIGKILL once a random number of results is stored,
     after a random delay; one SIGKILL during start-up), resume, repeat; then compare with the
     uninterrupted run."""
     skip_if_the_code_changed(reference)
     rng = random.Random(7)
     path = tmp_path / "sweep.jsonl"
-    plan = [signal.SIGINT, signal.SIGKILL]
+    plan = [signal.SIGINT, signal.SIGTERM, signal.SIGKILL]
     rng.shuffle(plan)
     caught_mid_sweep = set()
     for attempt, sig in enumerate([signal.SIGKILL] + plan + [None]):
@@ -409,17 +426,17 @@ def test_random_kills_and_resumes_lose_duplicate_and_change_nothing(reference, t
         assert_gone(workers, timeout=10.0 if attempt == 0 else 5.0)  # one still importing exits once it can
         err = run.stderr.read()                      # EOF only once no worker holds the pipe
         run.stderr.close()
-        if sig == signal.SIGINT:
+        if sig in (signal.SIGINT, signal.SIGTERM):        # SIGTERM cleans up as Ctrl-C does
             lines = err.splitlines()
-            assert run.returncode == 130, err
-            assert lines[-1] == "viscogym reproduce: interrupted", err
+            assert run.returncode == (130 if sig == signal.SIGINT else 143), err
+            assert lines[-1] == f"viscogym reproduce: {'interrupted' if sig == signal.SIGINT else 'terminated'}", err
             assert all(line.startswith("viscogym reproduce: ") for line in lines), err   # no traceback
             assert stop_s < 2.0
         else:
             assert run.returncode == -signal.SIGKILL
         if 0 < count_lines(path) < POINTS:
             caught_mid_sweep.add(sig)
-    assert caught_mid_sweep == {signal.SIGINT, signal.SIGKILL}
+    assert caught_mid_sweep == {signal.SIGINT, signal.SIGTERM, signal.SIGKILL}
     skip_if_the_code_changed(reference)
 
     expected = {r["key"]: r["result"] for r in stored(reference / "sweep.jsonl")}

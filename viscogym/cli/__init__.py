@@ -22,7 +22,8 @@ import sys
 import threading
 import warnings
 
-from viscogym.utils.shell import BROKEN_PIPE, INTERRUPTED, OneLineParser, exit_with, one_line, run_command
+from viscogym.utils.shell import (BROKEN_PIPE, INTERRUPTED, OneLineParser, exit_with, one_line, run_command,
+                                  stop_on_sigterm)
 from viscogym.utils.validation import UsageError
 from viscogym.utils.version import VERSION
 
@@ -54,6 +55,7 @@ def main(argv: list[str] | None = None) -> int:
         if signal.getsignal(signal.SIGINT) is not signal.default_int_handler and \
                 threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGINT, signal.default_int_handler)   # Ctrl-C is KeyboardInterrupt again
+        stop_on_sigterm()              # SIGTERM cleans up as Ctrl-C does (workers, locks, partial files)
         from viscogym.simulation import SceneError, SimulationDiverged
         from viscogym.utils import files
         from viscogym.utils.paths import OutputPathError

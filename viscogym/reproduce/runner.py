@@ -45,6 +45,10 @@ def lock_folder(out: Path) -> FolderLock:
         raise UsageError(f"{lock.path}: cannot lock the output folder ({err.strerror})") from None
 
 
+MAX_RAY_CPUS = 4096
+"""Most Ray CPUs a sweep asks for."""
+
+
 def reproduce(names=None, quick: bool = False, out: str | Path = "reproduce-out", backend: str = "local",
               address: str | None = None, workers: int | None = None, fresh: bool = False,
               progress: bool = True, echo=print) -> dict:
@@ -53,6 +57,13 @@ def reproduce(names=None, quick: bool = False, out: str | Path = "reproduce-out"
     if workers is not None and workers < 1:
         raise UsageError(f"--workers {workers}: expected an integer >= 1, or no --workers for all "
                          f"{default_workers()} CPUs")
+    if backend == "local" and workers is not None and workers > default_workers():
+        raise UsageError(f"--workers {workers}: allowed 1 to {default_workers()} (the CPUs here: one process each; "
+                         "more only slow the sweep and take memory), or --backend ray on a cluster")
+    if backend == "local" and address is not None:
+        raise UsageError(f"--address {address}: only with --backend ray")
+    if workers is not None and workers > MAX_RAY_CPUS:
+        raise UsageError(f"--workers {workers}: allowed 1 to {MAX_RAY_CPUS}")
     figures = select(names)
     out = output_folder(out)
     with lock_folder(out):

@@ -11,6 +11,26 @@ INTERRUPTED = 130
 """Exit status after Ctrl-C (128 + SIGINT), as shells report it."""
 BROKEN_PIPE = 141
 """Exit status when the reader of standard output went away (128 + SIGPIPE, as a shell reports it)."""
+TERMINATED = 143
+"""Exit status after SIGTERM (128 + SIGTERM)."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C would be (:func:`stop_on_sigterm`), so that the same clean-up runs:
+    workers stopped, locks freed, no partial file left."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated
+
+
+def stop_on_sigterm() -> None:
+    """Make SIGTERM raise :class:`Terminated` in the main thread (a no-op elsewhere)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _raise_terminated)
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -50,6 +70,9 @@ def run_command(prog: str, body, refusals: tuple = ()) -> int:
         where = f"{err.filename}: " if err.filename else "standard output: " if err.errno == 28 else ""
         print(f"{prog}: error: {where}{err.strerror or err}", file=sys.stderr)
         return 2
+    except Terminated:
+        print(f"{prog}: terminated", file=sys.stderr)
+        return TERMINATED
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return INTERRUPTED
@@ -65,7 +88,7 @@ def exit_with(status: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if hasattr(signal, "SIGTERM"):
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    if status == INTERRUPTED:
+    if status in (INTERRUPTED, TERMINATED):
         for stream in (sys.stdout, sys.stderr):
             try:
                 if stream is not None:
