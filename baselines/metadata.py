@@ -94,6 +94,9 @@ class TrainingConfig(AgentConfig):
         if self.n_steps is not None and self.n_steps * self.n_envs > min(MAX_ROLLOUT, self.n_timesteps):
             raise ValueError(f"n_steps x n_envs = {self.n_steps} x {self.n_envs}; allowed: at most n_timesteps "
                              f"({self.n_timesteps:,}) and {MAX_ROLLOUT:,} transitions per rollout")
+        if self.n_steps is not None and self.batch_size is not None and self.batch_size > self.n_steps * self.n_envs:
+            raise ValueError(f"batch_size = {self.batch_size}: a mini-batch of one rollout; allowed: at most "
+                             f"n_steps x n_envs = {self.n_steps * self.n_envs}")
         return self
 
 

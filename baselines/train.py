@@ -145,13 +145,37 @@ def load_config(env_id: str, path: str | Path | None = None, budget: bool = Fals
     return cfg
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing a key given twice in one mapping (the last would win silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                mark = key_node.start_mark
+                raise yaml.constructor.ConstructorError(None, None, f"the key {key!r} is given twice", mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
 def safe_yaml(text: str, where: str):
-    """``yaml.safe_load(text)``, refusing aliases (``*name``): a few lines of them expand to billions
-    of values, which a config is then copied, compared and written with; SystemExit with one line."""
+    """``yaml.safe_load(text)``, refusing aliases (``*name``: a few lines of them expand to billions
+    of values, which a config is then copied, compared and written with) and keys given twice in one
+    mapping; SystemExit with one line."""
     for event in yaml.parse(text, Loader=yaml.SafeLoader):
         if isinstance(event, yaml.AliasEvent):
             raise SystemExit(f"{where}: uses a YAML alias (*{event.anchor}); allowed: plain values, each written out")
-    return yaml.safe_load(text)
+    return yaml.load(text, Loader=_UniqueKeyLoader)
+
+
+def yaml_problem(exc: Exception) -> str:
+    """One line of a YAML error: PyYAML's problem and where it is (line, column), not only its context."""
+    if isinstance(exc, yaml.MarkedYAMLError) and exc.problem:
+        mark = exc.problem_mark
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
+        return " ".join(f"{exc.problem}{where}".split())
+    return (str(exc).splitlines() or [type(exc).__name__])[0]
 
 
 def read_sections(path: Path) -> dict:
@@ -163,8 +187,7 @@ def read_sections(path: Path) -> dict:
     except files.UserFileError as exc:
         raise SystemExit(str(exc)) from None
     except (yaml.YAMLError, RecursionError, ValueError) as exc:
-        detail = (str(exc).splitlines() or [type(exc).__name__])[0]
-        raise SystemExit(f"{path}: cannot read it ({type(exc).__name__}: {detail})") from None
+        raise SystemExit(f"{path}: cannot read it ({type(exc).__name__}: {yaml_problem(exc)})") from None
     if not isinstance(data, dict):
         raise SystemExit(f"{path}: expected a mapping of env ids to sections")
     return data
@@ -719,6 +742,16 @@ def _check_args(ap: _Parser, args) -> None:
         ap.error(f"--seed {bad[0]}: expected whole numbers from 0 to {2 ** 32 - 1}")
     if args.run_dir and Path(args.run_dir).exists() and not Path(args.run_dir).is_dir():
         ap.error(f"--run-dir {args.run_dir}: is a file, expected a directory")
+    if args.ship:                      # where the agents go, checked before hours of training
+        from viscogym.utils import files
+
+        for seed in args.seed:
+            stem = Path(args.ship) / args.env / agent_stem(args.algo, seed)
+            for suffix in (".zip", ".csv", ".json"):
+                try:
+                    files.output_file(stem.with_suffix(suffix), "--ship")
+                except files.OutputError as exc:
+                    ap.error(str(exc))
 
 
 def _interrupted(run_dir: Path | None) -> str:

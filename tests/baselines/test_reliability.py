@@ -328,7 +328,8 @@ def test_bad_arguments_exit_2_with_one_line_before_writing_anything(tmp_path, ar
 
 @pytest.mark.bad_input(
     '`--set gamma=.nan`, `learning_rate=lin_abc`, `learning_rate=-1`, `policy_kwargs={activation_fn: '
-    'sigmoid}`, `policy=Foo`, `bogus_key=1`, `batch_size=1`',
+    'sigmoid}`, `policy=Foo`, `bogus_key=1`, `batch_size=1`, `batch_size` above `n_steps x n_envs`, a `--ship` '
+    'folder that cannot be written, a hyperparameter file with a key given twice or a tab indent',
     '`python -m baselines.train`',
     'one line naming the key and the allowed values, exit 2; nothing written (no run directory)',
     section='training')
@@ -359,16 +360,23 @@ def test_bad_arguments_exit_2_with_one_line_before_writing_anything(tmp_path, ar
     (["--set", "n_timesteps=64"], ["n_steps x n_envs = 64 x 64", "at most n_timesteps (64)"]),
     (["--set", "policy_kwargs={net_arch: [100000, 100000]}"], ["net_arch", "layer width 100000", "1 to 4096"]),
     (["--set", "policy_kwargs={net_arch: &a [64], extra: *a}"], ["--set policy_kwargs", "YAML alias (*a)"]),
+    (["--set", "n_envs=2", "--set", "n_steps=8", "--set", "batch_size=17"],
+     ["batch_size = 17", "at most n_steps x n_envs = 16"]),
+    (["--ship", "/proc/xx"], ["--ship /proc/xx/Viscotaxis-v0/seed0.zip", "cannot be"]),
+    (["--config", "dup.yml"], ["dup.yml", "the key 'n_envs' is given twice (line 3, column 3)"]),
+    (["--config", "tabs.yml"], ["tabs.yml", "found character '\\t' that cannot start any token (line 2, column 1)"]),
 ])
 def test_more_bad_arguments_exit_2_with_one_line(tmp_path, monkeypatch, capsys, restore_signals, argv, words):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "afile").write_text("")
+    (tmp_path / "dup.yml").write_text("Viscotaxis-v0:\n  n_envs: 2\n  n_envs: 3\n")
+    (tmp_path / "tabs.yml").write_text("Viscotaxis-v0:\n\tn_envs: 2\n")
     assert T.main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1, err
     for word in words:
         assert word in err
-    assert [p.name for p in tmp_path.iterdir()] == ["afile"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "dup.yml", "tabs.yml"]
 
 
 def _damage(run: Path, case: str) -> None:
