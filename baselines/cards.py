@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import sys
 from pathlib import Path
 
@@ -31,10 +30,14 @@ ALGO_NAMES = {"ppo": "PPO (stable-baselines3)", "ppo_lstm": "RecurrentPPO (sb3-c
 def _agents(folder: Path) -> list[tuple[str, str, dict]]:
     """(file stem, row name in the comparison, training metadata) of each shipped agent in
     ``folder``, found and named as :func:`baselines.compare.ppo_models` finds and names them."""
-    from baselines.compare import ppo_models
+    from viscogym.utils import files
 
-    return [(z.stem, name, json.loads(z.with_suffix(".json").read_text()))
-            for name, z, _ in ppo_models(folder.name, "shipped", folder.parent) if z.with_suffix(".json").exists()]
+    from baselines.compare import ppo_models
+    from baselines.metadata import check_metadata
+
+    found = [(name, z.with_suffix(".json")) for name, z, _ in ppo_models(folder.name, "shipped", folder.parent)]
+    return [(meta.stem, name, check_metadata(files.read_json(meta, "agent metadata"), meta))
+            for name, meta in found if meta.exists()]
 
 
 def _results(path: Path) -> dict[tuple[str, str], dict]:
@@ -223,13 +226,18 @@ def main(argv=None) -> int:
         env_id = folder.name
         if args.env and env_id not in args.env:
             continue
-        if args.videos:
-            from baselines import replay
+        try:
+            if args.videos:
+                from baselines import replay
 
-            for stem, _, _ in _agents(folder):
-                frames = replay.agent_frames(env_id, folder / f"{stem}.zip", 1, replay.EVAL_SEED, None, 240)
-                replay.write(frames, folder / f"{stem}.mp4", fps=20)
-        (folder / "README.md").write_text(card(env_id, folder, results))
+                for stem, _, _ in _agents(folder):
+                    frames = replay.agent_frames(env_id, folder / f"{stem}.zip", 1, replay.EVAL_SEED, None, 240)
+                    replay.write(frames, folder / f"{stem}.mp4", fps=20)
+            text = card(env_id, folder, results)
+        except ValueError as err:      # a damaged agent file (files.UserFileError too): one line
+            print(f"python -m baselines.cards: error: {' '.join(str(err).split())}", file=sys.stderr)
+            return 2
+        (folder / "README.md").write_text(text)
         print(f"{folder / 'README.md'}")
     if README.exists() and not args.env:
         README.write_text(readme_with_table(README.read_text(), task_table(results, args.trained)))
