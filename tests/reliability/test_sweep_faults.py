@@ -145,6 +145,51 @@ def test_an_edited_result_line_is_computed_again_with_a_warning(reference, tmp_p
     assert (resigned / "summary.csv").read_text() != (reference / "summary.csv").read_text()
 
 
+@pytest.mark.bad_input(
+    'a line of `OUT/sweep.jsonl` with a recomputed checksum whose result does not fit its point (a string, '
+    'null, 1e308, three values for one angle, a key of another task)',
+    '`viscogym reproduce`',
+    'one warning with the count and the first misfit; those points are computed again (a traceback, an '
+    'overflow or a wrong summary before)',
+    section='commands')
+@pytest.mark.slow
+def test_a_crafted_line_that_does_not_fit_its_point_is_computed_again(reference, tmp_path, capsys):
+    skip_if_the_code_changed(reference)
+    lines = (reference / "sweep.jsonl").read_text().splitlines()
+    crafted = []
+    for k, change in enumerate((lambda r: r.update(omega=["x"]), lambda r: r.update(omega=None),
+                                lambda r: r.update(omega=[1e308]), lambda r: r.update(omega=[0.1, 0.2, 0.3]),
+                                lambda r: r.update(state="fixed"))):
+        rec = json.loads(lines[k])
+        change(rec["result"])
+        rec["sum"] = line_checksum(rec)              # a checksum is no signature: it fits the crafted line
+        crafted.append(json.dumps(rec))
+    out = tmp_path / "crafted"
+    out.mkdir()
+    (out / "sweep.jsonl").write_text("\n".join(crafted + lines[5:]) + "\n")
+    capsys.readouterr()
+    assert run_here(out, "--workers", "1") == 0
+    captured = capsys.readouterr()
+    assert captured.err.count("\n") == 1 and "5 stored result(s) do not fit their point (e.g. omega of" in captured.err
+    assert "sweep: 5 point(s) computed, 19 read" in captured.out
+    assert (out / "summary.csv").read_text() == (reference / "summary.csv").read_text()
+
+
+def test_every_task_s_own_results_fit_its_check():
+    """The check refuses only what a task cannot return: a real result of each task passes it."""
+    from viscogym.reproduce.tasks import result_error
+
+    assert result_error({"task": "angles", "thetas": [0.0, 1.0]},
+                        {"theta0": [0.0, 1.0], "omega": [0.01, None], "theta_mid": [0.0, 1.0], "speed": [0.1, 0.1],
+                         "amplitude": [0.2, 0.2], "substeps": 0}) is None
+    assert result_error({"task": "long", "beats": 5},
+                        {"theta": [0.0, 0.1], "beats": 2, "state": "rotating", "substeps": 3}) is None
+    assert result_error({"task": "path", "thetas": [0.0], "beats": 20, "every": 10},
+                        {"x": [[0.0, 1.0, 2.0]], "y": [[0.0, 0.5, 1.0]], "every": 10}) is None
+    assert "theta" in result_error({"task": "long", "beats": 1}, {"theta": [0.0, 0.1], "beats": 2, "state": "fixed",
+                                                                   "substeps": 0})
+
+
 # ------------------------------------------------------------------------------- finding 6: odd files
 @pytest.mark.slow
 def test_a_line_that_is_not_utf8_is_computed_again_with_a_warning(reference, tmp_path, capsys):

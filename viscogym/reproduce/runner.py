@@ -16,7 +16,7 @@ from viscogym.utils.paths import output_folder
 from viscogym.utils.tables import format_table
 from . import asymmetric, elasticity, penetration, smoke, symmetric
 from .common import Check, Config, Figure
-from .tasks import code_version, run_point
+from .tasks import code_version, result_error, run_point
 
 FIGURES: dict[str, Figure] = {f.name: f for f in symmetric.FIGURES + asymmetric.FIGURES + elasticity.FIGURES}
 EXTRA: dict[str, Figure] = {f.name: f for f in (smoke.FIGURE, penetration.FIGURE)}
@@ -91,7 +91,8 @@ def _reproduce(figures, cfg, out, backend, address, workers, fresh, progress, ec
     code = code_version()
     try:
         results = run_sweep(run_point, [{**p, "code": code} for p in flat], results_path=cache, backend=backend,
-                            workers=workers, address=address, progress=progress, desc="reproduce")
+                            workers=workers, address=address, progress=progress, desc="reproduce",
+                            check=result_error)
     except SweepConfigError as err:
         raise UsageError(str(err)) from None
     sweep_s = time.perf_counter() - t0

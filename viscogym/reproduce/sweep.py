@@ -351,7 +351,8 @@ def default_workers() -> int:
 def run_sweep(fn: Callable[[dict], dict], points: Sequence[dict], *, results_path: str | os.PathLike | None = None,
               backend: str = "local", workers: int | None = None, address: str | None = None,
               progress: bool = True, desc: str = "sweep",
-              on_result: Callable[[dict, Any], None] | None = None) -> SweepResults:
+              on_result: Callable[[dict, Any], None] | None = None,
+              check: Callable[[dict, Any], str | None] | None = None) -> SweepResults:
     """Evaluate ``fn`` on every point and return the results in input order.
 
     ``results_path``: the JSON-lines file results are appended to as they complete, and read from
@@ -360,7 +361,9 @@ def run_sweep(fn: Callable[[dict], dict], points: Sequence[dict], *, results_pat
     ``address``: an existing Ray cluster. ``on_result(point, result)`` is called after each new result
     has been stored; an exception it raises stops the sweep (unfinished points are cancelled, stored
     ones kept). Points with equal keys are evaluated once. A point whose ``fn`` raises stops the sweep
-    with :class:`SweepError`; unusable arguments raise :class:`SweepConfigError`.
+    with :class:`SweepError`; unusable arguments raise :class:`SweepConfigError`. ``check(point,
+    result)``: why a stored result cannot be one of ``point`` (a line's checksum shows damage, not a
+    crafted line), or None; such results are computed again, with one warning.
     """
     if backend not in BACKENDS:
         raise SweepConfigError(f"backend {backend!r}: expected one of {BACKENDS}")
@@ -371,6 +374,16 @@ def run_sweep(fn: Callable[[dict], dict], points: Sequence[dict], *, results_pat
     keys = [point_key(p) for p in points]
     store = ResultsFile(results_path, function_name(fn)) if results_path is not None else None
     known: dict[str, Any] = store.load() if store else {}
+    if check is not None:
+        misfits = {}
+        for key, point in zip(keys, points):
+            reason = check(plain(point), known[key]) if key in known else None
+            if reason:
+                misfits[key] = reason
+                del known[key]
+        if misfits:
+            warnings.warn(f"{results_path}: {len(misfits)} stored result(s) do not fit their point (e.g. "
+                          f"{next(iter(misfits.values()))}); they are computed again", RuntimeWarning, stacklevel=2)
     todo, seen = [], set()
     for key, point in zip(keys, points):
         if key not in known and key not in seen:

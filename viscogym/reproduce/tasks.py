@@ -244,6 +244,69 @@ TASKS = {"angles": task_angles, "rescaled": task_rescaled, "long": task_long, "l
          "path": task_path}
 
 
+RESULT_BOUND = 1e7
+"""Largest |value| of a stored result (positions reach 1e7 L at most; angles, rates and speeds far less)."""
+PER_ANGLE = ("theta0", "omega", "theta_mid", "speed", "amplitude")
+FRICTION = ("xi_ratio", "l_eff", "wave_amplitude")
+LENGTH_KEYS = ("ac", "omega", "theta_mid", "speed", "amplitude", "wave_amplitude", "xi_ratio", "l_eff")
+
+
+def _number(value, none: bool = True) -> bool:
+    if value is None:
+        return none
+    return type(value) in (int, float) and math.isfinite(value) and abs(value) <= RESULT_BOUND
+
+
+def _numbers(value, length: int, none: bool = True) -> bool:
+    return isinstance(value, list) and len(value) == length and all(_number(v, none) for v in value)
+
+
+def _count(value) -> bool:
+    return type(value) is int and 0 <= value <= 10 ** 12
+
+
+def result_error(point: dict, result) -> str | None:
+    """Why ``result`` (read back from a results file) cannot be what :func:`run_point` returns for
+    ``point``: its keys, types, lengths and finite numbers of physical size; None if it can."""
+    task = point.get("task")
+    if not isinstance(result, dict):
+        return f"a {type(result).__name__}, not a mapping"
+    if task in ("angles", "rescaled"):
+        n = len(point["thetas"])
+        keys = PER_ANGLE + (FRICTION if point.get("friction") else ())
+        bad = [k for k in keys if not _numbers(result.get(k), n)]
+        bad += [] if _count(result.get("substeps")) else ["substeps"]
+    elif task == "long":
+        theta = result.get("theta")
+        n = len(theta) if isinstance(theta, list) else -1
+        bad = [] if 0 <= n <= int(point["beats"]) and _numbers(theta, n, none=False) else ["theta"]
+        bad += [k for k in (("com_x", "com_y") if point.get("com") else ()) if not _numbers(result.get(k), n, False)]
+        bad += [] if result.get("beats") == n else ["beats"]
+        bad += [] if result.get("state") in ("rotating", "fixed", "max_beats") else ["state"]
+        bad += [] if _count(result.get("substeps")) else ["substeps"]
+    elif task == "length":
+        bad = [k for k in LENGTH_KEYS if not _number(result.get(k))]
+        bad += [] if _count(result.get("substeps")) else ["substeps"]
+    elif task == "path":
+        every = result.get("every")
+        rows = int(point["beats"]) // every + 1 if type(every) is int and every >= 1 else -1
+        bad = [k for k in ("x", "y") if not (isinstance(result.get(k), list) and len(result[k]) == len(point["thetas"])
+                                             and all(_numbers(r, rows, none=False) for r in result[k]))]
+        bad += [] if every == point.get("every", 10) else ["every"]
+    else:
+        return f"a result of an unknown task {task!r}"
+    extra = sorted(set(result) - set(_KEYS.get(task, ())))
+    if bad or extra:
+        return f"{', '.join(bad + [f'{k} (not a key of it)' for k in extra])} of a {task} point"
+    return None
+
+
+_KEYS = {"angles": PER_ANGLE + FRICTION + ("substeps",), "rescaled": PER_ANGLE + FRICTION + ("substeps",),
+         "long": ("theta", "beats", "state", "substeps", "com_x", "com_y"), "length": LENGTH_KEYS + ("substeps",),
+         "path": ("x", "y", "every")}
+"""The keys a result of each task may hold."""
+
+
 def run_point(point: dict) -> dict:
     """The sweep function of ``viscogym reproduce``: dispatch on ``point["task"]``."""
     try:
