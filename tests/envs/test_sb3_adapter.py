@@ -140,3 +140,27 @@ def test_sb3_terminal_observation_at_divergence():
     o, r, *_ = env.step(acts[1, 1])
     assert not dones.any() and not infos[1]["diverged"] and infos[1]["beat"] == 1
     assert np.array_equal(obs[1], o) and rewards[1] == np.float32(r)
+
+
+@pytest.mark.bad_input(
+    "`SB3VecEnv(id, num_envs=0)`, `venv.seed('x')`, `venv.set_attr('c0_max', -5.0)` (an attribute the vector "
+    "env does not have)",
+    "`viscogym.envs.sb3_adapter.SB3VecEnv`",
+    "`ValueError` / `AttributeError` naming the argument and what is allowed (1 env, a TypeError, a value "
+    "nobody read before)",
+    section="scenes")
+def test_the_adapter_refuses_what_it_would_otherwise_change_or_ignore():
+    from viscogym.envs.sb3_adapter import SB3VecEnv
+
+    with pytest.raises(ValueError, match=r"num_envs = 0: must be in \[1, "):
+        SB3VecEnv("Viscotaxis-v0", num_envs=0)
+    venv = SB3VecEnv("Viscotaxis-v0", num_envs=2, beads=10, max_beats=2)
+    for seed in ("x", -1, 2.0, True):
+        with pytest.raises(ValueError, match="seed = "):
+            venv.seed(seed)
+    with pytest.raises(AttributeError, match="no attribute 'c0_max'"):
+        venv.set_attr("c0_max", -5.0)
+    venv.seed(7)
+    first = venv.reset()
+    venv.seed(7)
+    assert np.array_equal(venv.reset(), first)

@@ -111,6 +111,20 @@ def test_bad_reset_options_are_one_line_errors(options, words):
         assert word in str(exc.value)
 
 
+
+@pytest.mark.bad_input(
+    "reset option `direction` in an env whose field has no gradient direction (a landscape, a uniform field)",
+    "`reset(options=...)`",
+    "`ValueError` naming the option and the ones allowed (it was ignored)",
+    section="scenes")
+def test_a_gradient_direction_is_refused_where_the_field_has_none():
+    for env in (gym.make("ViscotaxisLandscape-v0", **SMALL), gym.make("Viscotaxis-v0", overrides={"field.kind": "uniform"},
+                                                                     **SMALL)):
+        with pytest.raises(ValueError, match="reset option 'direction': a (grid|uniform) field has no gradient"):
+            env.reset(seed=0, options={"direction": 1.0})
+        env.reset(seed=0, options={"theta": 1.0})
+
+
 @pytest.mark.bad_input(
     'a start where |ln eta / eta0| > 15 (exponential field far from the origin)',
     '`initial.x/y`, reset `position`',
@@ -238,9 +252,10 @@ def test_a_measurement_beyond_the_memory_limit_is_refused_with_the_estimate():
 
 @pytest.mark.bad_input(
     "`Swimmers(scene, batch=...)` of 0, -2, 2.7, `'3'`, `True` or 10**8 swimmers; `reset` with another "
-    "number of angles or centres than swimmers reset, or non-finite ones",
+    "number of angles or centres than swimmers reset, or non-finite ones; `advance(-1)`, `advance(2.5)`, "
+    "`advance(10**9)`, a mask of another shape or type",
     "`viscogym.simulation.Swimmers`, `OrientationSwimmers`",
-    "`SceneError` / `ValueError` naming `batch`, `theta` or `xy` and what is expected (one rod for four "
+    "`SceneError` / `ValueError` naming `batch`, `theta`, `xy`, `beats` or `mask` and what is expected (one rod for four "
     "swimmers used to give NaN samples and then a segmentation fault)",
     section="scenes")
 @pytest.mark.parametrize("model", ["bead-chain", "spp"])
@@ -259,6 +274,14 @@ def test_swimmers_refuse_a_bad_batch_and_a_reset_of_the_wrong_shape(model):
             sw.reset(theta, xy)
         assert words in str(err.value) and "\n" not in str(err.value)
     sw.reset(np.zeros(2), np.zeros((2, 2)), which=np.array([True, False, True, False]))   # a mask: 2 of 4
+    for beats, mask, words in ((-1, None, "beats = -1; expected a whole number of beats >= 1"),
+                               (2.5, None, "beats = 2.5; expected a whole number"),
+                               (10 ** 9, None, "would take"),
+                               (1, np.array([True]), "mask of bool (1,); expected bool (4,)"),
+                               (1, np.ones(4), "mask of float64 (4,)")):
+        with pytest.raises(ValueError) as err:
+            sw.advance(beats, mask=mask)
+        assert words in str(err.value) and "\n" not in str(err.value), str(err.value)
 
 
 @pytest.mark.bad_input(

@@ -301,6 +301,9 @@ class EpisodeEngine:
             else:
                 thetas[j] = scene.initial.theta
             if "direction" in opt:
+                if scene.field.kind in ("uniform", "grid"):
+                    raise ValueError(f"reset option 'direction': a {scene.field.kind} field has no gradient "
+                                     "direction; allowed: options theta and position")
                 dirs[j] = float(opt["direction"])
             elif scene.env.random_direction:
                 dirs[j] = rng.uniform(-math.pi, math.pi)

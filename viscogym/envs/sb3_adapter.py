@@ -36,7 +36,8 @@ class SB3VecEnv(VecEnv):
 
     def __init__(self, venv: ViscotaxisVectorEnv | str = "Viscotaxis-v0", num_envs: int | None = None, **kwargs):
         if isinstance(venv, str):
-            venv = gym.make_vec(venv, num_envs=num_envs or 1, vectorization_mode="vector_entry_point", **kwargs)
+            venv = gym.make_vec(venv, num_envs=1 if num_envs is None else num_envs,
+                                vectorization_mode="vector_entry_point", **kwargs)
         elif num_envs is not None or kwargs:
             raise TypeError("num_envs and keyword arguments apply only when venv is an env id")
         venv = venv.unwrapped
@@ -92,7 +93,17 @@ class SB3VecEnv(VecEnv):
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         if indices is not None and sorted(self._get_indices(indices)) != list(range(self.num_envs)):
             raise ValueError("SB3VecEnv: attributes are shared by all sub-environments; set them for all")
+        if not hasattr(self.venv, attr_name):      # a new attribute nobody reads would change nothing
+            raise AttributeError(f"SB3VecEnv.set_attr: the vector env has no attribute {attr_name!r} (scene values "
+                                 f"are set when it is made, e.g. SB3VecEnv(env_id, {attr_name}=...))")
         setattr(self.venv, attr_name, value)
+
+    def seed(self, seed: int | None = None) -> Sequence[None | int]:
+        """Sub-environment i is reset with ``seed + i`` at the next ``reset()`` (SB3's rule)."""
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not
+                                 0 <= seed < 2 ** 32 - self.num_envs):
+            raise ValueError(f"seed = {seed!r}: expected a whole number from 0 to {2 ** 32 - 1 - self.num_envs}, or None")
+        return super().seed(None if seed is None else int(seed))
 
     def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list[Any]:
         result = getattr(self.venv, method_name)(*method_args, **method_kwargs)

@@ -87,6 +87,27 @@ def start_arrays(theta, xy, count: int) -> tuple[np.ndarray, np.ndarray]:
     return theta, xy
 
 
+SAMPLE_MEMORY_LIMIT = 2 * 2**30
+"""Most bytes of samples one ``advance`` call records (theta and the centre: 24 bytes per sample)."""
+
+
+def checked_advance(beats, samples_per_beat: int, batch: int, mask) -> tuple[int, np.ndarray | None]:
+    """(beats, mask) of an ``advance`` call, checked: a whole number of beats >= 1 whose samples fit in
+    SAMPLE_MEMORY_LIMIT, and a bool mask of one value per swimmer (or None); one-line errors otherwise."""
+    if isinstance(beats, bool) or not isinstance(beats, (int, np.integer)) or beats < 1:
+        raise ValueError(f"advance: beats = {beats!r}; expected a whole number of beats >= 1")
+    need = 24 * int(beats) * samples_per_beat * batch
+    if need > SAMPLE_MEMORY_LIMIT:
+        raise ValueError(f"advance: beats = {beats}: {batch} swimmer(s) x {beats} beats x {samples_per_beat} samples "
+                         f"would take {need / 2**30:.3g} GiB; allowed: at most "
+                         f"{SAMPLE_MEMORY_LIMIT // (24 * samples_per_beat * batch):,} beats per call")
+    if mask is not None:
+        mask = np.asarray(mask)
+        if mask.dtype != bool or mask.shape != (batch,):
+            raise ValueError(f"advance: mask of {mask.dtype} {mask.shape}; expected bool ({batch},), one per swimmer")
+    return int(beats), mask
+
+
 class SwimmerBatch:
     """The field, health counters and beat-by-beat stepping of a batch of ``batch`` swimmers of one
     scene. Attributes: ``scene``, ``batch``, ``field`` (the kernels' bundle), ``t``, ``c0``,
@@ -180,6 +201,7 @@ class SwimmerBatch:
         """
         samples_per_beat = samples_per_beat or self.scene.run.samples_per_beat
         sps, per_step = self.sampling(samples_per_beat)
+        beats, mask = checked_advance(beats, samples_per_beat, self.batch, mask)
         ns = beats * samples_per_beat
         t_start = self.t.copy()
         subs_before = int(self.substeps.sum())
