@@ -144,7 +144,7 @@ def _constant_c0(env_id: str) -> float:
     """C0 L of the constant beat chosen for ``env_id`` (baselines/results/constant.csv)."""
     from baselines import constant
 
-    return next(float(r["c0_L"]) for r in constant.read() if r["env_id"] == env_id and r["chosen"])
+    return float(constant.chosen(env_id)["c0_L"])
 
 
 def task_table(results: dict, trained: Path = TRAINED) -> str:

@@ -82,12 +82,17 @@ def read(path: Path = RESULTS) -> list[dict]:
                          "python -m baselines.constant") from None
 
 
+def chosen(env_id: str, path: Path = RESULTS) -> dict:
+    """The row of the sweep file ``path`` chosen for ``env_id`` (its action and C0 L)."""
+    rows = [r for r in read(path) if r["env_id"] == env_id and r["chosen"]]
+    if len(rows) != 1:
+        raise ValueError(f"{path}: no chosen action for {env_id}; make it with python -m baselines.constant --env {env_id}")
+    return rows[0]
+
+
 def for_env(env_id: str, path: Path = RESULTS) -> ConstantBeat:
     """The chosen constant beat of ``env_id`` in the sweep file ``path``."""
-    chosen = [r for r in read(path) if r["env_id"] == env_id and r["chosen"]]
-    if len(chosen) != 1:
-        raise ValueError(f"{path}: no chosen action for {env_id}; make it with python -m baselines.constant --env {env_id}")
-    return ConstantBeat(chosen[0]["action"])
+    return ConstantBeat(chosen(env_id, path)["action"])
 
 
 def write(rows: list[dict], path: Path) -> None:

@@ -190,7 +190,7 @@ class ResultsFile:
         rec = roundtrip({"key": key, "fn": self.fn_name, "point": point, "result": result,
                          "wall_s": round(float(wall_s), 6)})
         line = _dumps({**rec, "sum": line_checksum(rec)})
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_APPEND | os.O_NOFOLLOW, 0o644)
+        fd = files.open_own(self.path, os.O_RDWR | os.O_CREAT | os.O_APPEND, "results file")
         with os.fdopen(fd, "a+b") as fh:
             fh.seek(0, os.SEEK_END)
             if fh.tell():

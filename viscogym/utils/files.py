@@ -64,6 +64,25 @@ def read_bytes(path: str | os.PathLike, what: str, limit: int = MAX_BYTES) -> by
     return b"".join(chunks)
 
 
+def open_own(path: str | os.PathLike, flags: int, what: str = "file", mode: int = 0o644) -> int:
+    """``os.open(path, flags)`` of a file this project writes in a folder a user may have received (a
+    lock, a results file): never through a symbolic link (it would write to wherever the link points)
+    and only a regular file (a FIFO or a device is never waited on); OSError with one line otherwise."""
+    import errno
+
+    try:
+        fd = os.open(path, flags | os.O_NOFOLLOW | os.O_NONBLOCK, mode)
+    except OSError as err:
+        if err.errno == errno.ELOOP:
+            raise OSError(errno.ELOOP, f"{what} {path}: is a symbolic link; allowed: a regular file") from None
+        raise
+    kind = os.fstat(fd).st_mode
+    if not stat.S_ISREG(kind):
+        os.close(fd)
+        raise OSError(errno.EINVAL, f"{what} {path}: is {_kind(kind)}; allowed: a regular file")
+    return fd
+
+
 def open_zip(path: str | os.PathLike, what: str):
     """A ``zipfile.ZipFile`` over the regular file ``path`` (a FIFO, a device or a directory refused
     before anything is read, so it cannot hang); UserFileError otherwise. The caller checks each

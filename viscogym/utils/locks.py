@@ -13,13 +13,13 @@ Processes forked by the owner share its lock until they exit (the lock belongs t
 from __future__ import annotations
 
 import atexit
-import errno
 import fcntl
 import json
 import os
 import socket
-import stat
 from pathlib import Path
+
+from viscogym.utils import files
 
 
 class LockHeld(RuntimeError):
@@ -56,9 +56,9 @@ class FolderLock:
     def owner(self) -> dict:
         """What the lock file says of its owner ({} if empty, unreadable or not a regular file)."""
         try:
-            fd = os.open(self.path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+            fd = files.open_own(self.path, os.O_RDONLY, "lock")
             try:
-                data = os.read(fd, 4096) if stat.S_ISREG(os.fstat(fd).st_mode) else b""
+                data = os.read(fd, 4096)
             finally:
                 os.close(fd)
             owner = json.loads(data.decode("utf-8") or "{}")
@@ -96,16 +96,7 @@ class FolderLock:
     def _open(self) -> int:
         """The lock file, opened without following a symbolic link and refused unless it is a regular
         file (a link in a folder a user received must not make the lock overwrite its target)."""
-        try:
-            fd = os.open(self.path, os.O_CREAT | os.O_RDWR | os.O_NOFOLLOW | os.O_NONBLOCK, 0o644)
-        except OSError as err:
-            if err.errno == errno.ELOOP:
-                raise OSError(errno.ELOOP, f"{self.path} is a symbolic link; the lock must be a regular file") from None
-            raise
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            os.close(fd)
-            raise OSError(errno.EINVAL, f"{self.path} is not a regular file; the lock must be one")
-        return fd
+        return files.open_own(self.path, os.O_CREAT | os.O_RDWR, "lock")
 
     def release(self) -> None:
         """Remove the lock file and free the lock (only ever this process's own)."""
