@@ -21,6 +21,7 @@ Not in the default set (run it by name); about 15 s.
 """
 from __future__ import annotations
 
+import functools
 import math
 from functools import lru_cache
 from pathlib import Path
@@ -79,8 +80,10 @@ def rates(c0: float, eta: float) -> tuple[float, float, float]:
     return float(w0), float(w1), float(v)
 
 
+@functools.lru_cache(maxsize=None)
 def predictions(alpha0: float, c0: float, theta0: float) -> dict:
-    """The depths (y, L) the three pictures predict for a start at y = 0 heading theta0."""
+    """The depths (y, L) the three pictures predict for a start at y = 0 heading theta0 (computed once
+    per start; the dict is shared, read it only)."""
     u0 = 1.0 / alpha0                                    # eta = eta0 (1 + alpha0 y) = alpha0 eta0 u / L
     w0, w1, v = rates(c0, 1.0)
     y_star_paper = abs(w1 / w0) - u0
