@@ -142,7 +142,7 @@ FAILED = re.compile(r"^(?:FAILED|ERROR) (\S+)", re.M)
 def run_tests(repo: Path, tests, full: bool, cache_root: Path) -> tuple[int, list[str], float]:
     """(pytest exit status, the failed test ids, seconds) of the tests in the copy ``repo``."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_root / fingerprint_of(repo)), PYTHONPATH=str(repo))
-    args = [sys.executable, "-m", "pytest", "-q", "-rfE", "-p", "no:cacheprovider", "--no-cov", "--maxfail=3",
+    args = [sys.executable, "-m", "pytest", "-q", "-rfE", "-p", "no:cacheprovider", "--no-cov", "-n", "0", "--maxfail=3",
             "--ignore=tests/regression"]
     args += ["tests"] if full else list(tests)
     t0 = time.perf_counter()
