@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tests.envs.common import UP, ZERO, viscotaxis_log_eta
-from viscogym.envs.engine import LOG_ETA_BOUND
+from viscogym.envs.observations import LOG_ETA_BOUND
 from viscogym.physics.fields import bead_viscosity
 from viscogym.physics.params import FIELD_KINDS
 from viscogym.simulation.scene import load_scene
@@ -146,3 +146,17 @@ def test_termination_uses_the_true_eta_under_noise():
         if te:
             break
     assert te and fake > 0
+
+
+def test_every_observation_mode_of_the_scene_has_its_class():
+    """A mode is a class of viscogym.envs.observations and a name in the scene's env.observation: the
+    two lists are the same."""
+    import typing
+
+    from viscogym.envs.observations import OBSERVATIONS
+    from viscogym.simulation.scene import Env
+
+    assert set(typing.get_args(Env.model_fields["observation"].annotation)) == set(OBSERVATIONS)
+    for name, mode in OBSERVATIONS.items():
+        space = mode.space()
+        assert mode.name == name and space.dtype == np.float32 and np.all(np.isfinite(space.high))

@@ -22,13 +22,11 @@ from viscogym.simulation import Samples, Scene, SceneError, load_scene
 from viscogym.simulation.landscapes import grid_origin
 from viscogym.analysis.measure import steps_for_tolerance
 from viscogym.simulation.orientation import make_swimmers
-from viscogym.simulation.scene import LOG_ETA_RUN_LIMIT, POSITION_LIMIT, one_line, start_log_eta_error
+from viscogym.simulation.scene import POSITION_LIMIT, one_line, start_log_eta_error
 from viscogym.simulation.scene import Env as EnvSection
 from viscogym.simulation.tolerance import tolerance_met
+from viscogym.envs.observations import OBSERVATIONS
 
-LOG_ETA_BOUND = LOG_ETA_RUN_LIMIT
-"""The observed ln(eta / eta0) is clipped to [-LOG_ETA_BOUND, LOG_ETA_BOUND] (finite Box bounds); a run
-stops before any bead passes it, so the clip only bounds noise added to the sensed value."""
 OPTION_LIMITS = {"theta": 100.0, "direction": 100.0, "position": POSITION_LIMIT}
 """Largest |value| of each reset option (rad, rad, L)."""
 
@@ -123,25 +121,6 @@ def top_distance(grid: np.ndarray, spacing: float, periodic: bool, log_top: floa
     return float(np.sqrt(dx * dx + dy * dy).min()) if rows.size else math.inf
 
 
-EGOCENTRIC_QUARTERS = 4
-"""Sensing times per beat of the egocentric observation (at the ends of the beat's quarters)."""
-EGOCENTRIC_SCALE = 100.0
-"""The egocentric observation's changes of ln eta are in per cent (100 x the change of ln eta)."""
-EGOCENTRIC_BOUND = 50.0
-"""... clipped to +-50 % per beat (a swimmer in the shipped fields climbs about 2 % per beat)."""
-
-
-def observation_space(kind: str = "compass") -> spaces.Box:
-    """compass: (cos theta, sin theta, ln(eta / eta0)); egocentric: (4 changes of ln eta since the
-    start of the beat, in per cent, at its quarters; the action applied; the turn of the body over
-    the beat, rad). float32."""
-    if kind == "egocentric":
-        bound = np.array([EGOCENTRIC_BOUND] * EGOCENTRIC_QUARTERS + [1.0, math.pi], dtype=np.float32)
-    else:
-        bound = np.array([1.0, 1.0, LOG_ETA_BOUND], dtype=np.float32)
-    return spaces.Box(-bound, bound, dtype=np.float32)
-
-
 def action_space() -> spaces.Box:
     """The normalised mean spontaneous curvature C0 L / c0_max."""
     return spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
@@ -202,8 +181,8 @@ class EpisodeEngine:
         self._check_target_above_the_start()
         self.rngs: list[np.random.Generator | None] = [None] * num
         self._seeded = False        # every env has a generator (checked once, not at every step)
-        self.egocentric = env.observation == "egocentric"
-        self.obs = np.zeros((num, observation_space(env.observation).shape[0]), dtype=np.float32)
+        self.observation = OBSERVATIONS[env.observation]
+        self.obs = np.zeros((num, self.observation.space().shape[0]), dtype=np.float32)
         self.action = np.zeros(num)     # the last action applied, clipped to [-1, 1]
         self.log_eta = np.zeros(num)
         self.com = np.zeros((num, 2))
@@ -348,11 +327,13 @@ class EpisodeEngine:
             for i in failed:
                 self.reasons[i] = "warm-up beat: " + self._reason(int(i))
         self.diverged[idx] = bad
-        start_log_eta = self.swimmers.log_viscosity(self.start_com[idx], idx) if self.egocentric else None
+        start_log_eta = (self.swimmers.log_viscosity(self.start_com[idx], idx)
+                         if self.observation.senses_the_path else None)
         self.action[idx] = 0.0
-        self._observe(idx, theta, cos, sin, x, y, log_eta, self._noise(idx))
-        if self.egocentric:
-            self._sense(idx, samples, start_log_eta, self.start_theta[idx], ok)
+        noise = self.observation.draw_noise(self, idx)
+        self._observe(idx, theta, x, y, log_eta)
+        self.observation.write(self, idx, {"cos": cos, "sin": sin, "log_eta": log_eta}, samples,
+                               (start_log_eta, self.start_theta[idx]), ok, noise)
         if self.trails is not None:
             for i in idx:
                 self.trails[i] = [self.start_com[i].copy(), self.com[i].copy()]
@@ -374,7 +355,7 @@ class EpisodeEngine:
 
     def _finish_step(self, idx: np.ndarray, samples: Samples):
         """Rewards, terminated and truncated (arrays over idx) of the beat just advanced."""
-        noise = self._noise(idx)
+        noise = self.observation.draw_noise(self, idx)
         s = self.swimmers.beat_summary(samples, idx)
         ok = s["ok"] & ~self.pending[idx]
         self.beat[idx] += 1
@@ -395,54 +376,20 @@ class EpisodeEngine:
         good = np.flatnonzero(ok)
         if good.size:
             before = self.log_eta[idx[good]], self.theta[idx[good]]      # the start of this beat
-            self._observe(idx[good], *(s[k][good] for k in ("theta", "cos", "sin", "x", "y", "log_eta")), noise[good])
-            if self.egocentric:
-                self._sense(idx[good], samples, *before, np.ones(good.size, bool))
+            self._observe(idx[good], *(s[k][good] for k in ("theta", "x", "y", "log_eta")))
+            self.observation.write(self, idx[good], {k: s[k][good] for k in ("cos", "sin", "log_eta")}, samples,
+                                   before, np.ones(good.size, bool), noise[good])
             if self.trails is not None:
                 for i in idx[good]:
                     self.trails[i].append(self.com[i].copy())
         return reward, terminated, truncated
 
-    def _noise(self, idx) -> np.ndarray:
-        """Standard normal sensing noise of the compass observation: one draw per env of idx and
-        beat, from that env's generator (the egocentric observation draws its own in _sense)."""
-        if self.noise > 0.0 and not self.egocentric:
-            return np.array([self.rngs[i].standard_normal() for i in idx])
-        return np.zeros(len(idx))
-
-    def _observe(self, idx, theta, cos, sin, x, y, log_eta, noise) -> None:
-        """State and observations of the envs idx after a beat; the observed ln eta carries
-        ``sensing_noise`` * noise."""
+    def _observe(self, idx, theta, x, y, log_eta) -> None:
+        """The state of the envs idx after a beat: heading (rad), centre (L) and ln eta there."""
         self.theta[idx] = theta
         self.com[idx, 0] = x
         self.com[idx, 1] = y
         self.log_eta[idx] = log_eta
-        if self.egocentric:
-            return                          # the observation is made by _sense
-        sensed = log_eta + self.noise * noise
-        self.obs[idx, 0] = cos
-        self.obs[idx, 1] = sin
-        self.obs[idx, 2] = np.clip(sensed, -LOG_ETA_BOUND, LOG_ETA_BOUND)
-
-    def _sense(self, idx, samples: Samples, start_log_eta, start_theta, ok) -> None:
-        """Egocentric observations of the envs idx after a beat: ln eta at the centre at the end of
-        each quarter of the beat minus its value at the start (per cent, with ``sensing_noise`` per
-        sample), the action applied, the turn of the beat-averaged angle (rad); zeros where not ok."""
-        sw = self.swimmers
-        spb = samples.samples_per_beat
-        ends = [(q + 1) * spb // EGOCENTRIC_QUARTERS - 1 for q in range(EGOCENTRIC_QUARTERS)]
-        com = samples.com[idx][:, ends]                                           # (n, 4, 2)
-        rows = np.repeat(idx, EGOCENTRIC_QUARTERS)
-        times = sw.t[idx, None] - 1.0 + (np.array(ends) + 1.0) / spb                # (n, 4), tau
-        log_eta = sw.log_viscosity(com.reshape(-1, 2), rows, times.reshape(-1)).reshape(len(idx), EGOCENTRIC_QUARTERS)
-        change = EGOCENTRIC_SCALE * (log_eta - np.asarray(start_log_eta)[:, None])
-        if self.noise > 0.0:
-            change += EGOCENTRIC_SCALE * self.noise * np.array(
-                [self.rngs[i].standard_normal(EGOCENTRIC_QUARTERS) for i in idx])
-        turn = self.theta[idx] - start_theta
-        obs = np.concatenate([np.clip(change, -EGOCENTRIC_BOUND, EGOCENTRIC_BOUND), self.action[idx, None],
-                              np.clip(turn, -math.pi, math.pi)[:, None]], axis=1)
-        self.obs[idx] = np.where(np.asarray(ok)[:, None] & np.isfinite(obs), obs, 0.0)
 
     def _reason(self, i: int) -> str:
         sw = self.swimmers

@@ -7,7 +7,8 @@ import gymnasium as gym
 import numpy as np
 
 from viscogym.envs.engine import (EpisodeEngine, action_space, build_scene, check_render, check_seed,
-                                  observation_space, option_rows)
+                                  option_rows)
+from viscogym.envs.observations import observation_space
 from viscogym.envs.render import RENDER_FPS, Renderer
 from viscogym.simulation import Scene, Swimmers, load_scene
 

@@ -13,7 +13,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from viscogym.envs.engine import (EpisodeEngine, action_space, build_scene, check_count, check_render, check_seed,
-                                  observation_space, option_rows, real_actions)
+                                  option_rows, real_actions)
+from viscogym.envs.observations import observation_space
 from viscogym.envs.render import RENDER_FPS, Renderer
 from viscogym.simulation.scene import Scene, SceneError, beat_work_error, one_line
 
