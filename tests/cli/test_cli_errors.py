@@ -32,7 +32,7 @@ def test_a_bad_argument_is_one_line_and_exit_2(argv, words, capsys):
 
 @pytest.mark.bad_input(
     'an option argparse cannot read (`passive --angles 2.5`, `passive --alphas` without values, '
-    '`measure viscotaxis --bogus`, `viscogym nope`, a missing scene or `--out`, `bench nope`)',
+    '`measure viscotaxis --bogus`, an unknown command `nope`, a missing scene or `--out`, `bench nope`)',
     '`viscogym`',
     'one line `viscogym COMMAND: error: ...`, exit 2 (no usage block)',
     section='commands')

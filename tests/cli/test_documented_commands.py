@@ -79,6 +79,7 @@ ELSEWHERE: dict[str, str] = {
     "python -m baselines.constant": "the sweep of every task, 3 min: tests/baselines/test_constant.py (a point recomputed)",
     "viscogym reproduce penetration": "15 s: tests/analysis/test_penetration.py::test_reproduce_penetration_writes_its_figure_and_its_checks_hold",
     "viscogym bench": "the full benchmark, minutes: `viscogym bench --quick` runs here",
+    "viscogym bench physics --quick": "the same run as `viscogym bench --quick` (physics is the default target), which runs here",
     "python -m baselines.replay": NAME_ONLY,
     "python -m baselines.cards": NAME_ONLY,
     "python -m baselines.compare": NAME_ONLY,
