@@ -603,6 +603,7 @@ def run(mode: str, envs, episodes: int, seed: int, beats: int | None, out: Path,
 
 def main(argv=None) -> int:
     from viscogym.utils.paths import OutputPathError, output_folder
+    from viscogym.utils.shell import os_error_line
 
     from .cli import OneLineParser
 
@@ -655,8 +656,11 @@ def main(argv=None) -> int:
         return run(kind, envs, args.episodes, args.seed, args.beats, out, root,
                    tuple(args.train_seeds or BUDGET_SEEDS), progress=not args.no_progress, reference=args.reference,
                    trust_pickle=args.trust_pickle)
-    except (OSError, ValueError) as exc:       # a full disk, an agent's file: one line
-        print(f"python -m baselines.compare: {(str(exc).splitlines() or [type(exc).__name__])[0]}", file=sys.stderr)
+    except OSError as exc:                     # a full disk, standard output: one line naming the file
+        print(f"{ap.prog}: error: {os_error_line(exc)}", file=sys.stderr)
+        return 2
+    except ValueError as exc:                  # an agent's file
+        print(f"{ap.prog}: error: {(str(exc).splitlines() or [type(exc).__name__])[0]}", file=sys.stderr)
         return 2
 
 

@@ -176,7 +176,7 @@ def _rollout_agent(agent: SB3Agent, env_id: str, episodes: int, seed: int, **env
     """
     import time
 
-    venv = agent.make_env(env_id, episodes, seed=seed, **env_kwargs)
+    venv = agent.make_env(env_id, episodes, seed=seed, trained_env_kwargs=False, **env_kwargs)   # the task itself
     adapter = venv.unwrapped
     engine = adapter.engine
     tap = _RewardTap(engine)

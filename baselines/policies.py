@@ -298,14 +298,16 @@ class SB3Agent:
                              f"(--trust-pickle)")
         return cls(model, cfg, name=name or path.stem)
 
-    def make_env(self, env_id: str, num_envs: int, seed: int | None = None, **env_kwargs):
+    def make_env(self, env_id: str, num_envs: int, seed: int | None = None, trained_env_kwargs: bool = True,
+                 **env_kwargs):
         """The agent's VecEnv: the training wrapper stack of its config with ``num_envs``
-        sub-environments (sub-environment i reset with ``seed + i``) on the task ``env_id`` itself
-        with ``env_kwargs``: the ``env_kwargs`` the agent was trained with (another model, another
-        gradient) are not applied, so every agent is evaluated on the same environment."""
+        sub-environments (sub-environment i reset with ``seed + i``) and ``env_kwargs``, over the
+        ``env_kwargs`` the agent was trained with; ``trained_env_kwargs=False`` leaves those out
+        (the task ``env_id`` itself, as every evaluation runs it)."""
         from .wrappers import make_vec_env
 
-        return make_vec_env(env_id, {**self.config, "env_kwargs": None}, n_envs=num_envs, seed=seed, **env_kwargs)
+        cfg = self.config if trained_env_kwargs else {**self.config, "env_kwargs": None}
+        return make_vec_env(env_id, cfg, n_envs=num_envs, seed=seed, **env_kwargs)
 
     def reset(self) -> None:
         """Forget the recurrent state (new episodes everywhere)."""

@@ -83,7 +83,8 @@ def iter_agent_frames(env_id: str, path: Path, episodes: int, seed: int, beats: 
     from baselines.policies import SB3Agent
 
     agent = SB3Agent.load(path, env_id=env_id)
-    venv = agent.make_env(env_id, episodes, seed=seed, render_mode="rgb_array", render_size=size)
+    venv = agent.make_env(env_id, episodes, seed=seed, trained_env_kwargs=False, render_mode="rgb_array",
+                          render_size=size)
     obs = venv.reset()
     agent.reset()
     start = np.ones(episodes, dtype=bool)

@@ -236,6 +236,12 @@ def test_the_baselines_commands_report_a_closed_or_full_stdout_and_bad_cards_inp
         res = subprocess.run([sys.executable, "-m", "baselines.score", *agent], cwd=root, stdout=full,
                              stderr=subprocess.PIPE, text=True, timeout=300)
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "No space left" in res.stderr
+    with open("/dev/full", "w") as full:            # compare's own handler names standard output too
+        res = subprocess.run([sys.executable, "-m", "baselines.compare", "--env", "Viscotaxis-v0", "--episodes", "1",
+                              "--beats", "1", "--out", str(tmp_path / "cmp"), "--no-progress"], cwd=root, stdout=full,
+                             stderr=subprocess.PIPE, text=True, timeout=300)
+    assert res.returncode == 2 and res.stderr.strip().splitlines() == [
+        "python -m baselines.compare: error: standard output: No space left on device"], res.stderr
     fifo = tmp_path / "r.csv"
     os.mkfifo(fifo)
     for args, words in ((["--results", str(fifo)], "is a FIFO"), (["--results", "/dev/zero"], "character device"),

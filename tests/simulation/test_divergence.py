@@ -20,7 +20,8 @@ from viscogym.simulation.chain import verlet_dt_bound
 from viscogym.simulation.scene import load_scene
 from viscogym.simulation.swimmers import SimulationDiverged, SubdividedStepWarning, Swimmers
 
-TORN = {"flagellum.beads": 5, "flagellum.stiffness": 1.0, "flagellum.amplitude": 40.0, "run.beats": 3}
+TORN = {"flagellum.beads": 5, "flagellum.stiffness": 1.0, "flagellum.amplitude": 40.0, "run.beats": 3,
+        "run.transient": 1}
 """A chain that tears whatever the step: N = 5 with soft bonds (kappa / L = k b^2) and b Ac = 10 rad
 per bond. The bending term kb3 |R_{i+1} - Rot R_i|^2 weighs kb3 b^2 = 4 kappa against the bonds'
 k b^2 = kappa, and for a rotation by a large angle it is smallest at R -> 0: the bonds collapse by

@@ -46,6 +46,15 @@ def one_line(text) -> str:
     return " ".join(str(text).split())
 
 
+def os_error_line(err: OSError) -> str:
+    """One line for an OSError: the file it names and its reason; a full disk without a file name is
+    standard output (the only file written without one)."""
+    import errno
+
+    where = f"{err.filename}: " if err.filename else "standard output: " if err.errno == errno.ENOSPC else ""
+    return one_line(f"{where}{err.strerror or err}")
+
+
 def run_command(prog: str, body, refusals: tuple = ()) -> int:
     """``body()`` (returning the exit status) as a shell command named ``prog``.
 
@@ -67,8 +76,7 @@ def run_command(prog: str, body, refusals: tuple = ()) -> int:
         print(f"{prog}: error: {one_line(err)}", file=sys.stderr)
         return 2
     except OSError as err:             # a full disk, a file-size limit, a file that went away
-        where = f"{err.filename}: " if err.filename else "standard output: " if err.errno == 28 else ""
-        print(f"{prog}: error: {where}{err.strerror or err}", file=sys.stderr)
+        print(f"{prog}: error: {os_error_line(err)}", file=sys.stderr)
         return 2
     except Terminated:
         print(f"{prog}: terminated", file=sys.stderr)
