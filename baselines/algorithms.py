@@ -12,7 +12,7 @@ UNSUPPORTED = ("normalize", "env_wrapper", "vec_env_wrapper", "callback", "monit
 """RL Zoo keys train.py does not implement: a section that sets one (to anything but false / null) is
 refused rather than trained without it. The features of baselines/wrappers.py are set by ``eta_rate``."""
 META_KEYS = ("algo", "n_envs", "n_timesteps", "frame_stack", "policy", "eta_rate", "egocentric", "action_bias",
-             "torch_threads", "checkpoint_every", "env_kwargs", "budget", "stop", "row_every") + UNSUPPORTED
+             "torch_threads", "checkpoint_every", "env_kwargs", "budget", "stop", "row_every", "pretrain") + UNSUPPORTED
 """Config keys that are not arguments of the algorithm's constructor (RL Zoo's and this project's own)."""
 
 

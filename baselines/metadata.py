@@ -78,6 +78,12 @@ class AgentConfig(_Open):
     egocentric: bool = False
 
 
+class _Pretrain(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    n_timesteps: int = Field(ge=1, le=10 ** 10)
+    stop: dict | None = None
+
+
 class TrainingConfig(AgentConfig):
     """What ``baselines.train`` accepts beyond an agent's config: the sizes that grow its run, bounded."""
     n_timesteps: int = Field(ge=1, le=10 ** 10)
@@ -88,6 +94,7 @@ class TrainingConfig(AgentConfig):
     gradient_steps: int | None = Field(default=None, ge=-1, le=MAX_EPOCHS)
     torch_threads: int = Field(default=1, ge=1, le=MAX_THREADS)
     checkpoint_every: int = Field(default=20_000, ge=1, le=10 ** 10)
+    pretrain: _Pretrain | None = None
 
     @model_validator(mode="after")
     def _rollout(self):

@@ -83,6 +83,8 @@ LOCK_NAME = "train.lock"
 RUN_FILES = ("model.zip", "model.json", "run.json", "progress.csv", LOCK_NAME)
 """What a trainer writes in a run directory (besides ``checkpoints/`` and ``tensorboard/``); ``--fresh``
 deletes only these (and their temporary files, ``<name>.tmp``, ``model.saving.zip``)."""
+PRETRAIN_DIR = "pretrain"
+"""The sub-directory of a run that holds its pre-training on the orientation model (key ``pretrain``)."""
 TENSORBOARD_DIR = "tensorboard"
 """Subfolder of a run directory with SB3's TensorBoard event files (``tensorboard --logdir runs``)."""
 POSITIVE_INTS = ("n_timesteps", "n_envs", "n_steps", "batch_size", "n_epochs", "checkpoint_every", "frame_stack",
@@ -142,6 +144,8 @@ def load_config(env_id: str, path: str | Path | None = None, budget: bool = Fals
             cfg[key] = _positive_int(cfg[key], f"{path} [{env_id}] {key}")
     if "stop" in cfg:
         cfg["stop"] = stop_config(cfg["stop"], f"{path} [{env_id}]")
+    if cfg.get("pretrain") is not None:
+        cfg["pretrain"] = pretrain_section(cfg["pretrain"], f"{path} [{env_id}] pretrain")
     return cfg
 
 
@@ -191,6 +195,29 @@ def read_sections(path: Path) -> dict:
     if not isinstance(data, dict):
         raise SystemExit(f"{path}: expected a mapping of env ids to sections")
     return data
+
+
+def pretrain_section(raw, where: str) -> dict:
+    """The ``pretrain`` section, checked: ``n_timesteps`` (beats on the orientation model) and an
+    optional ``stop`` rule of its own; SystemExit with one line otherwise."""
+    if not isinstance(raw, dict) or "n_timesteps" not in raw or set(raw) - {"n_timesteps", "stop"}:
+        raise SystemExit(f"{where} = {str(raw)[:80]!r}: expected {{n_timesteps: <beats>, stop: <rule, optional>}}")
+    out = {"n_timesteps": _positive_int(raw["n_timesteps"], f"{where}.n_timesteps")}
+    if raw.get("stop") is not None:
+        out["stop"] = stop_config(raw["stop"], where)
+    return out
+
+
+def pretrain_config(cfg: dict) -> dict:
+    """The first phase of a config with a ``pretrain`` section: the same algorithm, network and
+    wrappers on the orientation model (``env_kwargs`` model = spp) for ``pretrain.n_timesteps`` beats,
+    with the pre-training's own stop rule (else the config's)."""
+    pre = {k: v for k, v in cfg.items() if k != "pretrain"}
+    pre["env_kwargs"] = {**(cfg.get("env_kwargs") or {}), "model": "spp"}
+    pre["n_timesteps"] = cfg["pretrain"]["n_timesteps"]
+    if "stop" in cfg["pretrain"]:
+        pre["stop"] = cfg["pretrain"]["stop"]
+    return pre
 
 
 def _positive_int(value, what: str) -> int:
@@ -509,9 +536,11 @@ def _trainer_file(rel: Path) -> bool:
 def clear_run_dir(run_dir: Path) -> None:
     """``--fresh``: delete what a trainer wrote in ``run_dir`` (its lock excepted); a directory that
     holds anything else is not a run directory and is refused (SystemExit), nothing deleted."""
-    ours, other = [], []
+    ours, other, nested = [], [], None
     for p in sorted(run_dir.iterdir()):
-        if p.name in ("checkpoints", TENSORBOARD_DIR) and p.is_dir() and not p.is_symlink():
+        if p.name == PRETRAIN_DIR and p.is_dir() and not p.is_symlink():
+            nested = p                   # the pre-training's own run directory
+        elif p.name in ("checkpoints", TENSORBOARD_DIR) and p.is_dir() and not p.is_symlink():
             entries = sorted(p.iterdir())
             for q in entries:
                 rel = q.relative_to(run_dir)
@@ -523,6 +552,9 @@ def clear_run_dir(run_dir: Path) -> None:
         more = f" and {len(other) - 1} more" if len(other) > 1 else ""
         raise SystemExit(f"{run_dir}: not a run directory of baselines.train (it holds {other[0]}{more}); "
                          f"--fresh deletes only a run's own files: give another --run-dir")
+    if nested is not None:
+        clear_run_dir(nested)            # refuses (deleting nothing) if it holds a file of someone else
+        nested.rmdir()
     for rel in ours:
         if rel != Path(LOCK_NAME):
             (run_dir / rel).unlink()
@@ -547,18 +579,24 @@ def train(env_id: str, seed: int, cfg: dict, run_dir: Path, progress: bool = Tru
     except OSError as exc:          # a folder that cannot be made, a lock that is a directory, ...
         raise SystemExit(f"{run_dir}: cannot take its training lock {LOCK_NAME} ({exc.strerror or exc}); "
                          "allowed: a writable folder (or one to make) whose lock is a file") from None
+    warn = warn or (lambda line: print(line, file=sys.stderr))
     with lock:
         if fresh:
             clear_run_dir(run_dir)
-        return _train(env_id, seed, cfg, run_dir, progress, command, log,
-                      warn or (lambda line: print(line, file=sys.stderr)))
+        pretrained = None
+        if cfg.get("pretrain"):          # the recipe: the orientation model first, then the chain from its weights
+            pretrained = _train(env_id, seed, pretrain_config(cfg), run_dir / PRETRAIN_DIR, progress, command, log, warn)
+        return _train(env_id, seed, cfg, run_dir, progress, command, log, warn, pretrained=pretrained)
 
 
-def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
+def _train(env_id, seed, cfg, run_dir, progress, command, log, warn, pretrained: dict | None = None) -> dict:
+    """One phase of training in ``run_dir``; ``pretrained``: the metadata of a finished pre-training in
+    ``run_dir/pretrain``, whose weights a fresh model starts from (a resumed one has its own)."""
     import torch
 
-    from .checkpoint import build_model, restore
+    from .checkpoint import build_model, read_tensors, restore
 
+    run_dir.mkdir(parents=True, exist_ok=True)    # the top run's folder exists (its lock), a phase's maybe not
     final_meta = run_dir / "model.json"
     if final_meta.exists() and (run_dir / "model.zip").exists():
         meta = _run_record(final_meta)
@@ -604,7 +642,9 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
             f"({wall0:.0f} s of training so far)")
     else:
         model = build_model(cfg, venv, seed=seed)
-        if cfg.get("action_bias"):
+        if pretrained is not None:       # the pre-trained weights (weights only: its optimizer starts afresh)
+            model.policy.load_state_dict(read_tensors(run_dir / PRETRAIN_DIR / "model.zip")["policy"])
+        elif cfg.get("action_bias"):
             init_action_bias(model, float(cfg["action_bias"]))
         venv.seed(env_seed(seed))        # the constructor seeded the envs with `seed`; distinct per seed
         wall0, episodes0, curve, pending = 0.0, 0, [], []
@@ -638,6 +678,8 @@ def _train(env_id, seed, cfg, run_dir, progress, command, log, warn) -> dict:
             "numba_threads": _numba_threads(), "algo_class": f"{Algo.__module__}.{Algo.__name__}",
             "load_average": [round(load_start, 2), round(os.getloadavg()[0], 2)],
             "stopped_by": "plateau" if stopped_at is not None else "n_timesteps"}
+    if pretrained is not None:
+        meta["pretrain"] = {k: pretrained[k] for k in ("timesteps", "wall_s", "beats_per_s", "stopped_by")}
     _atomic_json(final_meta, meta)
     venv.close()
     log(f"{run_dir}: {meta['timesteps']} timesteps in {wall:.0f} s ({meta['beats_per_s'] or 0:.0f} beats/s)")

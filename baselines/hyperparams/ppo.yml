@@ -33,6 +33,10 @@
 #                   n_timesteps is then the budget's upper limit
 #   budget          a sub-section of overrides applied by `python -m baselines.train --budget` and
 #                   `python -m baselines.compare --budget` (a small, fast training run)
+#   pretrain        {n_timesteps: K, stop: <rule, optional>}: first train the same network on the
+#                   orientation model (env_kwargs model: spp, about 100x cheaper per beat) for at most K
+#                   beats in <run-dir>/pretrain, then on the bead chain from its weights (a fresh
+#                   optimizer); both phases resume, the metadata records both (none here yet)
 #
 # The wrapper stack built from a section (baselines.wrappers.make_vec_env, for training and for
 # the evaluation of the trained agents alike):
