@@ -19,7 +19,7 @@ import numpy as np
 from baselines.cli import OneLineParser
 from baselines.evaluation import EVAL_SEED
 from viscogym.utils import files
-from viscogym.utils.shell import one_line
+from viscogym.utils.shell import as_one_line
 
 MAX_SIZE = 2048
 MAX_BEATS = 100_000
@@ -206,7 +206,7 @@ def main(argv=None) -> int:
         counted = _Counted(frames)
         write(counted, args.out, args.fps, args.strip or 5)
     except (ValueError, files.OutputError) as exc:     # files.UserFileError too
-        print(f"{p.prog}: error: {one_line(exc)}", file=sys.stderr)
+        print(f"{p.prog}: error: {as_one_line(exc)}", file=sys.stderr)
         return 2
     print(f"{args.out}: {counted.n} frames")
     return 0

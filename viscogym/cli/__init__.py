@@ -22,7 +22,7 @@ import sys
 import threading
 import warnings
 
-from viscogym.utils.shell import (BROKEN_PIPE, INTERRUPTED, OneLineParser, exit_with, one_line, run_command,
+from viscogym.utils.shell import (BROKEN_PIPE, INTERRUPTED, OneLineParser, as_one_line, exit_with, run_command,
                                   stop_on_sigterm)
 from viscogym.utils.validation import UsageError
 from viscogym.utils.version import VERSION
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
         return INTERRUPTED
 
     def warning_line(message, category, *rest, **kw):
-        print(f"viscogym {args.command}: warning: {one_line(message)}", file=sys.stderr)
+        print(f"viscogym {args.command}: warning: {as_one_line(message)}", file=sys.stderr)
 
     refusals = (SceneError, SimulationDiverged, UsageError, OutputPathError, files.UserFileError, files.OutputError)
     shown, warnings.showwarning = warnings.showwarning, warning_line

@@ -41,7 +41,7 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {' '.join(str(message).split())}\n")
 
 
-def one_line(text) -> str:
+def as_one_line(text) -> str:
     """``text`` with every run of white space (line breaks too) as one space."""
     return " ".join(str(text).split())
 
@@ -52,7 +52,7 @@ def os_error_line(err: OSError) -> str:
     import errno
 
     where = f"{err.filename}: " if err.filename else "standard output: " if err.errno == errno.ENOSPC else ""
-    return one_line(f"{where}{err.strerror or err}")
+    return as_one_line(f"{where}{err.strerror or err}")
 
 
 def run_command(prog: str, body, refusals: tuple = ()) -> int:
@@ -73,7 +73,7 @@ def run_command(prog: str, body, refusals: tuple = ()) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return BROKEN_PIPE
     except refusals as err:
-        print(f"{prog}: error: {one_line(err)}", file=sys.stderr)
+        print(f"{prog}: error: {as_one_line(err)}", file=sys.stderr)
         return 2
     except OSError as err:             # a full disk, a file-size limit, a file that went away
         print(f"{prog}: error: {os_error_line(err)}", file=sys.stderr)
