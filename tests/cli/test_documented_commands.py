@@ -77,6 +77,8 @@ ELSEWHERE: dict[str, str] = {
     "python -m baselines.noise_sweep": "trains PPO at several noise levels: tests/baselines/test_noise_sweep.py",
     "viscogym reproduce": "every figure of the paper, minutes: tests/reproduce/test_sweep.py",
     "python -m baselines.constant": "the sweep of every task, 3 min: tests/baselines/test_constant.py (a point recomputed)",
+    "python -m baselines.tune --env ViscotaxisLandscape-v0 --trials 20 --timesteps 200000":
+        "twenty trainings, hours: tests/baselines/test_tune.py runs a search of two tiny trials",
     "viscogym reproduce penetration": "15 s: tests/analysis/test_penetration.py::test_reproduce_penetration_writes_its_figure_and_its_checks_hold",
     "viscogym bench": "the full benchmark, minutes: `viscogym bench --quick` runs here",
     "viscogym bench physics --quick": "the same run as `viscogym bench --quick` (physics is the default target), which runs here",
@@ -87,6 +89,7 @@ ELSEWHERE: dict[str, str] = {
         "three seeds of training, minutes, and rewrites the shipped agents: tests/baselines/test_baselines.py",
     "python -m baselines.train": NAME_ONLY,
     "python -m baselines.score": NAME_ONLY,
+    "python -m baselines.tune": NAME_ONLY,
     "viscogym calibrate": NAME_ONLY,
     "viscogym measure": NAME_ONLY,
 }
