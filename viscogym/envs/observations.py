@@ -77,10 +77,10 @@ class Egocentric:
         start_log_eta, start_theta = before
         sw = engine.swimmers
         spb = samples.samples_per_beat
-        ends = [(q + 1) * spb // EGOCENTRIC_QUARTERS - 1 for q in range(EGOCENTRIC_QUARTERS)]
-        com = samples.com[idx][:, ends]                                           # (n, 4, 2)
+        ends = np.array([(q + 1) * spb // EGOCENTRIC_QUARTERS - 1 for q in range(EGOCENTRIC_QUARTERS)])
+        com = samples.com[np.asarray(idx)[:, None], ends]                          # (n, 4, 2), no copy of the rest
         rows = np.repeat(idx, EGOCENTRIC_QUARTERS)
-        times = sw.t[idx, None] - 1.0 + (np.array(ends) + 1.0) / spb                # (n, 4), tau
+        times = sw.t[idx, None] - 1.0 + (ends + 1.0) / spb                          # (n, 4), tau
         log_eta = sw.log_viscosity(com.reshape(-1, 2), rows, times.reshape(-1)).reshape(len(idx), EGOCENTRIC_QUARTERS)
         change = EGOCENTRIC_SCALE * (log_eta - np.asarray(start_log_eta)[:, None])
         if engine.noise > 0.0:
