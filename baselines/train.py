@@ -38,7 +38,7 @@ run's files and starts over (a directory holding other files is refused). ``--sh
 the result to ``DIR/<env-id>/seed<k>.{zip,csv,json}`` (``ppo_lstm_seed<k>.*`` for ppo_lstm; the
 shipped agents are in ``baselines/trained``). A second process started on a run directory that a live process is training
 in refuses to start, naming that process; so does a bad argument, before anything is written (one
-line, exit status 2). Ctrl-C (or SIGTERM) stops within about a second: exit status 130.
+line, exit status 2). Ctrl-C (or SIGTERM) stops within about a second: exit status 130 (143).
 """
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from viscogym.utils.shell import stop_on_sigterm
+from viscogym.utils.shell import INTERRUPTED, TERMINATED, Terminated, stop_on_sigterm
 
 from .algorithms import ALGOS, META_KEYS, POLICIES, UNSUPPORTED, _policy_kwargs, algo_class, algo_kwargs
 from .cli import OneLineParser
@@ -847,9 +847,9 @@ def main(argv=None) -> int:
             if args.ship:
                 stem = ship(run_dir, Path(args.ship) / args.env, seed, args.algo)
                 print(f"shipped {stem}.zip")
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:       # Ctrl-C, or SIGTERM (Terminated): resumable either way
         print(_interrupted(run_dir), file=sys.stderr)
-        return 130
+        return TERMINATED if isinstance(exc, Terminated) else INTERRUPTED
     except SystemExit as exc:
         if isinstance(exc.code, str):      # a refusal: a bad argument or run directory, a busy lock
             print(exc.code, file=sys.stderr)
