@@ -156,7 +156,7 @@ def search(env_id: str, trials: int, timesteps: int, overrides: list[str], study
         study.tell(trial, value)
         _write_outputs(study, study_dir, base)
         log(f"trial {trial.number}: {value:.4f} after {meta['timesteps']} beats ({run_dir.name}); best so far "
-            f"{study.best_value:.4f}")
+            f"{max(t.value for t in study.trials if t.state == TrialState.COMPLETE):.4f}")
     _write_outputs(study, study_dir, base)
     return study
 
@@ -186,8 +186,14 @@ def main(argv=None) -> int:
             print(f"{ap.prog}: error: {exc.code}", file=sys.stderr)
             return 2
         raise
-    best = study.best_trial
-    print(f"{args.env}: best of {len(study.trials)} trials: trial {best.number}, {best.value:.4f}; "
+    import optuna
+
+    done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    if not done:
+        print(f"{ap.prog}: error: no trial finished ({len(study.trials)} refused or cut short)", file=sys.stderr)
+        return 1
+    best = max(done, key=lambda t: t.value)
+    print(f"{args.env}: best of {len(done)} trials: trial {best.number}, {best.value:.4f}; "
           f"{study_dir / 'best.yml'}, {study_dir / 'trials.csv'}")
     return 0 if math.isfinite(best.value) else 1
 
