@@ -67,9 +67,11 @@ def checked_batch(scene: Scene, batch) -> int:
     return int(batch)
 
 
-def start_arrays(theta, xy, count: int) -> tuple[np.ndarray, np.ndarray]:
+def start_arrays(theta, xy, batch: int, which=None) -> tuple[np.ndarray, np.ndarray]:
     """(theta (count,), xy (count, 2)) as float arrays: one angle (rad) and one centre (L) per swimmer
-    reset, all finite; ValueError with one line naming theta or xy and the shape expected."""
+    reset (``count``: all ``batch`` swimmers, or those of the mask or indices ``which``), all finite;
+    ValueError with one line naming theta or xy and the shape expected."""
+    count = batch if which is None else len(np.arange(batch)[which])
     try:
         theta = np.asarray(theta, dtype=float).reshape(-1)
         xy = np.asarray(xy, dtype=float)

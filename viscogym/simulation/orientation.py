@@ -51,7 +51,7 @@ class OrientationSwimmers(SwimmerBatch):
     def reset(self, theta, xy, which=None, seeds=None):
         """Swimmers at angles theta (B,) and centres xy (B, 2), at t = 0; ``which`` a mask or indices
         (C0 is left as it is); ``seeds`` start their noise streams (as :meth:`Swimmers.reset`)."""
-        theta, xy = start_arrays(theta, xy, self.batch if which is None else len(np.arange(self.batch)[which]))
+        theta, xy = start_arrays(theta, xy, self.batch, which)
         if which is None:
             self.xy = xy.copy()
             self.theta = theta.copy()

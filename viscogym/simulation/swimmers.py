@@ -105,7 +105,7 @@ class Swimmers(SwimmerBatch):
         indices (C0 is left as it is). ``seeds`` (one int per swimmer reset) start their noise
         streams; by default swimmer i's stream is drawn from (noise.seed, i)."""
         c = self.chain
-        theta, xy = start_arrays(theta, xy, self.batch if which is None else len(np.arange(self.batch)[which]))
+        theta, xy = start_arrays(theta, xy, self.batch, which)
         rods = np.stack([straight_rod(c.n, c.b, th, x, y) for th, (x, y) in zip(theta, xy)])
         if which is None:
             self.pos = rods

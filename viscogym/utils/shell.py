@@ -1,6 +1,6 @@
 """A Python function run as a shell command: every refusal is one line on stderr, and the exit
 statuses are the ones Unix tools use (2 for bad input, 130 after Ctrl-C, 141 for a reader that went
-away). Shared by the ``viscogym`` commands and the ``python -m baselines.*`` commands."""
+away, 143 after SIGTERM). Shared by the ``viscogym`` commands and the ``python -m baselines.*`` commands."""
 from __future__ import annotations
 
 import argparse
@@ -33,17 +33,17 @@ def stop_on_sigterm() -> None:
         signal.signal(signal.SIGTERM, _raise_terminated)
 
 
+def as_one_line(text) -> str:
+    """``text`` with every run of white space (line breaks too) as one space."""
+    return " ".join(str(text).split())
+
+
 class OneLineParser(argparse.ArgumentParser):
     """argparse with a bad argument as one line (no usage block) and exit status 2; the parsers of
     sub-commands made by ``add_subparsers().add_parser`` are of this class too."""
 
     def error(self, message):
-        self.exit(2, f"{self.prog}: error: {' '.join(str(message).split())}\n")
-
-
-def as_one_line(text) -> str:
-    """``text`` with every run of white space (line breaks too) as one space."""
-    return " ".join(str(text).split())
+        self.exit(2, f"{self.prog}: error: {as_one_line(message)}\n")
 
 
 def os_error_line(err: OSError) -> str:
