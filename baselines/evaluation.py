@@ -120,6 +120,18 @@ class _Recorder:
                         self.length, self.diverged, wall)
 
 
+def policy_env(policy, env_id: str, num_envs: int, **kwargs):
+    """``gym.make_vec(env_id, num_envs, **kwargs)`` for a hand-made ``policy``: ValueError (the env
+    closed) when the policy cannot read the env's observation."""
+    env = gym.make_vec(env_id, num_envs=num_envs, **kwargs)
+    try:
+        policy.check_observation(env_id, env.unwrapped.scene.env.observation)
+    except ValueError:
+        env.close()
+        raise
+    return env
+
+
 def rollout(policy, env_id: str, episodes: int = 100, seed: int = EVAL_SEED, beats: int | None = None,
             **env_kwargs) -> Episodes:
     """Run ``episodes`` seeded episodes of a :class:`~baselines.steering.Policy` in one native vector
@@ -131,12 +143,7 @@ def rollout(policy, env_id: str, episodes: int = 100, seed: int = EVAL_SEED, bea
         env_kwargs["max_beats"] = beats
     if isinstance(policy, SB3Agent):
         return _rollout_agent(policy, env_id, episodes, seed, **env_kwargs)
-    env = gym.make_vec(env_id, num_envs=episodes, vectorization_mode="vector_entry_point", **env_kwargs)
-    try:
-        policy.check_observation(env_id, env.unwrapped.scene.env.observation)
-    except ValueError:
-        env.close()
-        raise
+    env = policy_env(policy, env_id, episodes, vectorization_mode="vector_entry_point", **env_kwargs)
     T = env.unwrapped.engine.max_beats
     obs, info = env.reset(seed=seed)
     rec = _Recorder(episodes, T, info["com"], info["theta"], info["direction"])

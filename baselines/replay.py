@@ -46,18 +46,12 @@ def agent_frames(env_id: str, path: Path, episodes: int, seed: int, beats: int |
 def iter_policy_frames(env_id: str, name: str, episodes: int, seed: int, beats: int | None, size: int):
     """:func:`policy_frames` one frame at a time (a video is streamed to its encoder, never held); an
     unknown policy, or one that cannot read the env's observation, is a ValueError at once."""
-    import gymnasium as gym
-
     import viscogym  # noqa: F401  (registers the ids)
     from baselines import policies
+    from baselines.evaluation import policy_env
 
     policy = policies.make(name)
-    env = gym.make_vec(env_id, num_envs=episodes, render_mode="rgb_array", render_size=size)
-    try:
-        policy.check_observation(env_id, env.unwrapped.scene.env.observation)
-    except ValueError:
-        env.close()
-        raise
+    env = policy_env(policy, env_id, episodes, render_mode="rgb_array", render_size=size)
     return _policy_frames(env, policy, episodes, seed, beats)
 
 
