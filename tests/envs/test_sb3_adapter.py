@@ -146,8 +146,8 @@ def test_sb3_terminal_observation_at_divergence():
     "`SB3VecEnv(id, num_envs=0)`, `venv.seed('x')`, `venv.set_attr('c0_max', -5.0)` (an attribute the vector "
     "env does not have)",
     "`viscogym.envs.sb3_adapter.SB3VecEnv`",
-    "`ValueError` / `AttributeError` naming the argument and what is allowed (1 env, a TypeError, a value "
-    "nobody read before)",
+    "`TypeError` / `ValueError` / `AttributeError` naming the argument and what is allowed, as the vector env "
+    "does (1 env, a TypeError from inside SB3, a value nobody read before)",
     section="scenes")
 def test_the_adapter_refuses_what_it_would_otherwise_change_or_ignore():
     from viscogym.envs.sb3_adapter import SB3VecEnv
@@ -155,8 +155,9 @@ def test_the_adapter_refuses_what_it_would_otherwise_change_or_ignore():
     with pytest.raises(ValueError, match=r"num_envs = 0: must be in \[1, "):
         SB3VecEnv("Viscotaxis-v0", num_envs=0)
     venv = SB3VecEnv("Viscotaxis-v0", num_envs=2, beads=10, max_beats=2)
-    for seed in ("x", -1, 2.0, True):
-        with pytest.raises(ValueError, match="seed = "):
+    for seed, error in (("x", TypeError), (-1, ValueError), (2.0, TypeError), (True, TypeError),
+                        (2 ** 32 - 2, ValueError)):           # as the vector env's reset(seed=...)
+        with pytest.raises(error, match="seed = "):
             venv.seed(seed)
     with pytest.raises(AttributeError, match="no attribute 'c0_max'"):
         venv.set_attr("c0_max", -5.0)

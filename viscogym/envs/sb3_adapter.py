@@ -23,7 +23,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
-from viscogym.envs.engine import option_rows
+from viscogym.envs.engine import check_seed, option_rows
 from viscogym.envs.vector_env import ViscotaxisVectorEnv
 
 
@@ -100,10 +100,11 @@ class SB3VecEnv(VecEnv):
 
     def seed(self, seed: int | None = None) -> Sequence[None | int]:
         """Sub-environment i is reset with ``seed + i`` at the next ``reset()`` (SB3's rule)."""
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not
-                                 0 <= seed < 2 ** 32 - self.num_envs):
-            raise ValueError(f"seed = {seed!r}: expected a whole number from 0 to {2 ** 32 - 1 - self.num_envs}, or None")
-        return super().seed(None if seed is None else int(seed))
+        seed = check_seed(seed)            # the vector env's own check: an integer >= 0, or None
+        if seed is not None and seed > 2 ** 32 - 1 - self.num_envs:
+            raise ValueError(f"seed = {seed}: must be <= {2 ** 32 - 1 - self.num_envs} (seed + i for each of "
+                             f"{self.num_envs} sub-environments)")
+        return super().seed(seed)
 
     def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list[Any]:
         result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
