@@ -18,7 +18,7 @@ from pathlib import Path
 
 import yaml
 
-from viscogym.utils.shell import OneLineParser
+from viscogym.utils.shell import OneLineParser, as_one_line
 
 HERE = Path(__file__).parent
 TRAINED = HERE / "trained"
@@ -211,17 +211,16 @@ def main(argv=None) -> int:
     p.add_argument("--videos", action="store_true", help="also write <agent>.mp4 (one evaluation episode)")
     p.add_argument("--env", action="append", help="only these env ids")
     args = p.parse_args(argv)
-    from viscogym.utils import files
+    def refuse(message) -> int:
+        print(f"{p.prog}: error: {as_one_line(message)}", file=sys.stderr)
+        return 2
 
     try:
         results = _results(args.results)
-    except (files.UserFileError, ValueError) as err:
-        print(f"python -m baselines.cards: {err}", file=sys.stderr)
-        return 2
+    except ValueError as err:          # files.UserFileError too
+        return refuse(err)
     if not args.trained.is_dir():
-        print(f"python -m baselines.cards: --trained {args.trained}: no such folder; expected the folder of the "
-              "agents (baselines/trained)", file=sys.stderr)
-        return 2
+        return refuse(f"--trained {args.trained}: no such folder; expected the folder of the agents (baselines/trained)")
     for folder in sorted(d for d in args.trained.iterdir() if d.is_dir()):
         env_id = folder.name
         if args.env and env_id not in args.env:
@@ -235,8 +234,7 @@ def main(argv=None) -> int:
                     replay.write(frames, folder / f"{stem}.mp4", fps=20)
             text = card(env_id, folder, results)
         except ValueError as err:      # a damaged agent file (files.UserFileError too): one line
-            print(f"python -m baselines.cards: error: {' '.join(str(err).split())}", file=sys.stderr)
-            return 2
+            return refuse(err)
         (folder / "README.md").write_text(text)
         print(f"{folder / 'README.md'}")
     if README.exists() and not args.env:

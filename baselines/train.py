@@ -284,6 +284,7 @@ def validate_config(cfg: dict, where: str) -> None:
     except ValidationError as exc:
         raise SystemExit(f"{where} {first_error(exc)}") from None
 
+
 def check_buildable(env_id: str, cfg: dict, where: str) -> None:
     """:func:`validate_config`, then the env and the model built once and dropped: what the env or
     the algorithm itself refuses shows before anything is written; SystemExit with one line."""

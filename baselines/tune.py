@@ -84,13 +84,19 @@ def score(env_id: str, run_dir: Path, cfg: dict) -> float:
     return float(np.mean(rollout(agent, env_id, TUNE_EPISODES, TUNE_SEED, **kwargs).returns()))
 
 
-def _write_outputs(study, study_dir: Path, base: dict) -> None:
+def finished(study) -> list:
+    """The study's complete trials, in their order."""
     import optuna
+
+    return [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+
+
+def _write_outputs(study, study_dir: Path, base: dict) -> None:
     import yaml
 
     from viscogym.utils import files
 
-    done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    done = finished(study)
     buf = io.StringIO()
     keys = list(SPACE)
     w = csv.writer(buf, lineterminator="\n")
@@ -132,11 +138,10 @@ def search(env_id: str, trials: int, timesteps: int, overrides: list[str], study
         if t.params and t.params not in settled:
             study.enqueue_trial(t.params)
             settled.append(t.params)
-    complete = lambda: sum(t.state == TrialState.COMPLETE for t in study.trials)      # noqa: E731
     for _ in range(3 * trials):            # refused draws count too: the search cannot loop for ever
-        if complete() >= trials:
+        if len(finished(study)) >= trials:
             break
-        study.sampler = optuna.samplers.TPESampler(seed=seed + complete())    # the same history draws the same
+        study.sampler = optuna.samplers.TPESampler(seed=seed + len(finished(study)))   # the same history draws the same
         trial = study.ask()
         values = draw(trial)
         cfg = trial_config(base, values)
@@ -156,7 +161,7 @@ def search(env_id: str, trials: int, timesteps: int, overrides: list[str], study
         study.tell(trial, value)
         _write_outputs(study, study_dir, base)
         log(f"trial {trial.number}: {value:.4f} after {meta['timesteps']} beats ({run_dir.name}); best so far "
-            f"{max(t.value for t in study.trials if t.state == TrialState.COMPLETE):.4f}")
+            f"{max(t.value for t in finished(study)):.4f}")
     _write_outputs(study, study_dir, base)
     return study
 
@@ -186,9 +191,7 @@ def main(argv=None) -> int:
             print(f"{ap.prog}: error: {exc.code}", file=sys.stderr)
             return 2
         raise
-    import optuna
-
-    done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    done = finished(study)
     if not done:
         print(f"{ap.prog}: error: no trial finished ({len(study.trials)} refused or cut short)", file=sys.stderr)
         return 1
